@@ -16,6 +16,8 @@ import numpy as np
 
 from aero_pin.control.base import Controller
 from aero_pin.control.feedforward import FeedForward
+from aero_pin.control.nftsmc import NFTSMC
+from aero_pin.control.smc import SMC
 
 
 class ControlLaw(ABC):
@@ -59,6 +61,14 @@ class ChannelLaw(ControlLaw):
     def start(self, x1: np.ndarray, x2: np.ndarray, target: np.ndarray):
         self._zeros = np.zeros_like(x1)
         return self.controller.init_state(target - x1, -x2), 0
+
+    def kernel_form(self, state) -> tuple[int, np.ndarray] | None:
+        """``(law code, parameter block)`` for the compiled loop, or None when this law has
+        no compiled form: a user's controller (a subclass of a built-in one too: it may
+        override the law), or a feed-forward."""
+        if type(self.controller) not in (NFTSMC, SMC) or type(self.feedforward) is not FeedForward:
+            return None
+        return self.controller.law_code, state[0].packed
 
     def __call__(self, state, x1, x2, target, f, g, gamma_hat):
         controller_state, k = state

@@ -33,8 +33,8 @@ Two forms (docs/design.md 3.11):
   leaves at once because e_ddot = -r there. The closed form of (10) is therefore the printed
   form's reaching time, not the standard form's.
 
-Per step the cost is a handful of numpy calls on (N, 6) arrays; powers are the expensive
-part (three ``np.power`` calls).
+The law itself is the compiled kernel :func:`aero_pin.kernels.channel_laws.nftsmc_row`;
+this class holds the gains and builds the per-member parameter block it reads.
 """
 
 from __future__ import annotations
@@ -47,6 +47,7 @@ from aero_pin.control.base import ControllerState, SlidingModeController, as_bat
 from aero_pin.control.gains import NFTSMCGains
 from aero_pin.control.reaching_law import nu_from_s0, reaching_time
 from aero_pin.exceptions import UnknownNameError
+from aero_pin.kernels import channel_laws
 
 FORMS = ("standard", "printed")
 """Valid ``form`` names of :class:`NFTSMC`."""
@@ -69,6 +70,8 @@ class NFTSMCState(ControllerState):
         c_eq0, c_eq1: ``1 / (k2 a2)`` and ``k1 a1 / (k2 a2)``.
         floor: ``tiny`` (2.2e-308) on |e_dot| and |s| before the powers.
         d_floor: floor on |e_dot|^(a2-1): ``eps^(a2-1)`` in the printed form, else 0.
+        packed: the fields above stacked as the kernel's parameter block, ``(N, 12, 6)`` in
+            the order of :data:`aero_pin.kernels.channel_laws.NFTSMC_ROWS`.
     """
 
     nu: np.ndarray
@@ -83,6 +86,7 @@ class NFTSMCState(ControllerState):
     c_eq1: np.ndarray
     floor: np.ndarray
     d_floor: np.ndarray
+    packed: np.ndarray
 
 
 class NFTSMC(SlidingModeController):
@@ -104,6 +108,9 @@ class NFTSMC(SlidingModeController):
         self.form = form
         self.name = "nftsmc" if form == "standard" else "nftsmc-printed"
         self._printed = form == "printed"
+        self.law_code = (
+            channel_laws.NFTSMC_PRINTED if self._printed else channel_laws.NFTSMC_STANDARD
+        )
 
     def __repr__(self) -> str:
         return f"NFTSMC(form={self.form!r})"
@@ -128,21 +135,23 @@ class NFTSMC(SlidingModeController):
         nu = tile(nu_from_s0(s0, alpha=gn.alpha, sigma=gn.sigma), n)
         k2a2 = gn.k2 * gn.a2
         d_floor = gn.eps ** (gn.a2 - 1.0) if self._printed else np.zeros_like(gn.a2)
-        return NFTSMCState(
-            s0=s0,
-            nu=nu,
-            k1=tile(gn.k1, n),
-            k2=tile(gn.k2, n),
-            a1m1=tile(gn.a1 - 1.0, n),
-            a2m1=tile(gn.a2 - 1.0, n),
-            alpha=tile(gn.alpha, n),
-            eta_over_k=tile(gn.eta / gn.k, n),
-            zeta_nu_over_k=tile(gn.zeta / gn.k * nu, n),
-            c_eq0=tile(1.0 / k2a2, n),
-            c_eq1=tile(gn.k1 * gn.a1 / k2a2, n),
-            floor=tile(np.full(6, _TINY), n),
-            d_floor=tile(d_floor, n),
-        )
+        fields = {
+            "nu": nu,
+            "k1": tile(gn.k1, n),
+            "k2": tile(gn.k2, n),
+            "a1m1": tile(gn.a1 - 1.0, n),
+            "a2m1": tile(gn.a2 - 1.0, n),
+            "alpha": tile(gn.alpha, n),
+            "eta_over_k": tile(gn.eta / gn.k, n),
+            "zeta_nu_over_k": tile(gn.zeta / gn.k * nu, n),
+            "c_eq0": tile(1.0 / k2a2, n),
+            "c_eq1": tile(gn.k1 * gn.a1 / k2a2, n),
+            "floor": tile(np.full(6, _TINY), n),
+            "d_floor": tile(d_floor, n),
+        }
+        packed = np.stack([fields[name] for name in channel_laws.NFTSMC_ROWS], axis=1)
+        packed.setflags(write=False)
+        return NFTSMCState(s0=s0, packed=packed, **fields)
 
     def compute(
         self,
@@ -159,21 +168,9 @@ class NFTSMC(SlidingModeController):
         See :meth:`SlidingModeController.compute` for the arguments and the module docstring for the
         formulas.
         """
-        st = state
-        pe = np.power(np.abs(e), st.a1m1)  # |e|^(a1-1)
-        ped = np.power(np.maximum(np.abs(e_dot), st.floor), st.a2m1)  # |e_dot|^(a2-1) > 0
-        s = e + st.k1 * pe * e + st.k2 * ped * e_dot
-        abs_s = np.abs(s)
-        pa = np.power(abs_s, st.alpha)  # |s|^alpha
-        q = abs_s / np.maximum(pa, st.floor)  # |s|^(1-alpha), 0 on the surface
-        phi_over_k = st.eta_over_k + st.zeta_nu_over_k / (st.nu + q)
-        reach = np.copysign(pa, s) / phi_over_k  # k sig^alpha(s) / Phi(s)
-        if self._printed:
-            ped = np.maximum(ped, st.d_floor)  # max(|e_dot|, eps)^(a2-1)
-            reach = reach * st.c_eq0 / ped
-        equivalent = e_dot / ped * (st.c_eq0 + st.c_eq1 * pe)
-        u = (xdd_ref - f - gamma_hat + equivalent + reach) / g
-        return u, s
+        return channel_laws.law_batch(
+            self.law_code, state.packed, e, e_dot, xdd_ref, f, g, gamma_hat
+        )
 
     def reaching_time_formula(self, state: ControllerState) -> np.ndarray:
         """Corrected closed form of law (10) from s0 [s], ``(N, 6)`` (docs/design.md 3.9).

@@ -21,6 +21,7 @@ import numpy as np
 
 from aero_pin.control.base import ControllerState, SlidingModeController, as_batch, tile
 from aero_pin.control.gains import SMCGains
+from aero_pin.kernels import channel_laws
 
 
 @dataclass(frozen=True)
@@ -32,11 +33,13 @@ class SMCState(ControllerState):
         c: surface slope [1/s].
         eps_sw: switching gain [m/s^2 | rad/s^2].
         k_p: proportional reaching gain [1/s].
+        packed: c, eps_sw, k_p stacked as the kernel's parameter block, ``(N, 3, 6)``.
     """
 
     c: np.ndarray
     eps_sw: np.ndarray
     k_p: np.ndarray
+    packed: np.ndarray
 
 
 class SMC(SlidingModeController):
@@ -47,6 +50,7 @@ class SMC(SlidingModeController):
     """
 
     name = "smc"
+    law_code = channel_laws.SMC
 
     def __init__(self, gains: SMCGains | None = None) -> None:
         self.gains = SMCGains() if gains is None else gains
@@ -66,7 +70,10 @@ class SMC(SlidingModeController):
         s0 = self.sliding_variable(e0, e_dot0)
         s0.setflags(write=False)
         gn = self.gains
-        return SMCState(s0=s0, c=tile(gn.c, n), eps_sw=tile(gn.eps_sw, n), k_p=tile(gn.k_p, n))
+        fields = {"c": tile(gn.c, n), "eps_sw": tile(gn.eps_sw, n), "k_p": tile(gn.k_p, n)}
+        packed = np.stack([fields[name] for name in channel_laws.SMC_ROWS], axis=1)
+        packed.setflags(write=False)
+        return SMCState(s0=s0, packed=packed, **fields)
 
     def compute(
         self,
@@ -82,10 +89,9 @@ class SMC(SlidingModeController):
 
         See :meth:`SlidingModeController.compute` for the arguments.
         """
-        st = state
-        s = st.c * e + e_dot
-        u = (xdd_ref - f - gamma_hat + st.c * e_dot + st.eps_sw * np.sign(s) + st.k_p * s) / g
-        return u, s
+        return channel_laws.law_batch(
+            self.law_code, state.packed, e, e_dot, xdd_ref, f, g, gamma_hat
+        )
 
     def reaching_time_formula(self, state: ControllerState) -> np.ndarray:
         """Time for ``s_dot = -eps_sw sign(s) - k_p s`` to reach 0 from s0 [s], ``(N, 6)``.

@@ -20,12 +20,14 @@ once.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from typing import Any
 
 import numpy as np
 
-from aero_pin.exceptions import DimensionError
+from aero_pin.exceptions import ConfigError, DimensionError
+from aero_pin.kernels.observers import observer_batch
 from aero_pin.params import CHANNELS
 
 N_CHANNELS = len(CHANNELS)
@@ -105,3 +107,60 @@ def check_init_inputs(
     if g.shape != (N_CHANNELS,):
         raise DimensionError(f"g has shape {g.shape}; an observer needs ({N_CHANNELS},)")
     return x2_0, f_0, g
+
+
+def check_dt(dt_s: object) -> float:
+    """``dt_s`` as a float after checking it is finite and positive [s].
+
+    Raises:
+        ConfigError: it is not.
+    """
+    if isinstance(dt_s, bool) or not (
+        isinstance(dt_s, int | float) and math.isfinite(dt_s) and dt_s > 0
+    ):
+        raise ConfigError(f"observer dt_s = {dt_s!r} is not allowed: it must be > 0")
+    return float(dt_s)
+
+
+class CompiledObserver(Observer):
+    """An observer whose step is a compiled kernel (:mod:`aero_pin.kernels.observers`).
+
+    Subclasses give ``kernel_code``, :meth:`_build_constants` and the packing of their state
+    into the kernel's ``(N, rows, 6)`` block (:meth:`pack_state`, :meth:`unpack_state`);
+    :meth:`step` is then the kernel, and the compiled closed loop runs the same kernel on the
+    packed block directly. Subclasses keep a ``_cache`` dict for the constants.
+    """
+
+    kernel_code: int
+
+    @abstractmethod
+    def _build_constants(self, dt_s: float) -> np.ndarray:
+        """The kernel's constant vector at sample time ``dt_s`` [s] (already checked)."""
+
+    @abstractmethod
+    def pack_state(self, state: Any) -> np.ndarray:
+        """``state`` as a new ``(N, rows, 6)`` float64 block (the kernel's layout)."""
+
+    @abstractmethod
+    def unpack_state(self, block: np.ndarray) -> Any:
+        """The state held in ``block`` (views into it)."""
+
+    def kernel_constants(self, dt_s: float) -> np.ndarray:
+        """The kernel's constant vector at ``dt_s`` [s], read-only, cached per dt_s.
+
+        Raises:
+            ConfigError: ``dt_s`` is not finite and positive.
+        """
+        consts = self._cache.get(dt_s)
+        if consts is None:
+            consts = np.asarray(self._build_constants(check_dt(dt_s)), dtype=float)
+            consts.setflags(write=False)
+            self._cache[dt_s] = consts
+        return consts
+
+    def step(self, state, x2, u_prev, f, g, dt_s):
+        block = self.pack_state(state)
+        gamma_hat = observer_batch(
+            self.kernel_code, self.kernel_constants(dt_s), block, x2, u_prev, f, g
+        )
+        return self.unpack_state(block), gamma_hat

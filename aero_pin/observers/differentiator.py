@@ -35,11 +35,10 @@ The estimate at sample k, ``z_k``, is the one-step prediction made from the samp
 k - 1; the sample ``y_k`` enters through ``e_k`` at the next step (no algebraic loop, and
 the Taylor terms remove the delay for the smooth part of the signal).
 
-Hot path: about 15 elementwise ufuncs on the stacked ``(n+1,) + y.shape`` state, all
-exactly rounded or scalar libm calls, so a batch of N gives bit-identical results to N
-single calls (BLAS matrix products do not: they were avoided on purpose). ``|e|^(1/(n+1))``
-is taken as ``exp(log|e| / (n+1))`` and its powers by multiplication, ~3x cheaper than
-``np.power`` for large batches.
+Implementation: the compiled kernel
+:func:`aero_pin.kernels.observers.differentiator_channel`, elementwise, so a batch of N gives
+bit-identical results to N single calls. ``|e|^(1/(n+1))`` is taken as
+``exp(log|e| / (n+1))`` and its powers by multiplication.
 """
 
 from __future__ import annotations
@@ -51,6 +50,7 @@ from typing import NamedTuple
 import numpy as np
 
 from aero_pin.exceptions import ConfigError
+from aero_pin.kernels import observers as kernels
 
 MAX_ORDER = 5
 """Highest supported order (Levant's published parameter set ends at lambda_5)."""
@@ -119,13 +119,6 @@ class DifferentiatorState(NamedTuple):
     err: np.ndarray
 
 
-class _StepConstants(NamedTuple):
-    taylor: tuple[np.ndarray, ...]  # tau^j / j!, j = 1..n, shaped like z[j:]
-    corr_gain: np.ndarray  # tau k_i L^((i+1)/(n+1)), shaped like z
-    inv_n1: np.ndarray  # 1 / (n+1), shaped like the signal
-    log_floor: np.ndarray  # _LOG_FLOOR, shaped like the signal
-
-
 @dataclass(frozen=True)
 class LevantDifferentiator:
     """Robust exact differentiator of order n with Lipschitz constant L, discrete (HDD).
@@ -187,46 +180,28 @@ class LevantDifferentiator:
         Returns:
             The state at sample k; ``state.z[i]`` estimates ``y^(i)(t_k)``.
         """
-        err = state.err
-        c = self._constants(dt_s, err.shape)
-        # r = |e|^(1/(n+1)); row i of sig is sig^((n-i)/(n+1))(e) = sign(e) r^(n-i).
-        r = np.abs(err)
-        r += c.log_floor
-        np.log(r, out=r)
-        r *= c.inv_n1
-        np.exp(r, out=r)
-        z = state.z
-        sig = np.empty(z.shape)
-        np.sign(err, out=sig[-1])
-        for i in range(self.order - 1, -1, -1):
-            np.multiply(sig[i + 1], r, out=sig[i])
-        sig *= c.corr_gain
-        new = np.subtract(z, sig, out=sig)
-        for j, coeff in enumerate(c.taylor, start=1):
-            new[:-j] += coeff * z[j:]
-        return DifferentiatorState(new, new[0] - y)
+        err = np.array(state.err, dtype=float)
+        z = np.array(state.z, dtype=float)
+        shape = err.shape
+        flat_z = z.reshape(self.order + 1, -1)
+        flat_err = err.reshape(-1)
+        y = np.broadcast_to(np.asarray(y, dtype=float), shape).reshape(-1)
+        kernels.differentiator_batch(self.kernel_constants(dt_s), flat_z, flat_err, y)
+        return DifferentiatorState(z, err)
 
-    def _constants(self, dt_s: float, shape: tuple[int, ...]) -> _StepConstants:
-        # Full-shape constant arrays: same-shape ufuncs are ~2x cheaper than broadcasting
-        # ones for small batches.
-        key = (dt_s, shape)
-        consts = self._cache.get(key)
+    def kernel_constants(self, dt_s: float) -> np.ndarray:
+        """The kernel's constant vector at sample time ``dt_s`` [s] (cached per dt_s).
+
+        Raises:
+            ConfigError: ``dt_s`` is not finite and positive.
+        """
+        consts = self._cache.get(dt_s)
         if consts is None:
-            consts = self._build_constants(dt_s, shape)
-            self._cache[key] = consts
+            if not (isinstance(dt_s, int | float) and math.isfinite(dt_s) and dt_s > 0):
+                raise ConfigError(f"differentiator dt_s = {dt_s!r} is not allowed: it must be > 0")
+            consts = kernels.differentiator_constants(
+                self.order, self.lipschitz, self._gains, float(dt_s), _LOG_FLOOR
+            )
+            consts.setflags(write=False)
+            self._cache[dt_s] = consts
         return consts
-
-    def _build_constants(self, dt_s: float, shape: tuple[int, ...]) -> _StepConstants:
-        if not (isinstance(dt_s, int | float) and math.isfinite(dt_s) and dt_s > 0):
-            raise ConfigError(f"differentiator dt_s = {dt_s!r} is not allowed: it must be > 0")
-        n = self.order
-        i = np.arange(n + 1)
-        per_row = dt_s * self._gains * self.lipschitz ** ((i + 1) / (n + 1))
-        full = (n + 1,) + shape
-        corr_gain = np.broadcast_to(per_row.reshape((n + 1,) + (1,) * len(shape)), full).copy()
-        taylor = tuple(
-            np.full((n + 1 - j,) + shape, dt_s**j / math.factorial(j)) for j in range(1, n + 1)
-        )
-        return _StepConstants(
-            taylor, corr_gain, np.full(shape, 1.0 / (n + 1)), np.full(shape, _LOG_FLOOR)
-        )

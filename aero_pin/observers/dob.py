@@ -32,8 +32,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from aero_pin.exceptions import ConfigError, InvalidGain
-from aero_pin.observers.base import Observer, check_init_inputs
+from aero_pin.exceptions import InvalidGain
+from aero_pin.kernels import observers as kernels
+from aero_pin.observers.base import CompiledObserver, check_init_inputs
 
 DEFAULT_BANDWIDTH_RAD_S = 10.0
 """Default DOB bandwidth L [rad/s] (module docstring)."""
@@ -51,16 +52,8 @@ class DOBState(NamedTuple):
     w: np.ndarray
 
 
-class _DOBConstants(NamedTuple):
-    bandwidth: np.ndarray
-    decay: np.ndarray
-    c_u: np.ndarray
-    c_prev: np.ndarray
-    c_now: np.ndarray
-
-
 @dataclass(frozen=True)
-class LinearDOB(Observer):
+class LinearDOB(CompiledObserver):
     """First-order linear disturbance observer (module docstring).
 
     Attributes:
@@ -69,6 +62,7 @@ class LinearDOB(Observer):
 
     bandwidth_rad_s: float = DEFAULT_BANDWIDTH_RAD_S
     name = "dob"
+    kernel_code = kernels.DOB
     _cache: dict = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -89,36 +83,16 @@ class LinearDOB(Observer):
         lx2 = self.bandwidth_rad_s * x2_0
         return DOBState(-lx2, f_0 + lx2)
 
-    def step(
-        self,
-        state: DOBState,
-        x2: np.ndarray,
-        u_prev: np.ndarray,
-        f: np.ndarray,
-        g: np.ndarray,
-        dt_s: float,
-    ) -> tuple[DOBState, np.ndarray]:
-        c = self._constants(dt_s, x2.shape)
-        lx2 = c.bandwidth * x2
-        w = lx2 + f
-        z = c.decay * state.z
-        z -= c.c_u * (g * u_prev)
-        z -= c.c_prev * state.w
-        z -= c.c_now * w
-        return DOBState(z, w), z + lx2
+    def _build_constants(self, dt_s: float) -> np.ndarray:
+        bw = self.bandwidth_rad_s
+        x = bw * dt_s
+        decay = math.exp(-x)
+        c_u = -math.expm1(-x)
+        c_prev = c_u / x - decay
+        return np.array([bw, decay, c_u, c_prev, c_u - c_prev])
 
-    def _constants(self, dt_s: float, shape: tuple[int, ...]) -> _DOBConstants:
-        key = (dt_s, shape)
-        consts = self._cache.get(key)
-        if consts is None:
-            if not (isinstance(dt_s, int | float) and math.isfinite(dt_s) and dt_s > 0):
-                raise ConfigError(f"observer dt_s = {dt_s!r} is not allowed: it must be > 0")
-            bw = self.bandwidth_rad_s
-            x = bw * dt_s
-            decay = math.exp(-x)
-            c_u = -math.expm1(-x)
-            c_prev = c_u / x - decay
-            values = (bw, decay, c_u, c_prev, c_u - c_prev)
-            consts = _DOBConstants(*(np.full(shape, v) for v in values))
-            self._cache[key] = consts
-        return consts
+    def pack_state(self, state: DOBState) -> np.ndarray:
+        return np.stack([np.asarray(state.z, dtype=float), state.w], axis=1)
+
+    def unpack_state(self, block: np.ndarray) -> DOBState:
+        return DOBState(block[:, 0], block[:, 1])

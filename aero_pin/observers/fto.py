@@ -56,7 +56,8 @@ import numpy as np
 from scipy.integrate import quad
 
 from aero_pin.exceptions import ConfigError, InvalidGain
-from aero_pin.observers.base import Observer, check_init_inputs
+from aero_pin.kernels import observers as kernels
+from aero_pin.observers.base import CompiledObserver, check_init_inputs
 from aero_pin.observers.differentiator import (
     DEFAULT_LIPSCHITZ,
     DEFAULT_ORDER,
@@ -199,21 +200,8 @@ class FTOState(NamedTuple):
     diff: DifferentiatorState
 
 
-class _FTOConstants(NamedTuple):
-    decay: np.ndarray  # exp(-l1 tau)
-    input_gain: np.ndarray  # (1 - exp(-l1 tau)) / l1 [s]
-    half_dt: np.ndarray  # tau / 2 [s]
-    l1: np.ndarray
-    dt_l2: np.ndarray
-    dt_l3: np.ndarray
-    dt_l4: np.ndarray
-    low_m1: np.ndarray  # lambda1/lambda2 - 1
-    high_m1: np.ndarray  # lambda2/lambda1 - 1
-    floor: np.ndarray
-
-
 @dataclass(frozen=True)
-class FiniteTimeObserver(Observer):
+class FiniteTimeObserver(CompiledObserver):
     """The corrected finite-time observer of eqs (13)-(22) (module docstring).
 
     Attributes:
@@ -230,6 +218,7 @@ class FiniteTimeObserver(Observer):
     lipschitz: float = DEFAULT_LIPSCHITZ
     printed_eq22: bool = False
     name = "fto"
+    kernel_code = kernels.FTO
     _diff: LevantDifferentiator = field(init=False, repr=False, compare=False)
     _cache: dict = field(init=False, repr=False, compare=False)
 
@@ -272,67 +261,34 @@ class FiniteTimeObserver(Observer):
         diff = self._diff.init(zeros, f_0 + self.gains.l1 * x2_0)
         return FTOState(x2_0.copy(), zeros, zeros.copy(), diff)
 
-    def step(
-        self,
-        state: FTOState,
-        x2: np.ndarray,
-        u_prev: np.ndarray,
-        f: np.ndarray,
-        g: np.ndarray,
-        dt_s: float,
-    ) -> tuple[FTOState, np.ndarray]:
-        c = self._constants(dt_s, x2.shape)
-        x2_hat = state.x2_hat * c.decay
-        x2_hat += c.input_gain * (g * u_prev)
-        xe = x2 - x2_hat
-        diff = self._diff.step(state.diff, xe, dt_s)
-        z1 = diff.z[1]
-        # (16): X_e_hat += int z1 dt (trapezoid) + tau (l2 x + l3 sig^a(x) + l4 sig^b(x)) at
-        # x = X_e_til(t_{k-1}), with sig^p(x) = x |x|^(p-1).
-        x_til = state.xe - state.xe_hat
-        log_abs = np.abs(x_til)
-        log_abs += c.floor
-        np.log(log_abs, out=log_abs)
-        low = np.multiply(log_abs, c.low_m1)
-        np.exp(low, out=low)
-        low *= c.dt_l3
-        high = np.multiply(log_abs, c.high_m1, out=log_abs)
-        np.exp(high, out=high)
-        high *= c.dt_l4
-        low += high
-        low += c.dt_l2
-        low *= x_til
-        xe_hat = state.diff.z[1] + z1
-        xe_hat *= c.half_dt
-        xe_hat += state.xe_hat
-        xe_hat += low
-        # (22): gamma_hat = l1 X_e_hat + z1 - l1 X2 - F (corrected) or - l1 X2_hat (printed).
-        gamma_hat = (x2_hat if self.printed_eq22 else x2) - xe_hat
-        gamma_hat *= c.l1
-        np.subtract(z1, gamma_hat, out=gamma_hat)
-        gamma_hat -= f
-        return FTOState(x2_hat, xe, xe_hat, diff), gamma_hat
+    def _build_constants(self, dt_s: float) -> np.ndarray:
+        gains = self.gains
+        own = [
+            math.exp(-gains.l1 * dt_s),  # decay of (14) over a period
+            -math.expm1(-gains.l1 * dt_s) / gains.l1,  # its input gain [s]
+            dt_s / 2.0,
+            gains.l1,
+            dt_s * gains.l2,
+            dt_s * gains.l3,
+            dt_s * gains.l4,
+            gains.low_exponent - 1.0,
+            gains.high_exponent - 1.0,
+            _POW_FLOOR,
+            float(self.printed_eq22),
+        ]
+        return np.concatenate([own, self._diff.kernel_constants(dt_s)])
 
-    def _constants(self, dt_s: float, shape: tuple[int, ...]) -> _FTOConstants:
-        key = (dt_s, shape)
-        consts = self._cache.get(key)
-        if consts is None:
-            if not (isinstance(dt_s, int | float) and math.isfinite(dt_s) and dt_s > 0):
-                raise ConfigError(f"observer dt_s = {dt_s!r} is not allowed: it must be > 0")
-            gains = self.gains
-            decay = math.exp(-gains.l1 * dt_s)
-            values = (
-                decay,
-                -math.expm1(-gains.l1 * dt_s) / gains.l1,
-                dt_s / 2.0,
-                gains.l1,
-                dt_s * gains.l2,
-                dt_s * gains.l3,
-                dt_s * gains.l4,
-                gains.low_exponent - 1.0,
-                gains.high_exponent - 1.0,
-                _POW_FLOOR,
-            )
-            consts = _FTOConstants(*(np.full(shape, v) for v in values))
-            self._cache[key] = consts
-        return consts
+    def pack_state(self, state: FTOState) -> np.ndarray:
+        x2_hat = np.asarray(state.x2_hat)
+        block = np.empty((x2_hat.shape[0], kernels.FTO_Z_ROW + self.order + 1, x2_hat.shape[1]))
+        block[:, 0] = x2_hat
+        block[:, 1] = state.xe
+        block[:, 2] = state.xe_hat
+        block[:, 3] = state.diff.err
+        block[:, kernels.FTO_Z_ROW :] = np.moveaxis(state.diff.z, 0, 1)
+        return block
+
+    def unpack_state(self, block: np.ndarray) -> FTOState:
+        z = np.moveaxis(block[:, kernels.FTO_Z_ROW :], 1, 0)
+        diff = DifferentiatorState(z, block[:, 3])
+        return FTOState(block[:, 0], block[:, 1], block[:, 2], diff)

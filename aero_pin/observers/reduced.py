@@ -24,14 +24,14 @@ Both start at gamma_hat(0) = 0 (z_1 = F(0) for gamma = 0).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
 
-from aero_pin.exceptions import ConfigError, UnknownNameError
-from aero_pin.observers.base import Observer, check_init_inputs
+from aero_pin.exceptions import UnknownNameError
+from aero_pin.kernels import observers as kernels
+from aero_pin.observers.base import CompiledObserver, check_init_inputs
 from aero_pin.observers.differentiator import (
     DEFAULT_LIPSCHITZ,
     DEFAULT_ORDER,
@@ -58,7 +58,7 @@ class ReducedState(NamedTuple):
 
 
 @dataclass(frozen=True)
-class ReducedObserver(Observer):
+class ReducedObserver(CompiledObserver):
     """Levant differentiator on the velocity, minus the nominal model (module docstring).
 
     Attributes:
@@ -71,6 +71,7 @@ class ReducedObserver(Observer):
     lipschitz: float = DEFAULT_LIPSCHITZ
     form: str = "collapsed"
     name = "reduced"
+    kernel_code = kernels.REDUCED
     _diff: LevantDifferentiator = field(init=False, repr=False, compare=False)
     _cache: dict = field(init=False, repr=False, compare=False)
 
@@ -92,38 +93,21 @@ class ReducedObserver(Observer):
         x2_0, f_0, _ = check_init_inputs(x2_0, f_0, g)
         return ReducedState(np.zeros_like(x2_0), self._diff.init(x2_0, f_0), False)
 
-    def step(
-        self,
-        state: ReducedState,
-        x2: np.ndarray,
-        u_prev: np.ndarray,
-        f: np.ndarray,
-        g: np.ndarray,
-        dt_s: float,
-    ) -> tuple[ReducedState, np.ndarray]:
-        g_u = g * u_prev
-        if self.form == "collapsed":
-            integral = g_u * self._dt_array(dt_s, x2.shape)
-            integral += state.input_integral
-            diff = self._diff.step(state.diff, x2 - integral, dt_s)
-            gamma_hat = diff.z[1] - f
-            return ReducedState(integral, diff, True), gamma_hat
-        diff_prev = state.diff
-        if not state.started:
-            z = diff_prev.z.copy()
-            z[1] += g_u
-            diff_prev = diff_prev._replace(z=z)
-        diff = self._diff.step(diff_prev, x2, dt_s)
-        gamma_hat = diff.z[1] - f
-        gamma_hat -= g_u
-        return ReducedState(state.input_integral, diff, True), gamma_hat
+    def _build_constants(self, dt_s: float) -> np.ndarray:
+        own = [dt_s, float(self.form == "direct")]
+        return np.concatenate([own, self._diff.kernel_constants(dt_s)])
 
-    def _dt_array(self, dt_s: float, shape: tuple[int, ...]) -> np.ndarray:
-        key = (dt_s, shape)
-        arr = self._cache.get(key)
-        if arr is None:
-            if not (isinstance(dt_s, int | float) and math.isfinite(dt_s) and dt_s > 0):
-                raise ConfigError(f"observer dt_s = {dt_s!r} is not allowed: it must be > 0")
-            arr = np.full(shape, float(dt_s))
-            self._cache[key] = arr
-        return arr
+    def pack_state(self, state: ReducedState) -> np.ndarray:
+        integral = np.asarray(state.input_integral)
+        n, channels = integral.shape
+        block = np.empty((n, kernels.REDUCED_Z_ROW + self.order + 1, channels))
+        block[:, 0] = integral
+        block[:, 1] = float(state.started)
+        block[:, 2] = state.diff.err
+        block[:, kernels.REDUCED_Z_ROW :] = np.moveaxis(state.diff.z, 0, 1)
+        return block
+
+    def unpack_state(self, block: np.ndarray) -> ReducedState:
+        z = np.moveaxis(block[:, kernels.REDUCED_Z_ROW :], 1, 0)
+        started = bool(block[:, 1].all()) if block.size else False
+        return ReducedState(block[:, 0], DifferentiatorState(z, block[:, 2]), started)

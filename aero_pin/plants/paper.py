@@ -14,7 +14,9 @@ noise, the arm's lumped d_tau on pitch). The true uncertainty is
 
 Integration: one classical RK4 step per control period with u held. The acceleration does
 not depend on x1, so the position update folds to ``x1 + h x2 + h^2/6 (k1 + k2 + k3)``.
-The state is the pair ``(x1, x2)`` of (N, 6) arrays.
+The state is the pair ``(x1, x2)`` of (N, 6) arrays. The step is the compiled kernel
+:func:`aero_pin.kernels.paper_loop.rk4_row`; :meth:`PaperPlant.kernel_tables` gives the
+compiled closed loop (:mod:`aero_pin.sim.compiled`) the time-only inputs of a block of steps.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import numpy as np
 
 from aero_pin.disturbances import Disturbance, FaultModel, FaultTarget, NoDisturbance
 from aero_pin.disturbances.targets import require_target
+from aero_pin.kernels.paper_loop import rk4_batch
 from aero_pin.params import VehicleParams
 from aero_pin.plants.base import ChannelModel, Plant
 from aero_pin.plants.time_table import StageTable
@@ -81,19 +84,35 @@ class PaperPlant(Plant):
         return self._forcing.stages(k) + gu
 
     def step(self, state: PaperState, k: int, u: np.ndarray) -> PaperState:
-        h = self.dt_s
-        x1, x2 = state
-        forcing = self._stage_forcing(k, u)
-        gyro = self.nominal.gyroscopic
-        k1 = gyro(x2) + forcing[0]
-        k2 = gyro(x2 + (0.5 * h) * k1) + forcing[1]
-        k3 = gyro(x2 + (0.5 * h) * k2) + forcing[1]
-        k4 = gyro(x2 + h * k3) + forcing[2]
-        k23 = k2 + k3
-        k123 = k1 + k23
-        x1_next = x1 + h * x2 + (h * h / 6.0) * k123
-        x2_next = x2 + (h / 6.0) * (k123 + k23 + k4)
-        return x1_next, x2_next
+        x1, x2 = (np.array(a, dtype=float) for a in state)
+        forcing = np.ascontiguousarray(np.broadcast_to(self._stage_forcing(k, u), (3,) + x1.shape))
+        rk4_batch(x1, x2, forcing, self.nominal.gyro_coeff, self.dt_s)
+        return x1, x2
+
+    def kernel_tables(
+        self, k_first: int, count: int, n_batch: int
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The time-only inputs of steps ``k_first .. k_first + count - 1`` for the compiled
+        loop: ``(forcing, rho, additive)``.
+
+        ``forcing`` (count, 3, N, 6) is d + gravity at the three RK4 stages
+        [m/s^2 | rad/s^2]; ``rho`` the effectiveness at the same times, or shape
+        (0, 3, N, 6) without a multiplicative fault [-]; ``additive`` (count, N, 6) the
+        additive term d at each step's start (for the true gamma).
+        """
+        shape = (count, 3, n_batch, 6)
+        additive = self._additive.block(k_first, count)
+        forcing = additive + self.nominal.gravity_offset
+        if self._rho is None:
+            rho = np.empty((0, 3, n_batch, 6))
+        else:
+            rho = self._rho.block(k_first, count)
+            rho = np.ascontiguousarray(np.broadcast_to(rho.reshape((count, 3, -1, 6)), shape))
+        forcing = np.ascontiguousarray(np.broadcast_to(forcing.reshape((count, 3, -1, 6)), shape))
+        start = np.ascontiguousarray(
+            np.broadcast_to(additive[:, 0].reshape((count, -1, 6)), (count, n_batch, 6))
+        )
+        return forcing, rho, start
 
     def true_gamma(self, state: PaperState, k: int, u: np.ndarray) -> np.ndarray:
         additive = self._additive.stages(k)[0]

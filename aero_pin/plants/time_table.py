@@ -58,3 +58,13 @@ class StageTable:
             self._values = values.reshape((self._count, 3) + values.shape[1:])
             i = 0
         return self._values[i]
+
+    def block(self, k_first: int, count: int) -> np.ndarray:
+        """The stage values of steps ``k_first .. k_first + count - 1`` at once:
+        ``(count, 3, ...)``, the values :meth:`stages` gives for each (``fn`` is evaluated
+        at the same times)."""
+        steps = k_first + np.arange(count)
+        t = (steps[:, None] * self._dt + self._offsets).ravel()
+        np.minimum(t, self._last * self._dt, out=t)
+        values = np.asarray(self._fn(t))
+        return values.reshape((count, 3) + values.shape[1:])

@@ -29,6 +29,7 @@ from aero_pin.exceptions import ConfigError, RunTooLarge, SimulationDiverged
 from aero_pin.params import CHANNELS as CHANNEL_NAMES
 from aero_pin.plants import Plant
 from aero_pin.scenarios import Scenario
+from aero_pin.sim.compiled import compiled_parts, run_compiled
 from aero_pin.sim.result import SimResult
 from aero_pin.sim.spec import RunSpec
 from aero_pin.timing import Timing
@@ -69,6 +70,9 @@ class LoopTiming:
         """Number of control periods."""
         return self.timing.n_steps
 
+
+ENGINES = ("auto", "python", "compiled")
+"""Valid ``engine`` values of :func:`run_closed_loop`."""
 
 CHECK_EVERY = 100
 """Steps between two checks of the state (finite, inside the envelope); a diverged run stops
@@ -230,6 +234,43 @@ class _Log:
         return {name: values[:count].copy() for name, values in self.extra.items()}
 
 
+def _python_loop(plant, law, observer, state, obs_state, law_state, target, timing, log) -> str:
+    """The loop in Python, one call of each part per sample; returns the status."""
+    dt, n = timing.dt_s, timing.n_steps
+    g, drift = plant.nominal.input_gain, plant.nominal.drift
+    x1, x2 = plant.channels(state)
+    z0 = x1[:, 2].copy()
+    f = drift(x2)
+    gamma_hat = np.zeros_like(x1)
+    u_prev = gamma_hat
+    status = "ok"
+    # Overflow on the way to inf is expected in a diverging run; it is detected explicitly.
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(n + 1):
+            if k > 0:
+                obs_state, gamma_hat = observer.step(obs_state, x2, u_prev, f, g, dt)
+            logged = k % timing.log_every == 0
+            law_extra = law.log_extra(law_state, target) if logged else None
+            law_state, command, u, s = law(law_state, x1, x2, target, f, g, gamma_hat)
+            if logged:
+                gamma = plant.true_gamma(state, k, command)
+                extra = plant.log_extra(state, k, command)
+                if law_extra:
+                    extra = extra | law_extra
+                log.append(extra, x1, x2, u, s, gamma_hat, gamma)
+            if k == n:
+                break
+            state = plant.step(state, k, command)
+            x1, x2 = plant.channels(state)
+            if k % CHECK_EVERY == 0:
+                status = _outside_envelope(x1, x2, z0, (k + 1) * dt) or status
+                if status != "ok":
+                    break
+            f = drift(x2)
+            u_prev = u
+    return status
+
+
 def run_closed_loop(
     plant: Plant,
     law: ControlLaw,
@@ -240,8 +281,14 @@ def run_closed_loop(
     timing: LoopTiming,
     metadata: dict | None = None,
     spec: RunSpec | None = None,
+    engine: str = "auto",
 ) -> SimResult:
     """Simulate the loop and return the logged result.
+
+    Two engines give the same numbers bit for bit: the compiled loop
+    (:mod:`aero_pin.sim.compiled`), used when plant, law and observer all have compiled
+    forms (the paper plant with a built-in law and observer), and this module's Python loop,
+    which calls each part once per sample and runs any parts.
 
     Args:
         plant, law, observer: the three parts (law: ``aero_pin.control.law``, observer:
@@ -251,6 +298,8 @@ def run_closed_loop(
         timing: duration, control period, logging decimation.
         metadata: stored with the result.
         spec: the run spec, stored with the result (its timing must be ``timing``'s).
+        engine: ``"auto"`` (compiled when possible), ``"python"`` or ``"compiled"`` (an
+            error when the parts have no compiled form).
 
     Raises:
         ConfigError: the plant was built for another control period or a shorter run.
@@ -290,31 +339,33 @@ def run_closed_loop(
     law_state = law.start(x1, x2, target)
     u_prev = gamma_hat
     log = _Log(n // timing.log_every + 1, x1.shape[0])
-    status = "ok"
-    # Overflow on the way to inf is expected in a diverging run; it is detected explicitly.
-    with np.errstate(over="ignore", invalid="ignore"):
-        for k in range(n + 1):
-            if k > 0:
-                obs_state, gamma_hat = observer.step(obs_state, x2, u_prev, f, g, dt)
-            logged = k % timing.log_every == 0
-            law_extra = law.log_extra(law_state, target) if logged else None
-            law_state, command, u, s = law(law_state, x1, x2, target, f, g, gamma_hat)
-            if logged:
-                gamma = plant.true_gamma(state, k, command)
-                extra = plant.log_extra(state, k, command)
-                if law_extra:
-                    extra = extra | law_extra
-                log.append(extra, x1, x2, u, s, gamma_hat, gamma)
-            if k == n:
-                break
-            state = plant.step(state, k, command)
-            x1, x2 = plant.channels(state)
-            if k % CHECK_EVERY == 0:
-                status = _outside_envelope(x1, x2, z0, (k + 1) * dt) or status
-                if status != "ok":
-                    break
-            f = drift(x2)
-            u_prev = u
+    parts = None
+    if engine != "python":
+        parts = compiled_parts(plant, law, observer, law_state, obs_state, dt)
+        if parts is None and engine == "compiled":
+            raise ConfigError(
+                f"engine = 'compiled': plant {plant.name!r}, law {law.name!r} and observer "
+                f"{observer.name!r} have no compiled form; use engine = 'auto' or 'python'"
+            )
+    elif engine not in ENGINES:
+        raise ConfigError(f"engine = {engine!r}; valid engines: {', '.join(ENGINES)}")
+    if parts is not None:
+        signals = {"x1": x1.copy(), "x2": x2.copy(), "f": f, "u_prev": u_prev.copy()}
+        signals["gamma_hat"] = gamma_hat.copy()
+        status, log.count = run_compiled(
+            plant,
+            parts,
+            signals,
+            target,
+            timing,
+            log,
+            lambda a, b, t: _outside_envelope(a, b, z0, t),
+            CHECK_EVERY,
+        )
+    else:
+        status = _python_loop(
+            plant, law, observer, state, obs_state, law_state, target, timing, log
+        )
     kept = log.last_finite()
     if kept < log.count and status == "ok":
         status = f"diverged: non-finite values from t = {kept * timing.log_every * dt:.6g} s"
