@@ -76,8 +76,10 @@ def outer_loop_rate_rad_s(gains: NFTSMCGains, tolerance_m: float = POSITION_TOLE
     """The position channels' reaching-law rate at the tolerance [rad/s]:
     ``max over x, y, z of k e^(alpha - 1) / (eta + zeta)`` (Phi at s = 0 is eta + zeta)."""
     rows = slice(0, 3)
-    rate = gains.k[rows] * tolerance_m ** (gains.alpha[rows] - 1.0) / (
-        gains.eta[rows] + gains.zeta[rows]
+    rate = (
+        gains.k[rows]
+        * tolerance_m ** (gains.alpha[rows] - 1.0)
+        / (gains.eta[rows] + gains.zeta[rows])
     )
     return float(np.max(rate))
 

@@ -147,9 +147,7 @@ def make_feedforward(
             ``exact`` without a robot (the paper plant has no arm to predict).
     """
     if name not in FEEDFORWARD_NAMES:
-        raise ConfigError(
-            f"unknown feed-forward {name!r}; valid: {', '.join(FEEDFORWARD_NAMES)}"
-        )
+        raise ConfigError(f"unknown feed-forward {name!r}; valid: {', '.join(FEEDFORWARD_NAMES)}")
     if name == "none":
         return FeedForward()
     if name == "lumped":

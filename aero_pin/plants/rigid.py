@@ -182,9 +182,7 @@ class RigidLumpedPlant(_RigidPlant):
         if arm_term is not None:
             last = self.timing.n_steps
             iyy = arm_term.iyy_kg_m2
-            self._lumped = StageTable(
-                lambda t: iyy * arm_term(t)[..., 0, PITCH], self.dt_s, last
-            )
+            self._lumped = StageTable(lambda t: iyy * arm_term(t)[..., 0, PITCH], self.dt_s, last)
 
     def _added_wrench(self, k, extra):
         added = super()._added_wrench(k, extra)

@@ -154,9 +154,7 @@ def _numbers(table: dict, key: str, where: str, path: Path) -> tuple[float, ...]
         and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
     )
     if not ok or not all(math.isfinite(v) for v in value):
-        raise RobotModelError(
-            f"{path}: {where}.{key} = {value!r}; need a list of 3 finite numbers"
-        )
+        raise RobotModelError(f"{path}: {where}.{key} = {value!r}; need a list of 3 finite numbers")
     return tuple(float(v) for v in value)
 
 

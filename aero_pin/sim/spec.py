@@ -255,9 +255,7 @@ class RunSpec:
     @property
     def title(self) -> str:
         """One line naming scenario, plant, controller, observer and robot."""
-        return (
-            f"{self.scenario.name}, {self.plant} plant, {self.label}, robot {self.robot.name}"
-        )
+        return f"{self.scenario.name}, {self.plant} plant, {self.label}, robot {self.robot.name}"
 
     def make_controller(self) -> Controller:
         """A fresh controller as specified."""

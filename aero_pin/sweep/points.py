@@ -160,8 +160,16 @@ def plan_point(sweep: SweepSpec, point: Point) -> PointTask:
     )[:32]
     runs = tuple(RunEntry(p, label, s.to_toml(), v) for p, label, s, v in entries)
     onset = sweep.point_values(point).get("fault.onset_s")
-    return PointTask(key, point.index, sweep.kind, options, dict(point.values), runs,
-                     built.is_base, None if onset is None else float(onset))
+    return PointTask(
+        key,
+        point.index,
+        sweep.kind,
+        options,
+        dict(point.values),
+        runs,
+        built.is_base,
+        None if onset is None else float(onset),
+    )
 
 
 # -- on the worker -------------------------------------------------------------------------
@@ -195,11 +203,22 @@ def run_entry(spec: RunSpec, variant: str | None, robot: AerialRobot):
         controller, observer = spec.make_controller(), spec.make_observer()
         law = make_law(plant, controller, scenario.dt_s)
         x0, v0 = scenario.initial_state(len(seeds))
-        metadata = {"scenario": scenario.name, "plant": variant, "label": spec.label,
-                    "robot": robot.name, "seeds": seeds}
+        metadata = {
+            "scenario": scenario.name,
+            "plant": variant,
+            "label": spec.label,
+            "robot": robot.name,
+            "seeds": seeds,
+        }
         result = run_closed_loop(
-            plant, law, observer, x0, v0, scenario.target(len(seeds)),
-            LoopTiming.of(spec.timing, spec.log_every), metadata,
+            plant,
+            law,
+            observer,
+            x0,
+            v0,
+            scenario.target(len(seeds)),
+            LoopTiming.of(spec.timing, spec.log_every),
+            metadata,
         )
         return result, "ok"
     except SimulationDiverged as exc:
@@ -372,8 +391,9 @@ def survival(result, onset_s: float, options: Mapping[str, Any]) -> dict:
             shown = "not finite" if value is None else f"{value:.3g} {unit}"
             reasons.append(f"{what} {shown} > {options[limit]:g} {unit}")
     if longest > options["pinned_limit_s"]:
-        reasons.append(f"a rotor at a thrust limit for {longest:.3g} s > "
-                       f"{options['pinned_limit_s']:g} s")
+        reasons.append(
+            f"a rotor at a thrust limit for {longest:.3g} s > {options['pinned_limit_s']:g} s"
+        )
     e = result.x[after, 0, :] - result.target[0]
     outside = (np.linalg.norm(e[:, :3], axis=1) > options["recovery_position_m"]) | (
         np.linalg.norm(e[:, 3:5], axis=1) > options["recovery_tilt_rad"]
@@ -390,11 +410,20 @@ def survival(result, onset_s: float, options: Mapping[str, Any]) -> dict:
     return {
         "survived": not reasons,
         "reason": "; ".join(reasons) or None,
-        **{k: errors[k] for k in ("complete", "peak_position_error_m", "peak_tilt_rad",
-                                  "peak_yaw_error_rad", "final_position_error_m")},
+        **{
+            k: errors[k]
+            for k in (
+                "complete",
+                "peak_position_error_m",
+                "peak_tilt_rad",
+                "peak_yaw_error_rad",
+                "final_position_error_m",
+            )
+        },
         "recovery_time_s": recovery,
         "final_yaw_rate_rad_s": _finite(float(np.mean(np.abs(psi_rate[-tail:]))))
-        if psi_rate.size else None,
+        if psi_rate.size
+        else None,
         "longest_pinned_s": longest,
         "status": result.status,
     }
@@ -523,8 +552,13 @@ def failed_record(point: Point, key: str, reason: str) -> dict:
 def invalid_point_key(sweep: SweepSpec, point: Point) -> str:
     """The key of a point that has no run specs: a hash of the sweep and the point's values."""
     return digest(
-        {"point_version": POINT_VERSION, "kind": sweep.kind, "invalid": True,
-         "values": dict(point.values), "fixed": dict(sweep.fixed)}
+        {
+            "point_version": POINT_VERSION,
+            "kind": sweep.kind,
+            "invalid": True,
+            "values": dict(point.values),
+            "fixed": dict(sweep.fixed),
+        }
     )[:32]
 
 

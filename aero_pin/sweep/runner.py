@@ -99,8 +99,15 @@ class _Bar:
         if enabled:
             from tqdm import tqdm
 
-            self._bar = tqdm(total=total, initial=done, desc=name, unit="point",
-                             file=sys.stderr, dynamic_ncols=True, smoothing=0.1)
+            self._bar = tqdm(
+                total=total,
+                initial=done,
+                desc=name,
+                unit="point",
+                file=sys.stderr,
+                dynamic_ncols=True,
+                smoothing=0.1,
+            )
         self.failures = 0
 
     def update(self, failed: bool) -> None:
@@ -197,8 +204,11 @@ def run_sweep(
         else:
             todo[key] = task
     if outcome.untrusted:
-        say(f"recomputing {len(outcome.untrusted)} point file(s) not to be trusted: "
-            + "; ".join(outcome.untrusted[:3]) + (" ..." if len(outcome.untrusted) > 3 else ""))
+        say(
+            f"recomputing {len(outcome.untrusted)} point file(s) not to be trusted: "
+            + "; ".join(outcome.untrusted[:3])
+            + (" ..." if len(outcome.untrusted) > 3 else "")
+        )
     unique = len(records) + len(todo)
     bar = _Bar(unique, len(records), sweep.name, progress)
     bar.failures = sum(r["status"] == "failed" for r in records.values())

@@ -80,8 +80,18 @@ MASS_DIGITS = 12
 """Arm masses derived from ``robot.arm.mass_fraction`` are rounded to 1e-12 kg (so that the
 paper's 0.32 / 4.17 gives the paper's 0.16 + 0.16 kg exactly)."""
 SEED_LIMIT = 2**31
-_TOP_KEYS = ("format", "name", "description", "kind", "seed", "base", "set", "study", "axes",
-             "sampling")
+_TOP_KEYS = (
+    "format",
+    "name",
+    "description",
+    "kind",
+    "seed",
+    "base",
+    "set",
+    "study",
+    "axes",
+    "sampling",
+)
 _BASE_KEYS = ("scenario", "robot", "plants", "pairs", "log_every", "noise_seeds")
 
 
@@ -108,7 +118,7 @@ def parse_pair(text: Any, where: str) -> tuple[str, str]:
     if isinstance(text, list | tuple) and len(text) == 2 and all(isinstance(t, str) for t in text):
         return text[0], text[1]
     if not isinstance(text, str) or text.count("+") != 1:
-        raise ConfigError(f"{where}: pair {text!r}: write it as \"controller + observer\"")
+        raise ConfigError(f'{where}: pair {text!r}: write it as "controller + observer"')
     controller, observer = (part.strip() for part in text.split("+"))
     return controller, observer
 
@@ -278,8 +288,12 @@ def fault_table(values: Mapping[str, Any], where: str) -> dict | None:
         "reading": "multiplicative",
         "acts_on": "rotors",
         "schedules": [
-            {"kind": "step", "t_step_s": float(values["fault.onset_s"]), "rho_after": rho,
-             "rho_before": 1.0}
+            {
+                "kind": "step",
+                "t_step_s": float(values["fault.onset_s"]),
+                "rho_after": rho,
+                "rho_before": 1.0,
+            }
         ],
     }
 
@@ -297,9 +311,9 @@ def vehicle_for(values: Mapping[str, Any], where: str) -> VehicleParams | None:
     total_mass = None
     for name in names:
         value = _plain_value(values[name])
-        rest = name[len("robot."):]
+        rest = name[len("robot.") :]
         if rest.startswith("arm."):
-            key = rest[len("arm."):]
+            key = rest[len("arm.") :]
             if key in arm_fields:
                 arm[key] = float(value)
             elif key in ("mass_kg", "mass_fraction"):
@@ -382,7 +396,7 @@ def build_point(sweep: SweepSpec, point: Point, plants: Sequence[str]) -> PointR
         if sweep.robot.origin != "default":
             raise ConfigError(
                 f"{where}: robot.* values generate the toolkit's hexarotor; the base robot is "
-                f"{sweep.robot.name!r} ({sweep.robot.origin}): set [base] robot = \"default\""
+                f'{sweep.robot.name!r} ({sweep.robot.origin}): set [base] robot = "default"'
             )
         robot = RobotSource.of(generated_robot(params))
     # scenario
@@ -421,9 +435,7 @@ def build_point(sweep: SweepSpec, point: Point, plants: Sequence[str]) -> PointR
             spec.make_controller()  # refuses bad gains here, on the client
             spec.make_observer()
             specs[(plant, pair_text((controller, observer)))] = spec
-    is_base = robot.sha256 == sweep.robot.sha256 and scenario.arm_motion == (
-        _base_motion(sweep)
-    )
+    is_base = robot.sha256 == sweep.robot.sha256 and scenario.arm_motion == (_base_motion(sweep))
     return PointRuns(specs, scenario, robot, is_base)
 
 
@@ -465,8 +477,12 @@ def check_names(values: Mapping[str, Any], where: str) -> None:
             raise ConfigError(
                 f"{where}: unknown name {name!r}; robot names: {', '.join(ROBOT_NAMES)}"
             )
-        if not (name.startswith(known) or name in ROBOT_NAMES or name in FAULT_NAMES
-                or name in ("pair", "plant", "seed", "log_every")):
+        if not (
+            name.startswith(known)
+            or name in ROBOT_NAMES
+            or name in FAULT_NAMES
+            or name in ("pair", "plant", "seed", "log_every")
+        ):
             raise ConfigError(f"{where}: unknown name {name!r}; valid names: {NAME_HELP}")
 
 
@@ -476,7 +492,7 @@ def _with_options(spec: ComponentSpec, values, prefix: str, where: str) -> Compo
         return spec
     options = copy.deepcopy(dict(spec.options))
     for name in names:
-        path = name[len(prefix):].split(".")
+        path = name[len(prefix) :].split(".")
         _set_path(options, path, _plain_value(values[name]), f"{where}: {name}")
     return ComponentSpec(spec.name, options)
 
@@ -510,8 +526,9 @@ def _base_robot(value: Any, folder: Path | None, source: str) -> RobotSource:
         for key in ("urdf", "rotors"):
             if key in value:
                 path = Path(value[key])
-                paths.append(folder / path if folder is not None and not path.is_absolute()
-                             else path)
+                paths.append(
+                    folder / path if folder is not None and not path.is_absolute() else path
+                )
             else:
                 paths.append(None)
         return RobotSource.of(resolve_robot(urdf=paths[0], rotors=paths[1]))
@@ -553,8 +570,9 @@ def _axis(source: str, i: int, table: Any, sampling: str) -> Axis:
     return Axis(name, (), float(low), float(high))
 
 
-def parse_sweep(doc: Mapping[str, Any], source: str = "<sweep spec>", folder: Path | None = None,
-                text: str = "") -> SweepSpec:
+def parse_sweep(
+    doc: Mapping[str, Any], source: str = "<sweep spec>", folder: Path | None = None, text: str = ""
+) -> SweepSpec:
     """A :class:`SweepSpec` from a parsed document (paths relative to ``folder``).
 
     Raises:
@@ -581,7 +599,7 @@ def parse_sweep(doc: Mapping[str, Any], source: str = "<sweep spec>", folder: Pa
         _fail(source, "[base] plants must be a non-empty list of plant names")
     pairs = base.get("pairs", ["nftsmc + fto"])
     if not isinstance(pairs, list) or not pairs:
-        _fail(source, "[base] pairs must be a non-empty list of \"controller + observer\"")
+        _fail(source, '[base] pairs must be a non-empty list of "controller + observer"')
     pairs = tuple(parse_pair(p, f"{source} [base]") for p in pairs)
     log_every = base.get("log_every", 10)
     if isinstance(log_every, bool) or not isinstance(log_every, int) or log_every < 1:

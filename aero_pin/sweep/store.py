@@ -70,8 +70,12 @@ class PointStore:
                 "they belong to; give a new --out folder"
             )
         self.points_dir.mkdir(parents=True, exist_ok=True)
-        document = {"format": FOLDER_FORMAT, "name": name, "digest": sweep_digest,
-                    "points": n_points}
+        document = {
+            "format": FOLDER_FORMAT,
+            "name": name,
+            "digest": sweep_digest,
+            "points": n_points,
+        }
         atomic_write_text(marker, json.dumps(document, indent=2) + "\n")
         atomic_write_text(self.folder / "sweep.toml", spec_text)
 

@@ -85,8 +85,13 @@ def write_table(
 ) -> tuple[Path, Path]:
     """Write ``sweep.csv`` and ``sweep.json`` atomically; returns their paths."""
     folder = Path(folder)
-    document = {"format": TABLE_FORMAT, "name": name, "kind": kind, "columns": list(columns),
-                "rows": [dict(r) for r in rows]}
+    document = {
+        "format": TABLE_FORMAT,
+        "name": name,
+        "kind": kind,
+        "columns": list(columns),
+        "rows": [dict(r) for r in rows],
+    }
     json_path = atomic_write_text(
         folder / "sweep.json", json.dumps(document, indent=1, allow_nan=False) + "\n"
     )
