@@ -18,11 +18,19 @@ What every command gets from :func:`run_command`, in one place:
   sibling, and the folder is swapped into place with its ``manifest.json`` only when the
   command's exit status says to keep it (``Command.kept_exit_codes``). A failed or
   interrupted run leaves the previous output as it was, or nothing.
+
+Commands are imported only when run: ``aero-pin --help`` lists the built-in commands' one-line
+help from the table in :mod:`aero_pin.commands` (a plug-in not in it is imported for its help
+only when the listing is printed), and ``aero-pin CMD ...`` imports CMD's module alone. A
+command name registered twice, or an entry point that cannot be imported or does not hold a
+``Command`` of its own name, is one line naming the entry point(s), exit 2 (exit 1 for an
+exception other than an ImportError raised by importing a built-in command: a bug).
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import re
 import signal
@@ -30,13 +38,14 @@ import sys
 import threading
 import traceback
 import warnings
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
-from importlib.metadata import entry_points
+from importlib.metadata import EntryPoint, entry_points
 from pathlib import Path
 
 from aero_pin import __version__
+from aero_pin.commands import builtin_help
 from aero_pin.exceptions import AeroPinError, AeroPinWarning, Interrupted
 from aero_pin.outdir import OutputFolder, os_error_message
 
@@ -74,13 +83,108 @@ class Command:
     kept_exit_codes: dict[int, bool] = field(default_factory=lambda: {EXIT_OK: True})
 
 
-def discover_commands() -> dict[str, Command]:
-    """All registered commands, by name."""
-    commands = {}
+class CommandLoadError(AeroPinError):
+    """A registered command cannot be used: its name is registered twice, or its entry point
+    cannot be imported or does not hold a :class:`Command` of its name. ``code`` is the exit
+    status (2; 1 for a bug in a built-in command's module)."""
+
+    def __init__(self, message: str, code: int = EXIT_USER_ERROR) -> None:
+        super().__init__(message)
+        self.code = code
+
+
+def _one_line(text: str) -> str:
+    return re.sub(r"\s*\n\s*", " ", text.strip())
+
+
+def _origin(ep: EntryPoint) -> str:
+    """``module:attribute (distribution version)``; the distribution when known."""
+    dist = getattr(ep, "dist", None)
+    if dist is None:
+        return ep.value
+    try:
+        return f"{ep.value} ({dist.name} {dist.version})"
+    except Exception:  # unreadable metadata: the target alone says enough
+        return ep.value
+
+
+def command_entry_points() -> dict[str, EntryPoint]:
+    """The entry points of group ``aero_pin.commands`` by name, sorted, none imported.
+
+    Raises:
+        CommandLoadError: a name is registered by two entry points with different targets
+            (the same target twice, e.g. one package seen twice, is one command).
+    """
+    found: dict[str, list[EntryPoint]] = {}
     for ep in entry_points(group=ENTRY_POINT_GROUP):
-        command = ep.load()
-        commands[command.name] = command
-    return dict(sorted(commands.items()))
+        same = found.setdefault(ep.name, [])
+        if all(other.value != ep.value for other in same):
+            same.append(ep)
+    for name, eps in sorted(found.items()):
+        if len(eps) > 1:
+            targets = [_origin(ep) for ep in eps]
+            listed = ", ".join(targets[:-1]) + " and " + targets[-1]
+            count = "twice" if len(eps) == 2 else f"{len(eps)} times"
+            raise CommandLoadError(
+                f"command {name!r} is registered {count} in entry-point group "
+                f"{ENTRY_POINT_GROUP}: {listed}; uninstall one of them"
+            )
+    return {name: eps[0] for name, eps in sorted(found.items())}
+
+
+def load_command(ep: EntryPoint) -> Command:
+    """Import the command an entry point names.
+
+    Raises:
+        CommandLoadError: its module cannot be imported (exit 2; exit 1 for an exception
+            other than an ImportError raised by a built-in command's module: a bug), it has
+            no such attribute, or that is not a :class:`Command`, or is a command of another
+            name than the entry point's.
+    """
+    where = f"entry point {ep.name} = {_origin(ep)}"
+    match = ep.pattern.match(ep.value)
+    if match is None:
+        raise CommandLoadError(f"{where}: the target is not of the form module:attribute")
+    try:
+        command = importlib.import_module(match.group("module"))
+    except ImportError as exc:
+        raise CommandLoadError(f"cannot import {where}: {type(exc).__name__}: {exc}") from exc
+    except Exception as exc:
+        if builtin_help(ep.name, ep.value) is None:
+            raise CommandLoadError(
+                f"cannot import {where}: {type(exc).__name__}: {exc} (a bug in that plug-in)"
+            ) from exc
+        raise CommandLoadError(
+            f"cannot import {where}: {type(exc).__name__}: {exc} (a bug in aero-pin; set "
+            f"{TRACEBACK_ENV}=1 to see where)",
+            EXIT_INTERNAL_ERROR,
+        ) from exc
+    for attr in filter(None, (match.group("attr") or "").split(".")):
+        try:
+            command = getattr(command, attr)
+        except AttributeError as exc:
+            raise CommandLoadError(f"{where}: {type(exc).__name__}: {exc}") from exc
+    if not isinstance(command, Command):
+        raise CommandLoadError(
+            f"{where} holds a {type(command).__module__}.{type(command).__qualname__}, "
+            "not an aero_pin.cli.Command"
+        )
+    if command.name != ep.name:
+        raise CommandLoadError(
+            f"{where} holds the command {command.name!r}; an entry point's name must be its "
+            "command's name"
+        )
+    return command
+
+
+def discover_commands() -> dict[str, Command]:
+    """All registered commands, by name, every one imported (the command line imports only
+    the one it runs: see :func:`main`).
+
+    Raises:
+        CommandLoadError: as :func:`command_entry_points` and :func:`load_command`.
+    """
+    return {name: load_command(ep) for name, ep in command_entry_points().items()}
 
 
 def _out_type(previous: Callable | None) -> Callable[[str], object]:
@@ -105,19 +209,52 @@ def _declare_output(command: Command, parser: argparse.ArgumentParser) -> None:
             return
 
 
-def build_parser(commands: dict[str, Command]) -> argparse.ArgumentParser:
-    """The argument parser with one sub-parser per command."""
-    parser = argparse.ArgumentParser(
+class _Parser(argparse.ArgumentParser):
+    """An argument parser some of whose commands' help lines are found only when the help
+    is shown (a plug-in imported for its help)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.deferred_help: list[tuple[argparse.Action, Callable[[], str]]] = []
+
+    def format_help(self) -> str:
+        while self.deferred_help:
+            action, describe = self.deferred_help.pop()
+            action.help = describe()
+        return super().format_help()
+
+
+def build_parser(
+    commands: Mapping[str, Command],
+    listed: Mapping[str, str | Callable[[], str]] | None = None,
+) -> argparse.ArgumentParser:
+    """The argument parser with one sub-parser per command.
+
+    Args:
+        commands: the commands to parse in full, by name.
+        listed: other commands, by name, with their one-line help (or a function giving it,
+            called only if the help is printed): listed in ``--help`` and accepted as the
+            COMMAND word, but not parsed (their sub-parsers have no options).
+    """
+    listed = {} if listed is None else listed
+    parser = _Parser(
         prog="aero-pin",
         description="Analyse an aerial manipulator: exact coupling, the paper's controller, "
         "fidelity studies.",
     )
     parser.add_argument("--version", action="version", version=f"aero-pin {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for command in commands.values():
-        p = sub.add_parser(command.name, help=command.help, description=command.help)
-        command.add_arguments(p)
-        _declare_output(command, p)
+    for name in sorted({*commands, *listed}):
+        command = commands.get(name)
+        if command is not None:
+            p = sub.add_parser(command.name, help=command.help, description=command.help)
+            command.add_arguments(p)
+            _declare_output(command, p)
+            continue
+        help_line = listed[name]
+        sub.add_parser(name, help=help_line if isinstance(help_line, str) else "", add_help=False)
+        if not isinstance(help_line, str):
+            parser.deferred_help.append((sub._choices_actions[-1], help_line))
     return parser
 
 
@@ -222,9 +359,7 @@ def run_command(command: Command, args: argparse.Namespace, argv: Sequence[str])
                 committed = True
             return code
         except Interrupted as exc:
-            return fail(
-                f"interrupted by {_signal_name(exc.signum)}", EXIT_SIGNAL_BASE + exc.signum
-            )
+            return fail(f"interrupted by {_signal_name(exc.signum)}", EXIT_SIGNAL_BASE + exc.signum)
         except KeyboardInterrupt:
             return fail("interrupted", EXIT_SIGNAL_BASE + signal.SIGINT)
         except AeroPinError as exc:
@@ -249,9 +384,49 @@ def run_command(command: Command, args: argparse.Namespace, argv: Sequence[str])
             )
 
 
+def _listed_help(ep: EntryPoint) -> str | Callable[[], str]:
+    """A command's line in ``aero-pin --help``: from :mod:`aero_pin.commands` for a built-in
+    one; a plug-in is imported for it when the help is printed (a plug-in that cannot be
+    imported is listed with the reason)."""
+    known = builtin_help(ep.name, ep.value)
+    if known is not None:
+        return known
+
+    def describe() -> str:
+        try:
+            return load_command(ep).help
+        except CommandLoadError as exc:
+            return _one_line(f"(cannot be used: {exc})")
+
+    return describe
+
+
+def _refuse(prog: str, exc: CommandLoadError) -> int:
+    if os.environ.get(TRACEBACK_ENV) and exc.__cause__ is not None:
+        traceback.print_exception(exc.__cause__)
+    kind = "internal error" if exc.code == EXIT_INTERNAL_ERROR else "error"
+    print(f"{prog}: {kind}: {_one_line(str(exc))}", file=sys.stderr)
+    return exc.code
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``aero-pin`` and ``python -m aero_pin``."""
+    """Entry point of ``aero-pin`` and ``python -m aero_pin``.
+
+    Parses twice: first with every command only listed, which prints ``--help``, the version
+    or a usage error without importing any command, and otherwise names the command; then
+    with that command imported and parsed in full.
+    """
     argv = list(sys.argv[1:] if argv is None else argv)
-    commands = discover_commands()
-    args = build_parser(commands).parse_args(argv)
-    return run_command(commands[args.command], args, argv)
+    try:
+        registered = command_entry_points()
+    except CommandLoadError as exc:
+        return _refuse("aero-pin", exc)
+    listing = build_parser({}, {name: _listed_help(ep) for name, ep in registered.items()})
+    name = listing.parse_known_args(argv)[0].command
+    try:
+        command = load_command(registered[name])
+    except CommandLoadError as exc:
+        return _refuse(f"aero-pin {name}", exc)
+    others = {other: ep.value for other, ep in registered.items() if other != name}
+    args = build_parser({name: command}, others).parse_args(argv)
+    return run_command(command, args, argv)

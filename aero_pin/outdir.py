@@ -267,8 +267,7 @@ class OutputFolder:
                     shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
                     if read_manifest(target) is None:
                         why = (
-                            f"is not an aero-pin output folder (it holds {shown} and no "
-                            f"{MANIFEST})"
+                            f"is not an aero-pin output folder (it holds {shown} and no {MANIFEST})"
                         )
                     else:
                         why = f"holds files its {MANIFEST} does not list ({shown})"
