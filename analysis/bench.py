@@ -11,10 +11,15 @@ runs, and the load average is recorded before and after. Measured:
   under constant inputs) with the plant's CF4: the two are run *interleaved* in one process
   (closed, bare, closed, bare, ...), and the ratio is the median of the per-pair CPU ratios,
   so a change of load between them cancels;
-* the throughput of a batch of ``--batch`` scenarios (one noise seed each) in
-  scenario-steps per second of wall time, in one process and split over ``--workers``
-  processes (a batch equals its members run alone, so splitting it changes no number; it
-  logs every 100th sample: full logging of 1000 members would need 5.8 GB);
+* the throughput of a batch of ``--batch`` paper-plant scenarios (one noise seed each) in
+  scenario-steps per second of wall time, in one process (the compiled loop runs the
+  members on every core) and split over ``--workers`` processes (a batch equals its members
+  run alone, so splitting it changes no number; it logs every 100th sample: full logging
+  of 1000 members would need 5.8 GB);
+* the compile time of the kernels, apart from the run time: a fresh process with an empty
+  numba cache runs a short paper run twice, and the first run's excess over the second is
+  the cold compile; the same with the project's cache is the cost of loading it;
+* the wall time of ``aero-pin --help`` (median of five fresh processes);
 * the sweep throughput on Dask at one and two workers (``--sweep-points``).
 
 Progress lines go to stderr, so ``--json`` prints only the JSON object on stdout.
@@ -28,7 +33,9 @@ import json
 import os
 import resource
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 
@@ -128,6 +135,52 @@ def batch_throughput(n_batch: int, workers: int, duration_s: float | None = None
     return steps / (time.perf_counter() - started)
 
 
+_COMPILE_PROBE = """
+import dataclasses, json, time
+from aero_pin.scenarios import load_scenario
+from aero_pin.sim.runner import run_scenario
+scenario = dataclasses.replace(load_scenario("paper-exp1"), duration_s=0.5)
+times = []
+for seeds in ([0], [0], [0, 1], [0, 1]):
+    start = time.perf_counter()
+    run_scenario(scenario, seeds=seeds)
+    times.append(time.perf_counter() - start)
+print(json.dumps(times))
+"""
+
+
+def _probe_first_runs(cache_dir: str | None) -> float:
+    """Seconds the first single and batch paper runs of a fresh process take beyond the
+    second ones, with the numba cache in ``cache_dir`` (None: the project's own)."""
+    env = dict(os.environ)
+    if cache_dir is not None:
+        env["NUMBA_CACHE_DIR"] = cache_dir
+    out = subprocess.run(
+        [sys.executable, "-c", _COMPILE_PROBE], env=env, capture_output=True, text=True, check=True
+    )
+    single, single_again, batch, batch_again = json.loads(out.stdout)
+    return (single - single_again) + (batch - batch_again)
+
+
+def compile_numbers() -> dict:
+    """The kernels' cold compile time and the time to load them from the cache [s]."""
+    with tempfile.TemporaryDirectory(prefix="aero-pin-numba-") as empty:
+        cold = _probe_first_runs(empty)
+    _probe_first_runs(None)  # fill the project's cache if it was empty
+    return {"cold": cold, "cache_load": _probe_first_runs(None)}
+
+
+def help_seconds(repeat: int = 5) -> float:
+    """Median wall time of ``aero-pin --help`` in a fresh process [s]."""
+    code = "import sys; from aero_pin.cli import main; sys.argv = ['aero-pin', '--help']; main()"
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-c", code], capture_output=True, check=False)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
 def sweep_numbers(points: int, duration_s: float | None) -> dict | None:
     """Sweep throughput on Dask at one and two local workers (None when ``points`` is 0)."""
     if points <= 0:
@@ -165,6 +218,10 @@ def measure(
     load_before = os.getloadavg()
     runs = single_runs(repeat, duration_s)
     ratio = interleaved_ratio(repeat, duration_s)
+    _progress("compile time of the kernels (cold cache and warm cache)")
+    compile_s = compile_numbers()
+    _progress("aero-pin --help x 5")
+    help_s = help_seconds()
     _progress(f"batch of {n_batch} in 1 and {workers} processes")
     batch = {
         "size": n_batch,
@@ -192,14 +249,22 @@ def measure(
         "interleaved": ratio,
         "batch": batch,
         "batch_steps_per_s": max(v for k, v in batch.items() if k.startswith("steps_per_s")),
-        "compile_s": None,  # no compiled kernels yet: nothing to compile
+        "compile_s": compile_s["cold"],
+        "cache_load_s": compile_s["cache_load"],
+        "help_s": help_s,
         "sweep": sweep,
         "targets": {
-            "sweep_speedup_2_over_1": 1.7,
-            "realtime_factor": 20.0,
-            "batch_steps_per_s": 1e6,
-            "multibody_over_bare": 3.0,
+            "realtime_factor": {
+                "paper": 300.0,
+                "rigid-lumped": 60.0,
+                "rigid-exact": 60.0,
+                "multibody": 40.0,
+            },
+            "multibody_over_bare": 1.5,
+            "batch_steps_per_s": 2.5e6,
             "peak_memory_mb": 300.0,
+            "help_s": 0.4,
+            "sweep_speedup_2_over_1": 1.7,
         },
     }
 
@@ -241,6 +306,10 @@ def _run(args: argparse.Namespace) -> int:
         f"multibody closed loop / bare CF4 loop, interleaved, CPU: "
         f"{numbers['multibody_over_bare']:.1f} (closed {inter['closed_cpu_s']:.2f} s, bare "
         f"{inter['bare_cpu_s']:.2f} s; wall ratio {inter['wall_ratio']:.1f})"
+    )
+    print(
+        f"kernels: cold compile {numbers['compile_s']:.1f} s, loaded from the cache in "
+        f"{numbers['cache_load_s']:.2f} s; aero-pin --help {numbers['help_s']:.2f} s wall"
     )
     load = numbers["loadavg"]
     print(f"load average {load['before'][0]:.2f} before, {load['after'][0]:.2f} after")

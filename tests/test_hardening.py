@@ -917,8 +917,10 @@ def _wait_for_temp(folder: Path, name: str, proc, timeout_s: float = 30.0) -> No
         time.sleep(0.02)
 
 
-LONG = "duration_s = 60.0\n"
-"""Long enough (about 10 s) to be interrupted; the tests stop it within a second."""
+LONG = "duration_s = 600.0\n"
+"""On the multibody plant (:data:`LONG_RUN`), long enough to be interrupted (tens of seconds
+however fast the loop gets); the tests stop it within a second."""
+LONG_RUN = ["simulate", "long.toml", "--plant", "multibody", "--out", "run"]
 
 
 def _main(folder: Path, *argv: str) -> tuple[int, str]:
@@ -944,7 +946,7 @@ def _hidden(folder: Path) -> list[str]:
 def test_a_second_command_on_the_same_folder_is_refused(tmp_path):
     (tmp_path / "long.toml").write_text(LONG)
     (tmp_path / "s.toml").write_text(SHORT)
-    first = _popen(["simulate", "long.toml", "--out", "run"], tmp_path)
+    first = _popen(LONG_RUN, tmp_path)
     try:
         _wait_for_temp(tmp_path, "run", first)
         code, err = _main(tmp_path, "simulate", "s.toml", "--out", "run")
@@ -977,7 +979,7 @@ def test_an_interrupted_run_leaves_the_previous_output(tmp_path, sig, code, igno
         signal.signal(signal.SIGINT, signal.SIG_IGN)
 
     proc = _popen(
-        ["simulate", "long.toml", "--out", "run"],
+        LONG_RUN,
         tmp_path,
         preexec_fn=ignore_sigint if ignored else None,
     )
@@ -996,7 +998,7 @@ def test_an_interrupted_run_leaves_the_previous_output(tmp_path, sig, code, igno
 def test_a_killed_run_leaves_only_hidden_leftovers_the_next_run_clears(tmp_path):
     (tmp_path / "long.toml").write_text(LONG)
     (tmp_path / "s.toml").write_text(SHORT)
-    proc = _popen(["simulate", "long.toml", "--out", "run"], tmp_path)
+    proc = _popen(LONG_RUN, tmp_path)
     _wait_for_temp(tmp_path, "run", proc)
     proc.kill()
     proc.communicate(timeout=30)

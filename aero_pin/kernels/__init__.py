@@ -16,5 +16,17 @@ Conventions:
 * parameters are packed in float64 arrays by the Python classes that own them (the
   controller's state, the observer's constants), which also define the layout.
 
-Importing :mod:`aero_pin` does not import numba; the kernels load with the simulation.
+Importing :mod:`aero_pin` does not import numba; the kernels load with the simulation. The
+threading layer is numba's work queue unless ``NUMBA_THREADING_LAYER`` says otherwise.
 """
+
+import os
+
+import numba
+
+if "NUMBA_THREADING_LAYER" not in os.environ:
+    # The built-in work queue: it survives a fork (GNU OpenMP, which numba would otherwise
+    # pick where it is installed, aborts a forked child such as a process-pool worker). It
+    # is not safe for concurrent calls from several threads, so the toolkit runs parallel
+    # kernels from the main thread only (:mod:`aero_pin.sim.compiled`).
+    numba.config.THREADING_LAYER = "workqueue"

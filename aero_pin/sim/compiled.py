@@ -20,6 +20,9 @@ from aero_pin.kernels import observers as observer_kernels
 from aero_pin.kernels.paper_loop import run_block, run_block_serial
 from aero_pin.observers import FiniteTimeObserver, LinearDOB, NoObserver, ReducedObserver
 
+COMPILED_OBSERVERS = (FiniteTimeObserver, ReducedObserver, LinearDOB)
+"""The observer classes whose step is a kernel (exactly these: a subclass may override it)."""
+
 
 @dataclass(frozen=True)
 class CompiledParts:
@@ -49,7 +52,7 @@ def compiled_parts(plant, law, observer, law_state, obs_state, dt_s: float) -> C
     form = kernel_form(law_state) if kernel_form is not None else None
     if form is None:
         return None
-    if type(observer) in (FiniteTimeObserver, ReducedObserver, LinearDOB):
+    if type(observer) in COMPILED_OBSERVERS:
         obs = (
             observer.kernel_code,
             observer.kernel_constants(dt_s),

@@ -26,10 +26,11 @@ import numpy as np
 
 from aero_pin.control.law import ControlLaw
 from aero_pin.exceptions import ConfigError, RunTooLarge, SimulationDiverged
+from aero_pin.kernels.observers import observer_batch
 from aero_pin.params import CHANNELS as CHANNEL_NAMES
 from aero_pin.plants import Plant
 from aero_pin.scenarios import Scenario
-from aero_pin.sim.compiled import compiled_parts, run_compiled
+from aero_pin.sim.compiled import COMPILED_OBSERVERS, compiled_parts, run_compiled
 from aero_pin.sim.result import SimResult
 from aero_pin.sim.spec import RunSpec
 from aero_pin.timing import Timing
@@ -234,9 +235,26 @@ class _Log:
         return {name: values[:count].copy() for name, values in self.extra.items()}
 
 
+def _observer_stepper(observer, obs_state, dt_s: float):
+    """``step(x2, u_prev, f, g) -> gamma_hat``: a built-in observer's kernel on its packed
+    state (no packing per sample), any other observer through its own ``step``."""
+    if type(observer) in COMPILED_OBSERVERS:
+        code, consts = observer.kernel_code, observer.kernel_constants(dt_s)
+        block = observer.pack_state(obs_state)
+        return lambda x2, u_prev, f, g: observer_batch(code, consts, block, x2, u_prev, f, g)
+    holder = [obs_state]
+
+    def step(x2, u_prev, f, g):
+        holder[0], gamma_hat = observer.step(holder[0], x2, u_prev, f, g, dt_s)
+        return gamma_hat
+
+    return step
+
+
 def _python_loop(plant, law, observer, state, obs_state, law_state, target, timing, log) -> str:
     """The loop in Python, one call of each part per sample; returns the status."""
     dt, n = timing.dt_s, timing.n_steps
+    step_observer = _observer_stepper(observer, obs_state, dt)
     g, drift = plant.nominal.input_gain, plant.nominal.drift
     x1, x2 = plant.channels(state)
     z0 = x1[:, 2].copy()
@@ -248,7 +266,7 @@ def _python_loop(plant, law, observer, state, obs_state, law_state, target, timi
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(n + 1):
             if k > 0:
-                obs_state, gamma_hat = observer.step(obs_state, x2, u_prev, f, g, dt)
+                gamma_hat = step_observer(x2, u_prev, f, g)
             logged = k % timing.log_every == 0
             law_extra = law.log_extra(law_state, target) if logged else None
             law_state, command, u, s = law(law_state, x1, x2, target, f, g, gamma_hat)
