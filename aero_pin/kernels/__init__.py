@@ -1,7 +1,7 @@
 """Compiled kernels: the one implementation of each hot law, observer and integrator.
 
 Every kernel here is a numba ``njit`` function compiled with ``cache=True`` (the machine code
-is kept beside the module in ``__pycache__``; a cold start compiles once, docs/design.md 5.4)
+is kept beside the module in ``__pycache__``; a cold start compiles once, docs/design.md 4.11)
 and **without** ``fastmath``: each floating-point operation is the one written, in the order
 written, so a kernel gives the same bits as the numpy expression it replaced when numpy's
 own vector maths (AVX-512) is switched off (``NPY_DISABLE_CPU_FEATURES``), and agrees to
