@@ -13,11 +13,15 @@ At every RK stage it applies the joint torques that make the joint accelerations
     a_cmd = a_ref(t) + k_d (v_ref(t) - v_arm) + k_p (q_ref(t) - q_arm),
 
 ``k_p = w^2``, ``k_d = 2 w`` (critically damped, ``w = servo_bandwidth_rad_s``), with the
-airframe free: one ABA with zero arm torque gives a0, ``Minv`` (one
-``computeMinverse``) gives the joint torques ``tau = Minv_aa^-1 (a_cmd - a0_arm)``, and a
-second ABA with them gives the acceleration (``a0 + Minv[:, arm] tau``). Started on the
-cycloid at rest, the arm follows it to rounding; the PD only removes drift. The servo has no
-torque limit (an ideal actuator).
+airframe free. Two Pinocchio calls per RK stage: one ABA with zero arm torque gives a0, and
+``computeMinverse(model, data)`` gives ``Minv`` from that ABA's kinematics and articulated
+inertias (it skips the pass over the configuration); the joint torques are
+``tau = Minv_aa^-1 (a_cmd - a0_arm)`` and the acceleration is ``a = a0 + Minv[:, arm] tau``
+(the acceleration is linear in tau, so no second ABA). The ABA runs in the WORLD convention
+because the reusing ``computeMinverse`` needs it: after the default LOCAL convention it
+returns a wrong matrix, with no error (``tests/test_multibody_calls.py`` checks ``Minv``
+against the inverse of ``crba``). Started on the cycloid at rest, the arm follows it to
+rounding; the PD only removes drift. The servo has no torque limit (an ideal actuator).
 
 Additive channel accelerations (noise) are added to the airframe's acceleration after the
 servo, which is the same as an external wrench on the airframe that the servo compensates.
@@ -26,7 +30,10 @@ The position channels are the whole system's centre of mass (airframe and arm, f
 ``pin.centerOfMass``), the point whose motion the paper's total-mass equations describe:
 ``m_T a_com = R T z + m_T g`` holds exactly however the arm moves, while the airframe's own
 CoM is pushed around by the arm and, 27 mm above the system CoM on the default robot,
-accelerates with every pitch acceleration (docs/design.md 4.8). The attitude channels are
+accelerates with every pitch acceleration (docs/design.md 4.8). It costs one
+``pin.centerOfMass`` per state, and one more (with the first-stage acceleration) for
+``true_gamma``: the channels are read before the input, so before any stage of that state,
+and a stage's ABA leaves the kinematics of a0 in its data, not of a. The attitude channels are
 the airframe's. The channel point at t = 0 is the system CoM with the arm at the start of
 its motion, at rest.
 
@@ -84,17 +91,17 @@ def system_com_in_base(robot: AerialRobot, q_arm_rad) -> np.ndarray:
     return pin.centerOfMass(model, model.createData(), q).copy()
 
 
-def _solve_small(matrix: np.ndarray, rhs: list[float]) -> list[float]:
+def _solve_small(matrix: list[list[float]], rhs: list[float]) -> list[float]:
     """``matrix^-1 rhs`` for the arm's tiny SPD block (closed form up to 2 x 2)."""
     n = len(rhs)
     if n == 1:
-        return [rhs[0] / float(matrix[0, 0])]
+        return [rhs[0] / matrix[0][0]]
     if n == 2:
-        (m00, m01), (m10, m11) = matrix.tolist()
+        (m00, m01), (m10, m11) = matrix
         r0, r1 = rhs
         det = m00 * m11 - m01 * m10
         return [(m11 * r0 - m01 * r1) / det, (m00 * r1 - m10 * r0) / det]
-    return np.linalg.solve(matrix, np.array(rhs)).tolist()
+    return np.linalg.solve(np.array(matrix).reshape(n, n), np.array(rhs)).tolist()
 
 
 class MultibodyPlant(RotorcraftPlant):
@@ -145,14 +152,9 @@ class MultibodyPlant(RotorcraftPlant):
         self.kd = 2.0 * servo_bandwidth_rad_s
         self._aq = contiguous_index(robot.arm_q_idx)
         self._av = contiguous_index(robot.arm_v_idx)
-        self._block = (
-            (self._av, self._av)
-            if isinstance(self._av, slice)
-            else np.ix_(robot.arm_v_idx, robot.arm_v_idx)
-        )
         self._arm_q = [int(i) for i in robot.arm_q_idx]
         self._arm_v = [int(i) for i in robot.arm_v_idx]
-        self._tau = np.zeros(robot.model.nv)
+        self._two_joints = robot.n_arm == 2
         self._com_data = robot.model.createData()
         self._reaction = ArmReaction(robot)
         kp, kd, motion = self.kp, self.kd, self.arm_motion
@@ -193,19 +195,34 @@ class MultibodyPlant(RotorcraftPlant):
         return self._servo_ref.stages(k).tolist()
 
     def _stage_accel(self, inputs: StepInputs, b: int, j: int, q: np.ndarray, v: np.ndarray):
-        model, data, tau = self.model, self.data, self._tau
-        wrench = inputs.wrench[b][j]  # rotor wrench on the base, zero arm torques
-        a0 = pin.aba(model, data, q, v, wrench)
-        minv = pin.computeMinverse(model, data, q)
-        q_list, v_list, a_list = q.tolist(), v.tolist(), a0.tolist()
-        kp, kd = self.kp, self.kd
-        error = [
-            ref - kp * q_list[iq] - kd * v_list[iv] - a_list[iv]
-            for ref, iq, iv in zip(inputs.servo[j], self._arm_q, self._arm_v, strict=True)
-        ]
-        np.copyto(tau, wrench)
-        tau[self._av] = _solve_small(minv[self._block], error)
-        a = pin.aba(model, data, q, v, tau)
+        """The servoed acceleration (nv,): two Pinocchio calls, ABA then the reusing Minv.
+
+        ``Minv`` is symmetric, so its arm rows are its arm columns: ``a = a0 + rows^T tau``.
+        Scalar arithmetic on lists (cheaper than numpy at this size); closed form for the
+        two-joint arm of both shipped robots, a general path for any other arm.
+        """
+        model, data = self.model, self.data
+        # a0: rotor wrench on the base, zero arm torques. WORLD: see the module docstring.
+        a0 = pin.aba(model, data, q, v, inputs.wrench[b][j], pin.Convention.WORLD).tolist()
+        rows = pin.computeMinverse(model, data)[self._av].tolist()
+        q_list, v_list, kp, kd = q.tolist(), v.tolist(), self.kp, self.kd
+        if self._two_joints:
+            (iq0, iq1), (iv0, iv1), (s0, s1) = self._arm_q, self._arm_v, inputs.servo[j]
+            r0 = s0 - kp * q_list[iq0] - kd * v_list[iv0] - a0[iv0]
+            r1 = s1 - kp * q_list[iq1] - kd * v_list[iv1] - a0[iv1]
+            row0, row1 = rows
+            m00, m01, m10, m11 = row0[iv0], row0[iv1], row1[iv0], row1[iv1]
+            det = m00 * m11 - m01 * m10
+            t0, t1 = (m11 * r0 - m01 * r1) / det, (m00 * r1 - m10 * r0) / det
+            a = np.array([x + c0 * t0 + c1 * t1 for x, c0, c1 in zip(a0, row0, row1, strict=True)])
+        else:
+            arm_v = self._arm_v
+            error = [
+                ref - kp * q_list[iq] - kd * v_list[iv] - a0[iv]
+                for ref, iq, iv in zip(inputs.servo[j], self._arm_q, arm_v, strict=True)
+            ]
+            tau = _solve_small([[row[i] for i in arm_v] for row in rows], error)
+            a = np.array(a0) + np.array(tau) @ np.array(rows)
         if inputs.extra is not None:
             a[:6] += inputs.extra[b][j]
         return a
