@@ -1,0 +1,251 @@
+"""The rotorcraft plants' per-period glue as it was in Python scalar arithmetic, before the
+compiled kernels (:mod:`aero_pin.kernels.rotorcraft`): the oracle the kernels are checked
+against. Mixins override the library plants' methods with the previous code."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from aero_pin.dynamics.attitude import Pose, cross
+from aero_pin.exceptions import DimensionError
+from aero_pin.plants import MultibodyPlant, RigidExactPlant, RigidLumpedPlant
+from aero_pin.plants.rigid import _NO_WRENCH, TY
+from aero_pin.plants.rotorcraft import RotorcraftState, StepInputs, _rows
+from aero_pin.robot.virtual_input import as_thrusts
+
+
+class PythonGlue:
+    """The previous ``RotorcraftPlant`` glue (poses, channels, inputs, step, true gamma)."""
+
+    def _poses(self, state: RotorcraftState) -> list[Pose]:
+        cache = self._poses_cache
+        if cache is not None and cache[0] is state:
+            return cache[1]
+        poses = [Pose(*quat) for quat in state[0][:, 3:7].tolist()]
+        self._poses_cache = (state, poses)
+        return poses
+
+    def channels(self, state: RotorcraftState) -> tuple[np.ndarray, np.ndarray]:
+        """CoM position [m] and ZYX angles [rad]; CoM world velocity [m/s], angle rates [rad/s]."""
+        cache = self._channels_cache
+        if cache is not None and cache[0] is state:
+            return cache[1]
+        Q, V = state
+        com = self._com
+        x1, x2 = [], []
+        for pose, q, v in zip(
+            self._poses(state), Q[:, :3].tolist(), V[:, :6].tolist(), strict=True
+        ):
+            omega = v[3:6]
+            if self._com_is_origin:
+                pos, vel = q, pose.to_world(v[:3])
+            else:
+                pos = [a + b for a, b in zip(q, pose.to_world(com), strict=True)]
+                spin = cross(omega, com)
+                vel = pose.to_world([a + b for a, b in zip(v[:3], spin, strict=True)])
+            x1.append([*pos, *pose.euler()])
+            x2.append([*vel, *pose.euler_rates(*omega)])
+        out = (np.array(x1), np.array(x2))
+        point = self._position_point(state)
+        if point is not None:
+            out[0][:, :3], out[1][:, :3] = point
+        self._channels_cache = (state, out)
+        return out
+
+    def _base_accel(self, pose: Pose, d: list[float]) -> list[float]:
+        """Base acceleration (6,) for channel accelerations ``d`` (6,) at ``pose``.
+
+        ``[R^T d_lin + [c]x W d_ang ; W d_ang]``: the airframe CoM (at c in the base frame)
+        gets the world acceleration d_lin, the Euler angles d_ang (``a_c = a_o + w_dot x c``
+        at the stage's rates).
+        """
+        alpha = pose.body_rates(*d[3:])
+        lin = pose.to_body(d[:3])
+        if not self._com_is_origin:
+            lin = [x - y for x, y in zip(lin, cross(alpha, self._com), strict=True)]
+        return [*lin, *alpha]
+
+    def _fold(self, k: int, wrench, extra: list[list[float]] | None):
+        """Hook: fold per-member terms into the base wrench; returns ``(wrench, extra)``.
+
+        ``wrench`` has three stage rows (an array, or a list of one row thrice); ``extra``
+        holds the three stages' additive base accelerations (or None).
+        """
+        return wrench, (None if extra is None else np.array(extra))
+
+    def _prepare(self, state: RotorcraftState, k: int, u: np.ndarray) -> StepInputs:
+        thrust_cmd = as_thrusts(u)
+        n = state[0].shape[0]
+        if thrust_cmd.shape[0] != n:
+            raise DimensionError(f"u has {thrust_cmd.shape[0]} rows but the state has {n} members")
+        rho = self._healthy if self._rho is None else self._rho.stages(k)
+        rows = rho.tolist()
+        one_stage = rows[0] == rows[1] == rows[2]  # held within the period (step faults)
+        if self._rho is None:
+            thrust = np.maximum(thrust_cmd, self._thrust_min)[None]
+        elif one_stage:
+            thrust = np.maximum(rho[0] * thrust_cmd, self._thrust_min)[None]
+        else:
+            thrust = np.maximum(rho[:, None, :] * thrust_cmd, self._thrust_min)
+        np.minimum(thrust, self._thrust_max, out=thrust)
+        additive = None
+        if self._additive is not None:
+            additive = self._additive.stages(k).tolist()  # [stage][member or 0][channel]
+            if len(additive[0]) not in (1, n):
+                raise DimensionError(
+                    f"the additive accelerations have {len(additive[0])} rows but the state "
+                    f"has {n} members; give one noise seed per member"
+                )
+            poses = self._poses(state)
+        wrenches, extras = [], []
+        for b in range(n):
+            # fixed-shape products per member: the same rounding for any batch size
+            wrench = thrust[:, b] @ self._allocation_t
+            if one_stage:
+                wrench = [wrench[0]] * 3
+            extra = None
+            if additive is not None:
+                pose, row = poses[b], b if len(additive[0]) > 1 else 0
+                d0, d1, d2 = (stage[row] for stage in additive)
+                if d0 == d1 == d2:  # the usual case: held noise, no time-varying fault term
+                    extra = [self._base_accel(pose, d0)] * 3
+                else:
+                    extra = [self._base_accel(pose, d) for d in (d0, d1, d2)]
+            wrench, extra = self._fold(k, wrench, extra)
+            wrenches.append(wrench)
+            extras.append(extra)
+        arm = self._arm.stages(k)
+        extras = None if extras[0] is None else extras
+        return StepInputs(k, thrust, rho, arm, wrenches, extras, self._servo_terms(k))
+
+    def _first_stage(self, state: RotorcraftState, k: int, u: np.ndarray):
+        """(inputs, a1): the period's inputs and first-stage accelerations (N, nv), cached."""
+        key = np.ascontiguousarray(u, dtype=float).tobytes()
+        cache = self._stage_cache
+        if cache is not None and cache[0] is state and cache[1] == k and cache[2] == key:
+            return cache[3], cache[4]
+        inputs = self._prepare(state, k, u)
+        Q, V = state
+        a1 = [self._stage_accel(inputs, b, 0, Q[b], V[b]) for b in range(Q.shape[0])]
+        self._stage_cache = (state, k, key, inputs, a1)
+        return inputs, a1
+
+    def step(self, state: RotorcraftState, k: int, u: np.ndarray) -> RotorcraftState:
+        inputs, a1 = self._first_stage(state, k, u)
+        Q, V = state
+        q_next, v_next = np.empty_like(Q), np.empty_like(V)
+        cf4, accel = self._cf4.step, self._stage_accel
+        for b in range(Q.shape[0]):
+
+            def member_accel(j, q, v, b=b):
+                return accel(inputs, b, j, q, v)
+
+            q_next[b], v_next[b] = cf4(Q[b], V[b], member_accel, a1[b])
+        return q_next, v_next
+
+    def true_gamma(self, state: RotorcraftState, k: int, u: np.ndarray) -> np.ndarray:
+        """``xdd - f(x2) - g * u_virtual``, (N, 6).
+
+        ``xdd``: the CoM's world acceleration and the Euler-angle accelerations at the first
+        RK stage of the coming period (applied thrust, faults, arm, held additive
+        accelerations). ``f``, ``g``: ``self.nominal``. ``u_virtual``: what the commanded
+        thrusts ``u`` amount to in the nominal model, as :func:`virtual_input` computes it.
+        Scalar arithmetic per member (a test checks it against those functions).
+        """
+        _, a1 = self._first_stage(state, k, u)
+        point_accel = self._position_point_accel(state, a1)
+        com, torque_allocation = self._com, self._torque_allocation
+        gain, (c_phi, c_theta, c_psi), g = self._nominal_terms
+        rows = []
+        u = np.asarray(u, dtype=float)
+        for b, (pose, v, a, thrust) in enumerate(
+            zip(self._poses(state), state[1][:, :6].tolist(), a1, u, strict=True)
+        ):
+            a = a[:6].tolist()
+            lin, omega, omega_dot = v[:3], v[3:], a[3:]
+            # classical CoM acceleration (body): a_lin + w x v_o + w_dot x c + w x (w x c)
+            acc = [x + y for x, y in zip(a[:3], cross(omega, lin), strict=True)]
+            if not self._com_is_origin:
+                whirl = cross(omega, cross(omega, com))
+                tangential = cross(omega_dot, com)
+                acc = [x + y + z for x, y, z in zip(acc, tangential, whirl, strict=True)]
+            rates = pose.euler_rates(*omega)
+            dphi, dth, dpsi = rates
+            u_z, R = sum(thrust.tolist()), pose.R
+            # one fixed-shape product per member: the same rounding for any batch size
+            torques = (torque_allocation @ thrust).tolist()
+            u_virtual = [u_z * R[2], u_z * R[5], u_z * R[8], *torques]
+            drift = (0.0, 0.0, -g, c_phi * dth * dpsi, c_theta * dphi * dpsi, c_psi * dphi * dth)
+            linear = pose.to_world(acc) if point_accel is None else point_accel[b].tolist()
+            xdd = (*linear, *pose.euler_accelerations(rates, omega_dot))
+            rows.append(
+                [x - f - gi * ui for x, f, gi, ui in zip(xdd, drift, gain, u_virtual, strict=True)]
+            )
+        return np.array(rows)
+
+    def log_extra(self, state: RotorcraftState, k: int, u: np.ndarray) -> dict[str, np.ndarray]:
+        inputs, a1 = self._first_stage(state, k, u)
+        return {
+            "base_position_m": self._base_position(state),
+            "base_quaternion_xyzw": state[0][:, 3:7],
+            "q_arm_rad": self._q_arm(state, inputs),
+            "rotor_thrust_n": inputs.thrust[0],
+            "rotor_effectiveness": _rows(inputs.effectiveness[0], state[0].shape[0]),
+            "arm_wrench_body": self._arm_wrench(state, inputs, a1),
+        }
+
+
+class PythonRigidFold:
+    """The previous rigid-body folding of the additive accelerations into the wrench."""
+
+    def _fold(self, k, wrench, extra):
+        """An added base acceleration da is the wrench ``[m da_lin, I da_ang]`` at the CoM."""
+        added = self._added_wrench(k, extra)
+        if added is None:
+            return wrench, None
+        held = isinstance(wrench, list)  # one rotor-wrench row for the three stages
+        if held and added[0] is added[1] is added[2]:
+            return [wrench[0] + added[0]] * 3, None
+        return np.add(wrench[0] if held else wrench, added), None
+
+    def _added_wrench(self, k: int, extra: list[list[float]] | None):
+        """Per stage, the wrench (6,) of the additive accelerations, or None."""
+        if extra is None:
+            return None
+        if extra[0] is extra[1] is extra[2]:
+            return [self._body_wrench(extra[0])] * 3
+        return [self._body_wrench(e) for e in extra]
+
+    def _body_wrench(self, accel: list[float]) -> list[float]:
+        """``[m a_lin, I a_ang]`` [N, N m]."""
+        m, rows = self._mass, self._inertia_rows
+        lin = [m * accel[0], m * accel[1], m * accel[2]]
+        return lin + [r[0] * accel[3] + r[1] * accel[4] + r[2] * accel[5] for r in rows]
+
+
+class PythonLumpedFold(PythonRigidFold):
+    """The previous lumped pitch torque on top of the rigid fold."""
+
+    def _added_wrench(self, k, extra):
+        added = super()._added_wrench(k, extra)
+        if self._lumped is None:
+            return added
+        out = []
+        torques = self._lumped.stages(k).tolist()
+        for row, torque in zip(added or [_NO_WRENCH] * 3, torques, strict=True):
+            row = list(row)
+            row[TY] += torque
+            out.append(row)
+        return out
+
+
+class RigidLumpedOracle(PythonLumpedFold, PythonGlue, RigidLumpedPlant):
+    """``rigid-lumped`` with the previous glue."""
+
+
+class RigidExactOracle(PythonRigidFold, PythonGlue, RigidExactPlant):
+    """``rigid-exact`` with the previous glue."""
+
+
+class MultibodyOracle(PythonGlue, MultibodyPlant):
+    """``multibody`` with the previous glue (its servo is the library's)."""
