@@ -19,6 +19,20 @@ multibody plants one sample of control is:
 The observer is told the virtual inputs the commanded thrusts amount to at the measured
 attitude (``virtual_input``), so it estimates the same lumped gamma as on the paper plant.
 
+How it runs. The cascade's maths is compiled, in :mod:`aero_pin.kernels.cascade` (its one
+implementation), as two halves around the channel law: the errors (step 1's inputs), then
+from the law's ``u`` everything after it (steps 2-4 and the observer's virtual inputs). For
+the built-in laws (a controller whose class is exactly :class:`NFTSMC` or :class:`SMC`) one
+compiled call does the halves and the law between them. Any other controller, a subclass of
+a built-in one included (it may override ``compute``), runs in Python between the two
+compiled halves, so only the inner law differs between the paths. The feed-forward stays in
+Python (it may call Pinocchio): its ``w`` is computed first and handed to the kernel, which
+subtracts it from ``u`` and adds it to what the observer is told, as before. The public
+helpers (:func:`thrust_axis`, :meth:`CascadeLaw.attitude_command`, ``filter_omega``,
+``filter_step``, ``reference_accel``) call the same compiled functions. The numpy code they
+replaced is the test oracle ``tests/oracles/cascade.py``: the same numbers to 1e-12 with
+numpy's AVX-512 maths, the same bits without it.
+
 How the filter is chosen (docs/design.md 4.9). The outer loop is the position channel's
 reaching law ``s_dot = -k |s|^alpha sgn(s) / Phi(s)``: with ``alpha < 1`` its local rate
 ``k |s|^(alpha - 1) / Phi`` grows without bound as ``s -> 0``, so any lag inside the loop
@@ -47,19 +61,21 @@ from aero_pin.control.base import Controller
 from aero_pin.control.feedforward import FeedForward
 from aero_pin.control.gains import NFTSMCGains
 from aero_pin.control.law import ControlLaw
+from aero_pin.control.nftsmc import NFTSMC
+from aero_pin.control.smc import SMC
 from aero_pin.exceptions import ConfigError
-from aero_pin.robot.virtual_input import matvec, virtual_input_from_axis
+from aero_pin.kernels import cascade as kernels
 
 PAPER_ROWS = [2, 3, 4, 5]
+
+KERNEL_CONTROLLERS = (NFTSMC, SMC)
+"""Controller classes whose law runs inside the compiled cascade (the classes themselves: a
+subclass may override ``compute`` and runs in Python between the cascade's two halves)."""
 
 
 def thrust_axis(angles: np.ndarray) -> np.ndarray:
     """The body z axis in the world, ``R[:, :, 2]`` (N, 3), from ZYX Euler angles (N, 3)."""
-    c, s = np.cos(angles), np.sin(angles)
-    cf_ct = c[:, 0] * c[:, 1]
-    sp_sf, cp_sf = s[:, 2] * s[:, 0], c[:, 2] * s[:, 0]
-    st_cf = s[:, 1] * c[:, 0]
-    return np.stack((c[:, 2] * st_cf + sp_sf, s[:, 2] * st_cf - cp_sf, cf_ct), axis=1)
+    return kernels.thrust_axis_batch(np.asarray(angles, dtype=float))
 
 
 POSITION_TOLERANCE_M = 1e-3
@@ -214,15 +230,21 @@ class CascadeLaw(ControlLaw):
                 self.allocation, thrust_limits_n, input_gain, gravity_m_s2
             )
         self._accel_limit = self.tilt_accel_limit_rad_s2
+        self._constants = kernels.pack_constants(
+            self._pinv,
+            self._torque_rows,
+            self._t_min,
+            self._t_max,
+            self._omega,
+            self._dt,
+            self.settings.max_tilt_rad,
+            self._accel_limit,
+        )
 
     def _errors(self, state: CascadeState, x1, x2, target):
-        e = target - x1
-        e[:, 3:5] = state.ref - x1[:, 3:5]
-        e_dot = -x2
-        e_dot[:, 3:5] = state.ref_rate - x2[:, 3:5]
-        xdd_ref = np.zeros_like(x1)
-        xdd_ref[:, 3:5] = state.ref_accel
-        return e, e_dot, xdd_ref
+        """``(e, e_dot, xdd_ref)`` (N, 6): the set-points' errors, roll and pitch against the
+        filtered references, whose acceleration is fed forward."""
+        return kernels.errors_batch(x1, x2, target, state.ref, state.ref_rate, state.ref_accel)
 
     def start(self, x1, x2, target) -> CascadeState:
         ref = x1[:, 3:5].copy()
@@ -237,64 +259,69 @@ class CascadeLaw(ControlLaw):
         return {"attitude_reference_rad": np.concatenate((state.ref, target[:, 5:6]), axis=1)}
 
     def attitude_command(self, u_position: np.ndarray, yaw: np.ndarray):
-        """(U_z [N], phi_d, theta_d [rad]) from the position virtual inputs (N, 3)."""
-        u1, u2, u3 = u_position[:, 0], u_position[:, 1], u_position[:, 2]
-        thrust = np.sqrt(u1 * u1 + u2 * u2 + u3 * u3)
-        s, c = np.sin(yaw), np.cos(yaw)
-        tilt = self.settings.max_tilt_rad
-        sin_phi = (u1 * s - u2 * c) / np.maximum(thrust, 1e-9)
-        phi = np.arcsin(np.minimum(np.maximum(sin_phi, -1.0), 1.0))
-        theta = np.arctan2(u1 * c + u2 * s, u3)
-        return (
-            thrust,
-            np.minimum(np.maximum(phi, -tilt), tilt),
-            np.minimum(np.maximum(theta, -tilt), tilt),
-        )
+        """(U_z [N], phi_d, theta_d [rad]) from the position virtual inputs (N, 3) at the
+        measured yaw (N,): ``U_z = |U|``, ``phi_d = asin((U1 sin psi - U2 cos psi) / U_z)``,
+        ``theta_d = atan2(U1 cos psi + U2 sin psi, U3)``, both clipped to ``max_tilt_rad``."""
+        u_position = np.asarray(u_position, dtype=float)
+        yaw = np.broadcast_to(np.asarray(yaw, dtype=float), u_position.shape[:1])
+        return kernels.attitude_command_batch(self._constants, u_position, yaw)
 
     def filter_omega(self, ref: np.ndarray, command: np.ndarray) -> np.ndarray:
         """The filter's natural frequency for this sample, per element [rad/s]: the designed
         ``filter_rad_s``, lowered for a large gap ``|command - ref|`` to
         ``sqrt(limit / gap)`` so that the filter's initial acceleration ``omega^2 gap`` stays
         within the tilt-acceleration limit (small signals see the full bandwidth)."""
-        omega = np.full_like(ref, self._omega)
-        if self._accel_limit is None:
-            return omega
-        gap = np.maximum(np.abs(command - ref), 1e-300)
-        return np.minimum(omega, np.sqrt(self._accel_limit / gap))
+        return kernels.filter_omega_batch(self._constants, *_as_pairs(ref, command))
 
     def filter_step(self, ref: np.ndarray, ref_rate: np.ndarray, command: np.ndarray):
         """The reference filter over one sample with ``command`` held: ``(ref, ref_rate)``.
 
         Critically damped at the sample's :meth:`filter_omega`, integrated exactly:
         ``r(t) = c + (A + B t) exp(-w t)`` with ``A = r0 - c``, ``B = r0' + w A``."""
-        omega, dt = self.filter_omega(ref, command), self._dt
-        a = ref - command
-        b = ref_rate + omega * a
-        decay = np.exp(-omega * dt)
-        moved = a + b * dt
-        return command + moved * decay, (b - omega * moved) * decay
+        return kernels.filter_step_batch(self._constants, *_as_pairs(ref, ref_rate, command))
 
     def reference_accel(self, ref: np.ndarray, ref_rate: np.ndarray, command: np.ndarray):
-        """The filter's acceleration at (ref, ref_rate), fed forward to the attitude channels."""
-        omega = self.filter_omega(ref, command)
-        return omega * omega * (command - ref) - 2.0 * omega * ref_rate
+        """The filter's acceleration at (ref, ref_rate), fed forward to the attitude channels:
+        ``omega^2 (command - ref) - 2 omega ref_rate``."""
+        return kernels.reference_accel_batch(self._constants, *_as_pairs(ref, ref_rate, command))
 
     def __call__(self, state: CascadeState, x1, x2, target, f, g, gamma_hat):
-        e, e_dot, xdd_ref = self._errors(state, x1, x2, target)
-        u, s = self.controller.compute(state.controller, e, e_dot, xdd_ref, f, g, gamma_hat)
-        w = self.feedforward(state.k, x1, x2)
-        if w is not None:
-            u = u - w
-        thrust, phi_d, theta_d = self.attitude_command(u[:, :3], x1[:, 5])
-        wrench = np.concatenate((thrust[:, None], u[:, 3:6]), axis=1)
-        # matvec, not @: BLAS rounds by batch size, and a batch must equal its members
-        thrusts = np.minimum(np.maximum(matvec(self._pinv, wrench), self._t_min), self._t_max)
-        command = np.stack((phi_d, theta_d), axis=1)
-        ref, ref_rate = self.filter_step(state.ref, state.ref_rate, command)
-        ref_accel = self.reference_accel(ref, ref_rate, command)
-        axis = thrust_axis(x1[:, 3:6])
-        u_virtual = virtual_input_from_axis(thrusts, axis, self._torque_rows)
-        if w is not None:
-            u_virtual = u_virtual + w  # the observer sees only what the feed-forward leaves
+        if type(self.controller) in KERNEL_CONTROLLERS:
+            w = self.feedforward(state.k, x1, x2)
+            thrusts, u_virtual, s, ref, ref_rate, ref_accel = kernels.cascade_batch(
+                self.controller.law_code,
+                state.controller.packed,
+                self._constants,
+                w is not None,
+                x1 if w is None else w,  # not read without a feed-forward
+                x1,
+                x2,
+                target,
+                state.ref,
+                state.ref_rate,
+                state.ref_accel,
+                f,
+                g,
+                gamma_hat,
+            )
+        else:
+            e, e_dot, xdd_ref = self._errors(state, x1, x2, target)
+            u, s = self.controller.compute(state.controller, e, e_dot, xdd_ref, f, g, gamma_hat)
+            u = np.asarray(u, dtype=float)
+            w = self.feedforward(state.k, x1, x2)
+            thrusts, u_virtual, ref, ref_rate, ref_accel = kernels.finish_batch(
+                self._constants,
+                w is not None,
+                u if w is None else w,  # not read without a feed-forward
+                x1,
+                u,
+                state.ref,
+                state.ref_rate,
+            )
         next_state = CascadeState(state.controller, ref, ref_rate, ref_accel, state.k + 1)
         return next_state, thrusts, u_virtual, s
+
+
+def _as_pairs(*arrays):
+    """Float arrays broadcast to a common (N, 2) shape (roll, pitch)."""
+    return np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in arrays))

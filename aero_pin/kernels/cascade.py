@@ -1,0 +1,354 @@
+"""The rotorcraft cascade as compiled kernels: errors, inversion, reference filter, allocation.
+
+The formulas and the filter's design are in :mod:`aero_pin.control.cascade`; this module is
+their only implementation. One sample is two halves around the inner channel law:
+
+1. :func:`errors_batch`: the six channels' errors against the set-points, roll and pitch
+   against the filtered references of the previous sample, and the references' acceleration
+   fed forward, ``(e, e_dot, xdd_ref)``;
+2. the channel law ``(u, s)``: :func:`aero_pin.kernels.channel_laws.law_batch` for the NFTSMC
+   and the SMC, or a user's ``Controller.compute`` in Python;
+3. :func:`finish_batch`: ``u - w`` (the feed-forward), the inversion to the thrust and the
+   tilt commands, the least-norm allocation clipped to the rotor limits, the reference
+   filter's exact step and its acceleration, and the virtual inputs the thrusts amount to at
+   the measured attitude, plus ``w`` (what the observer is told).
+
+:func:`cascade_batch` is the three in one compiled call for the built-in laws; a controller
+that runs in Python is called between :func:`errors_batch` and :func:`finish_batch`, so the
+cascade's maths exists once whichever law sits inside. The per-element maths is in scalar
+functions (``*_at``), which the helpers behind :class:`~aero_pin.control.cascade.CascadeLaw`'s
+public methods (``attitude_command``, ``filter_step``, ``thrust_axis``, ...) share.
+
+Each half loops over the batch members itself, reading and writing row ``b`` of the batch
+arrays, rather than calling a row kernel per member: numba takes a reference to every array
+argument of every call (two atomic operations each), which for the dozen arrays of a cascade
+row cost more than the row's maths. A member's numbers still depend on its own row only.
+The batch kernels check their arrays' shapes first (:class:`DimensionError`), since they
+index rows unchecked.
+
+Every operation is the one the numpy cascade wrote, in its order: the matrix-vector products
+are sums from ``0.0`` over the columns in order, as ``matvec``'s ``(x * M).sum(-1)``;
+``maximum`` and ``minimum`` propagate NaN as ``np.maximum`` and ``np.minimum`` do.
+
+The cascade's constants are one ``(CONSTANT_ROWS, 6)`` block built by :func:`pack_constants`:
+rows :data:`PINV` .. ``PINV + 3`` the least-norm allocation's columns (U_z, tau_x, tau_y,
+tau_z -> six thrusts), rows :data:`TORQUE` .. ``TORQUE + 2`` the allocation's torque rows
+(thrusts -> body torques), :data:`T_MIN` and :data:`T_MAX` the rotor limits, and row
+:data:`SCALARS` the filter's designed frequency, the control period, the tilt limit, a flag
+for the tilt-acceleration limit and its roll and pitch values.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from aero_pin.exceptions import DimensionError
+from aero_pin.kernels.channel_laws import law_batch, maximum
+
+PINV = 0
+TORQUE = 4
+T_MIN = 7
+T_MAX = 8
+SCALARS = 9
+CONSTANT_ROWS = 10
+"""Rows of the constant block (module docstring)."""
+
+OMEGA = 0
+DT = 1
+MAX_TILT = 2
+HAS_LIMIT = 3
+LIMIT = 4
+"""Columns of the scalar row: filter_rad_s, dt_s, max_tilt_rad, 1.0 if the tilt-acceleration
+limit applies (else 0.0), then its roll and pitch values [rad/s^2]."""
+
+
+def pack_constants(
+    pinv: np.ndarray,
+    torque_rows: np.ndarray,
+    t_min: np.ndarray,
+    t_max: np.ndarray,
+    filter_rad_s: float,
+    dt_s: float,
+    max_tilt_rad: float,
+    accel_limit: np.ndarray | None,
+) -> np.ndarray:
+    """The constant block (module docstring) of a cascade, read-only.
+
+    Args:
+        pinv: (6, 4) least-norm allocation (U_z, tau_x, tau_y, tau_z) -> thrusts.
+        torque_rows: (3, 6) allocation rows 3..5, thrusts -> body torques.
+        t_min, t_max: (6,) rotor limits [N].
+        filter_rad_s, dt_s, max_tilt_rad: the filter's frequency, the period, the tilt limit.
+        accel_limit: (2,) roll and pitch reference-acceleration limits, or None.
+    """
+    block = np.zeros((CONSTANT_ROWS, 6))
+    block[PINV : PINV + 4] = np.asarray(pinv, dtype=float).T
+    block[TORQUE : TORQUE + 3] = torque_rows
+    block[T_MIN] = np.broadcast_to(t_min, (6,))
+    block[T_MAX] = np.broadcast_to(t_max, (6,))
+    block[SCALARS, OMEGA] = filter_rad_s
+    block[SCALARS, DT] = dt_s
+    block[SCALARS, MAX_TILT] = max_tilt_rad
+    if accel_limit is not None:
+        block[SCALARS, HAS_LIMIT] = 1.0
+        block[SCALARS, LIMIT : LIMIT + 2] = accel_limit
+    block.setflags(write=False)
+    return block
+
+
+# -- per element ---------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def minimum(a: float, b: float) -> float:
+    """``np.minimum`` of two floats (NaN propagates from either side)."""
+    if a != a or b != b:
+        return a + b
+    return a if a <= b else b
+
+
+@njit(cache=True)
+def attitude_command_at(tilt, u1, u2, u3, yaw):
+    """``(U_z, phi_d, theta_d)`` from the position virtual inputs at the measured yaw, the
+    angles clipped to ``tilt``."""
+    thrust = math.sqrt(u1 * u1 + u2 * u2 + u3 * u3)
+    s = math.sin(yaw)
+    c = math.cos(yaw)
+    sin_phi = (u1 * s - u2 * c) / maximum(thrust, 1e-9)
+    phi = math.asin(minimum(maximum(sin_phi, -1.0), 1.0))
+    theta = math.atan2(u1 * c + u2 * s, u3)
+    return (
+        thrust,
+        minimum(maximum(phi, -tilt), tilt),
+        minimum(maximum(theta, -tilt), tilt),
+    )
+
+
+@njit(cache=True)
+def filter_omega_at(omega, has_limit, limit, ref, command):
+    """The filter's frequency: the designed ``omega``, lowered to ``sqrt(limit / gap)`` for a
+    large ``gap = |command - ref|`` when ``has_limit``."""
+    if not has_limit:
+        return omega
+    gap = maximum(abs(command - ref), 1e-300)
+    return minimum(omega, math.sqrt(limit / gap))
+
+
+@njit(cache=True)
+def filter_step_at(omega, has_limit, limit, dt, ref, ref_rate, command):
+    """The critically damped filter over one sample ``dt``, exactly: ``(ref, ref_rate)``."""
+    omega = filter_omega_at(omega, has_limit, limit, ref, command)
+    a = ref - command
+    b = ref_rate + omega * a
+    decay = math.exp(-omega * dt)
+    moved = a + b * dt
+    return command + moved * decay, (b - omega * moved) * decay
+
+
+@njit(cache=True)
+def reference_accel_at(omega, has_limit, limit, ref, ref_rate, command):
+    """The filter's acceleration at ``(ref, ref_rate)``."""
+    omega = filter_omega_at(omega, has_limit, limit, ref, command)
+    return omega * omega * (command - ref) - 2.0 * omega * ref_rate
+
+
+@njit(cache=True)
+def thrust_axis_at(phi, theta, psi):
+    """The body z axis in the world (third column of the ZYX rotation)."""
+    c0 = math.cos(phi)
+    c1 = math.cos(theta)
+    c2 = math.cos(psi)
+    s0 = math.sin(phi)
+    s1 = math.sin(theta)
+    s2 = math.sin(psi)
+    cf_ct = c0 * c1
+    sp_sf = s2 * s0
+    cp_sf = c2 * s0
+    st_cf = s1 * c0
+    return c2 * st_cf + sp_sf, s2 * st_cf - cp_sf, cf_ct
+
+
+# -- one sample over a batch ---------------------------------------------------------------
+
+
+@njit(cache=True)
+def check_rows(a, n, width):
+    """Raise DimensionError unless ``a`` is ``(n, width)`` (the kernels index rows unchecked)."""
+    if a.shape[0] != n or a.shape[1] != width:
+        raise DimensionError(
+            "the cascade's batch arrays must be (N, 6), the filter's (N, 2), N alike"
+        )
+
+
+@njit(cache=True)
+def errors_batch(x1, x2, target, ref, ref_rate, ref_accel):
+    """``(e, e_dot, xdd_ref)`` (N, 6): ``target - x1``, ``-x2`` and 0, except on roll and
+    pitch: the filtered references ``ref - x1``, ``ref_rate - x2`` and ``ref_accel`` (N, 2)."""
+    n = x1.shape[0]
+    for a in (x1, x2, target):
+        check_rows(a, n, 6)
+    for a in (ref, ref_rate, ref_accel):
+        check_rows(a, n, 2)
+    e = np.empty((n, 6))
+    e_dot = np.empty((n, 6))
+    xdd_ref = np.empty((n, 6))
+    for b in range(n):
+        for i in range(6):
+            e[b, i] = target[b, i] - x1[b, i]
+            e_dot[b, i] = -x2[b, i]
+            xdd_ref[b, i] = 0.0
+        for j in range(2):
+            e[b, 3 + j] = ref[b, j] - x1[b, 3 + j]
+            e_dot[b, 3 + j] = ref_rate[b, j] - x2[b, 3 + j]
+            xdd_ref[b, 3 + j] = ref_accel[b, j]
+    return e, e_dot, xdd_ref
+
+
+@njit(cache=True)
+def finish_batch(c, has_w, w, x1, u, ref, ref_rate):
+    """From the controller's ``u`` (N, 6), the feed-forward ``w`` (N, 6, read only when
+    ``has_w``), the measured channels and the filter's state (N, 2): ``(thrusts, u_virtual,
+    ref, ref_rate, ref_accel)``, the rotor thrusts, the virtual inputs the observer is told,
+    and the filter's next state (module docstring, step 3)."""
+    n = x1.shape[0]
+    check_rows(x1, n, 6)
+    check_rows(u, n, 6)
+    if has_w:
+        check_rows(w, n, 6)
+    check_rows(ref, n, 2)
+    check_rows(ref_rate, n, 2)
+    thrusts = np.empty((n, 6))
+    u_virtual = np.empty((n, 6))
+    ref_out = np.empty((n, 2))
+    rate_out = np.empty((n, 2))
+    accel_out = np.empty((n, 2))
+    v = np.empty(6)  # the member's commanded virtual inputs, u - w
+    tilt, omega, dt = c[SCALARS, MAX_TILT], c[SCALARS, OMEGA], c[SCALARS, DT]
+    has_limit = c[SCALARS, HAS_LIMIT] != 0.0
+    for b in range(n):
+        for i in range(6):
+            v[i] = u[b, i] - w[b, i] if has_w else u[b, i]
+        thrust, phi_d, theta_d = attitude_command_at(tilt, v[0], v[1], v[2], x1[b, 5])
+        for i in range(6):  # matvec(pinv, (U_z, tau)), clipped to the rotor limits
+            total = 0.0
+            total += thrust * c[PINV, i]
+            for j in range(3):
+                total += v[3 + j] * c[PINV + 1 + j, i]
+            thrusts[b, i] = minimum(maximum(total, c[T_MIN, i]), c[T_MAX, i])
+        for j in range(2):
+            command = phi_d if j == 0 else theta_d
+            limit = c[SCALARS, LIMIT + j]
+            r, rd = filter_step_at(omega, has_limit, limit, dt, ref[b, j], ref_rate[b, j], command)
+            accel_out[b, j] = reference_accel_at(omega, has_limit, limit, r, rd, command)
+            ref_out[b, j] = r
+            rate_out[b, j] = rd
+        ax, ay, az = thrust_axis_at(x1[b, 3], x1[b, 4], x1[b, 5])
+        u_z = 0.0
+        for i in range(6):
+            u_z += thrusts[b, i]
+        u_virtual[b, 0] = u_z * ax
+        u_virtual[b, 1] = u_z * ay
+        u_virtual[b, 2] = u_z * az
+        for k in range(3):  # matvec(torque rows, thrusts)
+            total = 0.0
+            for i in range(6):
+                total += thrusts[b, i] * c[TORQUE + k, i]
+            u_virtual[b, 3 + k] = total
+        if has_w:
+            for i in range(6):
+                u_virtual[b, i] = u_virtual[b, i] + w[b, i]
+    return thrusts, u_virtual, ref_out, rate_out, accel_out
+
+
+@njit(cache=True)
+def cascade_batch(code, p, c, has_w, w, x1, x2, target, ref, ref_rate, ref_accel, f, g, gamma_hat):
+    """One sample with the built-in law ``code`` (parameter blocks ``p`` (N, rows, 6), input
+    gains ``g`` (6,)): :func:`errors_batch`, ``law_batch``, :func:`finish_batch`. Returns
+    ``(thrusts, u_virtual, s, ref, ref_rate, ref_accel)``."""
+    e, e_dot, xdd_ref = errors_batch(x1, x2, target, ref, ref_rate, ref_accel)
+    n = x1.shape[0]
+    check_rows(f, n, 6)
+    check_rows(gamma_hat, n, 6)
+    if p.shape[0] != n or p.shape[2] != 6 or g.shape[0] != 6:
+        raise DimensionError("the law's parameter blocks must be (N, rows, 6) and g (6,)")
+    u, s = law_batch(code, p, e, e_dot, xdd_ref, f, g, gamma_hat)
+    thrusts, u_virtual, ref_out, rate_out, accel_out = finish_batch(
+        c, has_w, w, x1, u, ref, ref_rate
+    )
+    return thrusts, u_virtual, s, ref_out, rate_out, accel_out
+
+
+# -- the cascade's pieces, for its public methods ------------------------------------------
+
+
+@njit(cache=True)
+def attitude_command_batch(c, u_position, yaw):
+    """:func:`attitude_command_at` over a batch: ``u_position`` (N, 3), ``yaw`` (N,); returns
+    ``(U_z, phi_d, theta_d)``, each (N,)."""
+    n = u_position.shape[0]
+    thrust = np.empty(n)
+    phi = np.empty(n)
+    theta = np.empty(n)
+    tilt = c[SCALARS, MAX_TILT]
+    for b in range(n):
+        thrust[b], phi[b], theta[b] = attitude_command_at(
+            tilt, u_position[b, 0], u_position[b, 1], u_position[b, 2], yaw[b]
+        )
+    return thrust, phi, theta
+
+
+@njit(cache=True)
+def filter_omega_batch(c, ref, command):
+    """:func:`filter_omega_at` over (N, 2) arrays."""
+    out = np.empty(ref.shape)
+    omega, has_limit = c[SCALARS, OMEGA], c[SCALARS, HAS_LIMIT] != 0.0
+    for b in range(ref.shape[0]):
+        for j in range(2):
+            limit = c[SCALARS, LIMIT + j]
+            out[b, j] = filter_omega_at(omega, has_limit, limit, ref[b, j], command[b, j])
+    return out
+
+
+@njit(cache=True)
+def filter_step_batch(c, ref, ref_rate, command):
+    """:func:`filter_step_at` over (N, 2) arrays: ``(ref, ref_rate)``."""
+    ref_out = np.empty(ref.shape)
+    rate_out = np.empty(ref.shape)
+    omega, has_limit, dt = c[SCALARS, OMEGA], c[SCALARS, HAS_LIMIT] != 0.0, c[SCALARS, DT]
+    for b in range(ref.shape[0]):
+        for j in range(2):
+            ref_out[b, j], rate_out[b, j] = filter_step_at(
+                omega,
+                has_limit,
+                c[SCALARS, LIMIT + j],
+                dt,
+                ref[b, j],
+                ref_rate[b, j],
+                command[b, j],
+            )
+    return ref_out, rate_out
+
+
+@njit(cache=True)
+def reference_accel_batch(c, ref, ref_rate, command):
+    """:func:`reference_accel_at` over (N, 2) arrays."""
+    out = np.empty(ref.shape)
+    omega, has_limit = c[SCALARS, OMEGA], c[SCALARS, HAS_LIMIT] != 0.0
+    for b in range(ref.shape[0]):
+        for j in range(2):
+            out[b, j] = reference_accel_at(
+                omega, has_limit, c[SCALARS, LIMIT + j], ref[b, j], ref_rate[b, j], command[b, j]
+            )
+    return out
+
+
+@njit(cache=True)
+def thrust_axis_batch(angles):
+    """:func:`thrust_axis_at` over ZYX Euler angles (N, 3): the body z axes (N, 3)."""
+    out = np.empty((angles.shape[0], 3))
+    for b in range(angles.shape[0]):
+        out[b, 0], out[b, 1], out[b, 2] = thrust_axis_at(angles[b, 0], angles[b, 1], angles[b, 2])
+    return out
