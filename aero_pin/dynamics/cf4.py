@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from aero_pin.kernels import lie_group
+
 
 class CommutatorFreeRK4:
     """Fourth-order commutator-free Lie-group RK (CF4) for ``q_dot = v``, ``v_dot = a(t, q, v)``.
@@ -20,7 +22,8 @@ class CommutatorFreeRK4:
     RK4 of :func:`~aero_pin.dynamics.lie_rk4_step`; both are fourth order (tests measure it).
 
     Stage accelerations are requested as ``accel(j, q, v)`` with ``j`` the time-table index
-    of the stage: 0 (t), 1 (t + h/2, twice), 2 (t + h).
+    of the stage: 0 (t), 1 (t + h/2, twice), 2 (t + h). The vector combinations between the
+    Pinocchio calls are the kernels of :mod:`aero_pin.kernels.lie_group`.
     """
 
     def __init__(self, model: pin.Model, dt_s: float) -> None:
@@ -33,24 +36,22 @@ class CommutatorFreeRK4:
         self._weights = h / 6.0 * np.array([1.0, 2.0, 2.0, 1.0])
         self._v = np.empty((4, model.nv))
         self._a = np.empty((4, model.nv))
+        self._inc = np.empty((3, model.nv))
+        self._moves = np.empty((2, model.nv))
 
     def step(self, q: np.ndarray, v: np.ndarray, accel, a1: np.ndarray | None = None):
         """(q, v) one step later; ``a1`` is the first-stage acceleration if already known."""
         model, h = self.model, self.dt_s
-        half = 0.5 * h
-        vel, acc = self._v, self._a
+        vel, acc, inc, moves = self._v, self._a, self._inc, self._moves
         acc[0] = accel(0, q, v) if a1 is None else a1
-        vel[0] = v
-        half_v = half * v
-        q2 = pin.integrate(model, q, half_v)
-        np.add(v, half * acc[0], out=vel[1])
+        lie_group.after_first(h, v, acc, vel, inc)
+        q2 = pin.integrate(model, q, inc[0])
         acc[1] = accel(1, q2, vel[1])
-        q3 = pin.integrate(model, q, half * vel[1])
-        np.add(v, half * acc[1], out=vel[2])
-        acc[2] = accel(1, q3, vel[2])
-        q4 = pin.integrate(model, q2, h * vel[2] - half_v)
-        np.add(v, h * acc[2], out=vel[3])
-        acc[3] = accel(2, q4, vel[3])
-        moves = self._final @ vel
+        lie_group.after_second(h, v, acc, vel, inc)
+        acc[2] = accel(1, pin.integrate(model, q, inc[1]), vel[2])
+        lie_group.after_third(h, v, acc, vel)
+        acc[3] = accel(2, pin.integrate(model, q2, inc[2]), vel[3])
+        v_next = np.empty_like(v)
+        lie_group.finish(self._final, self._weights, v, acc, vel, moves, v_next)
         q_next = pin.integrate(model, pin.integrate(model, q, moves[0]), moves[1])
-        return q_next, v + self._weights @ acc
+        return q_next, v_next

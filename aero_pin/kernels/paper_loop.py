@@ -40,6 +40,13 @@ def drift_row(gyro, gravity, x2, f):
 
 
 @njit(cache=True)
+def drift_batch(gyro, gravity, x2, f):
+    """:func:`drift_row` over a batch: ``x2``, ``f`` (N, 6)."""
+    for b in range(x2.shape[0]):
+        drift_row(gyro, gravity, x2[b], f[b])
+
+
+@njit(cache=True)
 def rk4_row(x1, x2, forcing, gyro, h):
     """One RK4 step of ``xdd = gyro(x2) + forcing``, ``forcing`` (3, 6) at t, t + h/2, t + h;
     ``x1``, ``x2`` (6,) advanced in place."""

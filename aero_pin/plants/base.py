@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aero_pin.kernels.paper_loop import drift_batch
 from aero_pin.params import VehicleParams
 from aero_pin.robot.loader import AerialRobot
 from aero_pin.timing import Timing
@@ -50,6 +51,7 @@ class ChannelModel:
         offset[2] = -self.gravity_m_s2
         for arr in (pick, offset):
             arr.setflags(write=False)
+        object.__setattr__(self, "_gyro", np.ascontiguousarray(self.gyro_coeff, dtype=float))
         object.__setattr__(self, "_pick", pick)
         object.__setattr__(self, "gravity_offset", offset)
 
@@ -74,8 +76,12 @@ class ChannelModel:
         return cls(gain, gyro, params.gravity_m_s2)
 
     def drift(self, x2: np.ndarray) -> np.ndarray:
-        """f(x2), shape (N, 6) [m/s^2 | rad/s^2]."""
-        return self.gyroscopic(x2) + self.gravity_offset
+        """f(x2), shape (N, 6) [m/s^2 | rad/s^2] (the compiled
+        :func:`aero_pin.kernels.paper_loop.drift_batch`, the same products as
+        :meth:`gyroscopic`)."""
+        out = np.empty(np.shape(x2))
+        drift_batch(self._gyro, float(self.gravity_m_s2), np.asarray(x2, dtype=float), out)
+        return out
 
 
 class Plant(ABC):

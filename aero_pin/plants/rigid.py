@@ -28,6 +28,7 @@ import pinocchio as pin
 from aero_pin.coupling.arm_motion import CycloidMotion
 from aero_pin.coupling.reaction import ArmReaction
 from aero_pin.disturbances import Disturbance, FaultModel, LumpedArmTerm
+from aero_pin.kernels.rotorcraft import FOLD_RIGID
 from aero_pin.params import CHANNELS, VehicleParams
 from aero_pin.plants.rotorcraft import (
     RotorcraftPlant,
@@ -42,8 +43,6 @@ from aero_pin.robot.virtual_input import matvec
 PITCH = CHANNELS.index("theta")
 TY = 4
 """Index of the body-y torque in a wrench ``[fx fy fz tx ty tz]``."""
-
-_NO_WRENCH = (0.0,) * 6
 
 
 def rigid_body_model(
@@ -97,34 +96,11 @@ class _RigidPlant(RotorcraftPlant):
             dt_s,
             duration_s,
         )
+        self._fold_mode = FOLD_RIGID  # additive accelerations: the wrench [m a_lin, I a_ang]
         self._mass = float(mass_kg)
-        self._inertia_rows = np.asarray(inertia_kg_m2, dtype=float).tolist()
+        self._inertia = np.ascontiguousarray(inertia_kg_m2, dtype=float)
         self._airframe_com = robot.airframe_com_m
         self._airframe_com_is_origin = not np.any(self._airframe_com)
-
-    def _fold(self, k, wrench, extra):
-        """An added base acceleration da is the wrench ``[m da_lin, I da_ang]`` at the CoM."""
-        added = self._added_wrench(k, extra)
-        if added is None:
-            return wrench, None
-        held = isinstance(wrench, list)  # one rotor-wrench row for the three stages
-        if held and added[0] is added[1] is added[2]:
-            return [wrench[0] + added[0]] * 3, None
-        return np.add(wrench[0] if held else wrench, added), None
-
-    def _added_wrench(self, k: int, extra: list[list[float]] | None):
-        """Per stage, the wrench (6,) of the additive accelerations, or None."""
-        if extra is None:
-            return None
-        if extra[0] is extra[1] is extra[2]:
-            return [self._body_wrench(extra[0])] * 3
-        return [self._body_wrench(e) for e in extra]
-
-    def _body_wrench(self, accel: list[float]) -> list[float]:
-        """``[m a_lin, I a_ang]`` [N, N m]."""
-        m, rows = self._mass, self._inertia_rows
-        lin = [m * accel[0], m * accel[1], m * accel[2]]
-        return lin + [r[0] * accel[3] + r[1] * accel[4] + r[2] * accel[5] for r in rows]
 
     def _stage_accel(self, inputs: StepInputs, b: int, j: int, q: np.ndarray, v: np.ndarray):
         return pin.aba(self.model, self.data, q, v, inputs.wrench[b][j])
@@ -184,17 +160,9 @@ class RigidLumpedPlant(_RigidPlant):
             iyy = arm_term.iyy_kg_m2
             self._lumped = StageTable(lambda t: iyy * arm_term(t)[..., 0, PITCH], self.dt_s, last)
 
-    def _added_wrench(self, k, extra):
-        added = super()._added_wrench(k, extra)
-        if self._lumped is None:
-            return added
-        out = []
-        torques = self._lumped.stages(k).tolist()
-        for row, torque in zip(added or [_NO_WRENCH] * 3, torques, strict=True):
-            row = list(row)
-            row[TY] += torque
-            out.append(row)
-        return out
+    def _stage_torque(self, k: int) -> np.ndarray:
+        """The lumped pitch torque ``Iyy d_tau`` at the three RK stages [N m]."""
+        return self._no_torque if self._lumped is None else self._lumped.stages(k)
 
     def _arm_wrench(self, state, inputs, a1):
         torque = 0.0 if self._lumped is None else float(self._lumped.stages(inputs.k)[0])

@@ -49,6 +49,8 @@ from aero_pin.disturbances.targets import require_target
 from aero_pin.dynamics.attitude import Pose, cross, quaternion_from_euler
 from aero_pin.dynamics.cf4 import CommutatorFreeRK4
 from aero_pin.exceptions import DimensionError
+from aero_pin.kernels import rotorcraft as kernels
+from aero_pin.kernels.pose import POSE_SIZE, poses_of
 from aero_pin.params import VehicleParams
 from aero_pin.plants.base import ChannelModel, Plant
 from aero_pin.plants.time_table import StageTable
@@ -76,12 +78,12 @@ class StepInputs(NamedTuple):
 
     Attributes:
         k: the control step.
-        thrust: applied rotor thrusts (3, N, 6) [N], or (1, N, 6) when the stages agree.
+        thrust: applied rotor thrusts (3, N, 6) [N] (a view of an (N, 3, 6) array).
         effectiveness: rho per rotor (3, 6).
         arm: the scripted arm ``[q, v, a]`` (3, 3 n_arm) [rad, rad/s, rad/s^2].
-        wrench: per member, the wrench on the model's base joint (3, 6) [N, N m]: the rotors'
-            plus what the plant folds in.
-        extra: per member, held additive base accelerations (3, 6), or None.
+        wrench: the generalised force on the model per member and stage (N, 3, nv)
+            [N, N m]: the rotors' on the base joint plus what the plant folds in.
+        extra: additive base accelerations per member and stage (N, 3, 6), or None.
         servo: plant-specific time-only terms (the multibody servo's reference), or None.
     """
 
@@ -89,8 +91,8 @@ class StepInputs(NamedTuple):
     thrust: np.ndarray
     effectiveness: np.ndarray
     arm: np.ndarray
-    wrench: list[np.ndarray]
-    extra: list[np.ndarray] | None
+    wrench: np.ndarray
+    extra: np.ndarray | None
     servo: object
 
 
@@ -98,7 +100,9 @@ class RotorcraftPlant(Plant):
     """Common machinery of the plants driven by six rotor thrusts (see the module docstring).
 
     A subclass gives its Pinocchio model, the airframe CoM in the model's base frame, the
-    allocation about the base origin, and :meth:`_stage_accel`.
+    allocation about the base origin, and :meth:`_stage_accel`; a rigid body sets
+    :attr:`_fold_mode` (and :meth:`_stage_torque` for a time-only body-y torque). The glue around
+    the Pinocchio calls is :mod:`aero_pin.kernels.rotorcraft`.
 
     Args:
         robot: the aerial robot (rotor layout, limits, arm).
@@ -115,6 +119,12 @@ class RotorcraftPlant(Plant):
     name = "rotorcraft"
     position_point = "airframe CoM"
     """What the position channels measure."""
+    _fold_mode = kernels.FOLD_EXTRA
+    """What :func:`aero_pin.kernels.rotorcraft.prepare_batch` does with the additive
+    accelerations: keep them as base accelerations (default) or fold them into a rigid
+    body's wrench (with :attr:`_mass` and :attr:`_inertia`)."""
+    _mass = 0.0
+    _inertia = np.zeros((3, 3))
 
     def __init__(
         self,
@@ -169,6 +179,12 @@ class RotorcraftPlant(Plant):
         motion = self.arm_motion
         self._arm = StageTable(lambda t: np.concatenate(motion(t), axis=-1), self.dt_s, last)
         self._healthy = np.ones((3, N_ROTORS))
+        self._no_additive = np.zeros((0, 1, 6))
+        self._no_torque = np.zeros(3)
+        self._com_array = np.array(self._com)
+        self._gyro = np.ascontiguousarray(self.nominal.gyro_coeff, dtype=float)
+        self._gain = np.ascontiguousarray(self.nominal.input_gain, dtype=float)
+        self._no_point = np.zeros((0, 3))
         self._poses_cache: tuple | None = None
         self._channels_cache: tuple | None = None
         self._stage_cache: tuple | None = None
@@ -199,40 +215,39 @@ class RotorcraftPlant(Plant):
             rows_v.append([*(a - b for a, b in zip(v_body, spin, strict=True)), *omega, *v_arm])
         return np.array(rows_q), np.array(rows_v)
 
-    def _poses(self, state: RotorcraftState) -> list[Pose]:
-        cache = self._poses_cache
-        if cache is not None and cache[0] is state:
-            return cache[1]
-        poses = [Pose(*quat) for quat in state[0][:, 3:7].tolist()]
+    def _pose_array(self, state: RotorcraftState) -> np.ndarray:
+        """The poses of the members (N, 13) (:mod:`aero_pin.kernels.pose`), cached per state
+        (shared with the channels when they were computed first)."""
+        for cache in (self._channels_cache, self._poses_cache):
+            if cache is not None and cache[0] is state:
+                return cache[1][0] if cache is self._channels_cache else cache[1]
+        poses = np.empty((state[0].shape[0], POSE_SIZE))
+        poses_of(state[0], poses)
         self._poses_cache = (state, poses)
         return poses
 
-    def channels(self, state: RotorcraftState) -> tuple[np.ndarray, np.ndarray]:
-        """CoM position [m] and ZYX angles [rad]; CoM world velocity [m/s], angle rates [rad/s]."""
+    def _kernel_channels(self, state: RotorcraftState):
         cache = self._channels_cache
         if cache is not None and cache[0] is state:
             return cache[1]
         Q, V = state
-        com = self._com
-        x1, x2 = [], []
-        for pose, q, v in zip(
-            self._poses(state), Q[:, :3].tolist(), V[:, :6].tolist(), strict=True
-        ):
-            omega = v[3:6]
-            if self._com_is_origin:
-                pos, vel = q, pose.to_world(v[:3])
-            else:
-                pos = [a + b for a, b in zip(q, pose.to_world(com), strict=True)]
-                spin = cross(omega, com)
-                vel = pose.to_world([a + b for a, b in zip(v[:3], spin, strict=True)])
-            x1.append([*pos, *pose.euler()])
-            x2.append([*vel, *pose.euler_rates(*omega)])
-        out = (np.array(x1), np.array(x2))
+        n = Q.shape[0]
+        poses, x1, x2 = np.empty((n, POSE_SIZE)), np.empty((n, 6)), np.empty((n, 6))
+        kernels.channels_batch(Q, V, self._com_array, self._com_is_origin, poses, x1, x2)
         point = self._position_point(state)
         if point is not None:
-            out[0][:, :3], out[1][:, :3] = point
+            x1[:, :3], x2[:, :3] = point
+        out = (poses, (x1, x2))
         self._channels_cache = (state, out)
         return out
+
+    def _poses(self, state: RotorcraftState) -> list[Pose]:
+        """The members' attitudes as :class:`~aero_pin.dynamics.attitude.Pose` objects."""
+        return [Pose(*quat) for quat in state[0][:, 3:7].tolist()]
+
+    def channels(self, state: RotorcraftState) -> tuple[np.ndarray, np.ndarray]:
+        """CoM position [m] and ZYX angles [rad]; CoM world velocity [m/s], angle rates [rad/s]."""
+        return self._kernel_channels(state)[1]
 
     def _position_point(self, state: RotorcraftState):
         """Hook: ``(position, velocity)`` (N, 3) each, world frame, of the point the position
@@ -247,79 +262,70 @@ class RotorcraftPlant(Plant):
 
     def rotations(self, state: RotorcraftState) -> np.ndarray:
         """The airframe attitudes R_body_to_world (N, 3, 3)."""
-        return np.array([pose.R for pose in self._poses(state)]).reshape(-1, 3, 3)
+        return self._pose_array(state)[:, :9].reshape(-1, 3, 3)
 
     # -- per-period inputs -------------------------------------------------------------------
-
-    def _base_accel(self, pose: Pose, d: list[float]) -> list[float]:
-        """Base acceleration (6,) for channel accelerations ``d`` (6,) at ``pose``.
-
-        ``[R^T d_lin + [c]x W d_ang ; W d_ang]``: the airframe CoM (at c in the base frame)
-        gets the world acceleration d_lin, the Euler angles d_ang (``a_c = a_o + w_dot x c``
-        at the stage's rates).
-        """
-        alpha = pose.body_rates(*d[3:])
-        lin = pose.to_body(d[:3])
-        if not self._com_is_origin:
-            lin = [x - y for x, y in zip(lin, cross(alpha, self._com), strict=True)]
-        return [*lin, *alpha]
 
     def _servo_terms(self, k: int):
         """Hook: plant-specific time-only terms of period k (None by default)."""
         return None
 
-    def _fold(self, k: int, wrench, extra: list[list[float]] | None):
-        """Hook: fold per-member terms into the base wrench; returns ``(wrench, extra)``.
-
-        ``wrench`` has three stage rows (an array, or a list of one row thrice); ``extra``
-        holds the three stages' additive base accelerations (or None).
-        """
-        return wrench, (None if extra is None else np.array(extra))
+    def _stage_torque(self, k: int) -> np.ndarray:
+        """Hook: a time-only body-y torque per RK stage (3,) [N m] a rigid body adds to its
+        wrench (zeros by default)."""
+        return self._no_torque
 
     def _prepare(self, state: RotorcraftState, k: int, u: np.ndarray) -> StepInputs:
+        """The applied thrusts and stage wrenches of period ``k`` for commanded thrusts ``u``:
+        ``T = clip(rho T_cmd, T_min, T_max)`` per stage, the wrench of the thrusts on the
+        model, and the additive channel accelerations as base accelerations
+        ``[R^T d_lin - W d_ang x c ; W d_ang]`` (held at the period's starting attitude),
+        kept apart or folded into a rigid body's wrench (:attr:`_fold_mode`)."""
         thrust_cmd = as_thrusts(u)
         n = state[0].shape[0]
         if thrust_cmd.shape[0] != n:
             raise DimensionError(f"u has {thrust_cmd.shape[0]} rows but the state has {n} members")
         rho = self._healthy if self._rho is None else self._rho.stages(k)
-        rows = rho.tolist()
-        one_stage = rows[0] == rows[1] == rows[2]  # held within the period (step faults)
-        if self._rho is None:
-            thrust = np.maximum(thrust_cmd, self._thrust_min)[None]
-        elif one_stage:
-            thrust = np.maximum(rho[0] * thrust_cmd, self._thrust_min)[None]
+        if self._additive is None:
+            additive = self._no_additive
         else:
-            thrust = np.maximum(rho[:, None, :] * thrust_cmd, self._thrust_min)
-        np.minimum(thrust, self._thrust_max, out=thrust)
-        additive = None
-        if self._additive is not None:
-            additive = self._additive.stages(k).tolist()  # [stage][member or 0][channel]
-            if len(additive[0]) not in (1, n):
+            additive = self._additive.stages(k).reshape(3, -1, 6)
+            if additive.shape[1] not in (1, n):
                 raise DimensionError(
-                    f"the additive accelerations have {len(additive[0])} rows but the state "
+                    f"the additive accelerations have {additive.shape[1]} rows but the state "
                     f"has {n} members; give one noise seed per member"
                 )
-            poses = self._poses(state)
-        wrenches, extras = [], []
-        for b in range(n):
-            # fixed-shape products per member: the same rounding for any batch size
-            wrench = thrust[:, b] @ self._allocation_t
-            if one_stage:
-                wrench = [wrench[0]] * 3
-            extra = None
-            if additive is not None:
-                pose, row = poses[b], b if len(additive[0]) > 1 else 0
-                d0, d1, d2 = (stage[row] for stage in additive)
-                if d0 == d1 == d2:  # the usual case: held noise, no time-varying fault term
-                    extra = [self._base_accel(pose, d0)] * 3
-                else:
-                    extra = [self._base_accel(pose, d) for d in (d0, d1, d2)]
-            wrench, extra = self._fold(k, wrench, extra)
-            wrenches.append(wrench)
-            extras.append(extra)
+        nv = self._allocation_t.shape[1]
+        thrust, wrench, extra = np.empty((n, 3, 6)), np.empty((n, 3, nv)), np.empty((n, 3, 6))
+        kernels.prepare_batch(
+            thrust_cmd,
+            rho,
+            self._thrust_min,
+            self._thrust_max,
+            self._allocation_t,
+            additive,
+            self._pose_array(state),
+            self._com_array,
+            self._com_is_origin,
+            self._fold_mode,
+            self._mass,
+            self._inertia,
+            self._stage_torque(k),
+            thrust,
+            wrench,
+            extra,
+        )
+        keeps_extra = self._fold_mode == kernels.FOLD_EXTRA and self._additive is not None
         arm = self._arm.stages(k)
-        extras = None if extras[0] is None else extras
-        return StepInputs(k, thrust, rho, arm, wrenches, extras, self._servo_terms(k))
+        return StepInputs(
+            k,
+            thrust.transpose(1, 0, 2),
+            rho,
+            arm,
+            wrench,
+            extra if keeps_extra else None,
+            self._servo_terms(k),
+        )
 
     # -- dynamics ----------------------------------------------------------------------------
 
@@ -335,7 +341,7 @@ class RotorcraftPlant(Plant):
             return cache[3], cache[4]
         inputs = self._prepare(state, k, u)
         Q, V = state
-        a1 = [self._stage_accel(inputs, b, 0, Q[b], V[b]) for b in range(Q.shape[0])]
+        a1 = np.array([self._stage_accel(inputs, b, 0, Q[b], V[b]) for b in range(Q.shape[0])])
         self._stage_cache = (state, k, key, inputs, a1)
         return inputs, a1
 
@@ -363,34 +369,22 @@ class RotorcraftPlant(Plant):
         """
         _, a1 = self._first_stage(state, k, u)
         point_accel = self._position_point_accel(state, a1)
-        com, torque_allocation = self._com, self._torque_allocation
-        gain, (c_phi, c_theta, c_psi), g = self._nominal_terms
-        rows = []
-        u = np.asarray(u, dtype=float)
-        for b, (pose, v, a, thrust) in enumerate(
-            zip(self._poses(state), state[1][:, :6].tolist(), a1, u, strict=True)
-        ):
-            a = a[:6].tolist()
-            lin, omega, omega_dot = v[:3], v[3:], a[3:]
-            # classical CoM acceleration (body): a_lin + w x v_o + w_dot x c + w x (w x c)
-            acc = [x + y for x, y in zip(a[:3], cross(omega, lin), strict=True)]
-            if not self._com_is_origin:
-                whirl = cross(omega, cross(omega, com))
-                tangential = cross(omega_dot, com)
-                acc = [x + y + z for x, y, z in zip(acc, tangential, whirl, strict=True)]
-            rates = pose.euler_rates(*omega)
-            dphi, dth, dpsi = rates
-            u_z, R = sum(thrust.tolist()), pose.R
-            # one fixed-shape product per member: the same rounding for any batch size
-            torques = (torque_allocation @ thrust).tolist()
-            u_virtual = [u_z * R[2], u_z * R[5], u_z * R[8], *torques]
-            drift = (0.0, 0.0, -g, c_phi * dth * dpsi, c_theta * dphi * dpsi, c_psi * dphi * dth)
-            linear = pose.to_world(acc) if point_accel is None else point_accel[b].tolist()
-            xdd = (*linear, *pose.euler_accelerations(rates, omega_dot))
-            rows.append(
-                [x - f - gi * ui for x, f, gi, ui in zip(xdd, drift, gain, u_virtual, strict=True)]
-            )
-        return np.array(rows)
+        out = np.empty((a1.shape[0], 6))
+        kernels.true_gamma_batch(
+            self._pose_array(state),
+            state[1],
+            a1,
+            as_thrusts(u),
+            self._torque_allocation,
+            self._gain,
+            self._gyro,
+            float(self.nominal.gravity_m_s2),
+            self._com_array,
+            self._com_is_origin,
+            self._no_point if point_accel is None else point_accel,
+            out,
+        )
+        return out
 
     # -- logging -----------------------------------------------------------------------------
 

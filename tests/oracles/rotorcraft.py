@@ -8,10 +8,12 @@ import numpy as np
 
 from aero_pin.dynamics.attitude import Pose, cross
 from aero_pin.exceptions import DimensionError
-from aero_pin.plants import MultibodyPlant, RigidExactPlant, RigidLumpedPlant
-from aero_pin.plants.rigid import _NO_WRENCH, TY
+from aero_pin.plants.multibody import MultibodyPlant
+from aero_pin.plants.rigid import TY, RigidExactPlant, RigidLumpedPlant
 from aero_pin.plants.rotorcraft import RotorcraftState, StepInputs, _rows
 from aero_pin.robot.virtual_input import as_thrusts
+
+_NO_WRENCH = (0.0,) * 6
 
 
 class PythonGlue:
@@ -218,7 +220,7 @@ class PythonRigidFold:
 
     def _body_wrench(self, accel: list[float]) -> list[float]:
         """``[m a_lin, I a_ang]`` [N, N m]."""
-        m, rows = self._mass, self._inertia_rows
+        m, rows = self._mass, self._inertia.tolist()
         lin = [m * accel[0], m * accel[1], m * accel[2]]
         return lin + [r[0] * accel[3] + r[1] * accel[4] + r[2] * accel[5] for r in rows]
 
