@@ -46,7 +46,7 @@ SMC = 2
 """Law codes of :func:`law_row`."""
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def maximum(a: float, b: float) -> float:
     """``np.maximum`` of two floats (NaN propagates from either side)."""
     if a != a or b != b:
@@ -54,7 +54,7 @@ def maximum(a: float, b: float) -> float:
     return a if a >= b else b
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def nftsmc_row(p, printed, e, e_dot, xdd_ref, f, g, gamma_hat, u, s):
     """Law (27), standard (``printed`` False) or printed form, for one member."""
     for i in range(e.shape[0]):
@@ -76,7 +76,7 @@ def nftsmc_row(p, printed, e, e_dot, xdd_ref, f, g, gamma_hat, u, s):
         s[i] = si
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def smc_row(p, e, e_dot, xdd_ref, f, g, gamma_hat, u, s):
     """``u = (1/g) [xdd_ref - f - gamma_hat + c e_dot + eps_sw sign(s) + k_p s]``."""
     for i in range(e.shape[0]):
@@ -92,7 +92,7 @@ def smc_row(p, e, e_dot, xdd_ref, f, g, gamma_hat, u, s):
         s[i] = si
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def law_row(code, p, e, e_dot, xdd_ref, f, g, gamma_hat, u, s):
     """The law ``code`` (:data:`NFTSMC_STANDARD`, :data:`NFTSMC_PRINTED`, :data:`SMC`)."""
     if code == SMC:

@@ -57,7 +57,7 @@ def differentiator_constants(
     return np.concatenate([[float(n), 1.0 / (n + 1), log_floor], corr_gain, taylor])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def differentiator_channel(c, z, err, zrow, i, y):
     """One sample of the discrete differentiator on channel ``i``.
 
@@ -67,22 +67,20 @@ def differentiator_channel(c, z, err, zrow, i, y):
     """
     n = int(c[0])
     r = math.exp(math.log(abs(err[i]) + c[2]) * c[1])  # |e|^(1/(n+1))
-    corr = np.empty(n + 1)
-    cur = np.sign(err[i])
-    corr[n] = cur * c[DIFF_HEADER + n]
-    for row in range(n - 1, -1, -1):
-        cur = cur * r
-        corr[row] = cur * c[DIFF_HEADER + row]
+    sign = np.sign(err[i])
     taylor = DIFF_HEADER + n + 1
     for row in range(n + 1):  # rows ascending: row + j > row still holds z_{k-1}
-        value = z[zrow + row, i] - corr[row]
+        power = sign  # sig^((n-row)/(n+1))(e) = sign(e) r^(n-row), multiplied out in order
+        for _ in range(n - row):
+            power = power * r
+        value = z[zrow + row, i] - power * c[DIFF_HEADER + row]
         for j in range(1, n + 1 - row):
             value += c[taylor + j - 1] * z[zrow + row + j, i]
         z[zrow + row, i] = value
     err[i] = z[zrow, i] - y
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fto_row(c, st, x2, u_prev, f, g, gamma_hat):
     """The corrected finite-time observer (14)-(22), one sample, one member."""
     diff = c[11:]
@@ -105,7 +103,7 @@ def fto_row(c, st, x2, u_prev, f, g, gamma_hat):
         gamma_hat[i] = z1 - ((x2_hat if printed else x2[i]) - xe_hat) * c[3] - f[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def reduced_row(c, st, x2, u_prev, f, g, gamma_hat):
     """The differentiator-only observer, collapsed (``c[1]`` 0) or direct form."""
     diff = c[2:]
@@ -125,7 +123,7 @@ def reduced_row(c, st, x2, u_prev, f, g, gamma_hat):
         st[1, i] = 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dob_row(c, st, x2, u_prev, f, g, gamma_hat):
     """The linear first-order DOB, exact for a held input and linear ``f + L x2``."""
     for i in range(x2.shape[0]):
@@ -137,7 +135,7 @@ def dob_row(c, st, x2, u_prev, f, g, gamma_hat):
         gamma_hat[i] = z + lx2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def observer_row(code, c, st, x2, u_prev, f, g, gamma_hat):
     """Observer ``code`` (:data:`NONE`, :data:`FTO`, :data:`REDUCED`, :data:`DOB`)."""
     if code == FTO:

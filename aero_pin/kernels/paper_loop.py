@@ -11,6 +11,7 @@ whatever the thread count.
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit, prange
 
 from aero_pin.kernels.channel_laws import law_row
@@ -20,7 +21,7 @@ LOG_WIDTH = 36
 """Floats per logged sample and member: x, v, u, s, gamma_hat, gamma_true (six each)."""
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def gyroscopic(gyro, x2, i):
     """The Euler term of channel ``i`` of f (0 on x, y, z) [rad/s^2]."""
     if i == 3:
@@ -32,7 +33,7 @@ def gyroscopic(gyro, x2, i):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def drift_row(gyro, gravity, x2, f):
     """f(x2) = Euler terms + gravity (``-gravity`` on z), written into ``f`` (6,)."""
     for i in range(6):
@@ -46,7 +47,7 @@ def drift_batch(gyro, gravity, x2, f):
         drift_row(gyro, gravity, x2[b], f[b])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rk4_row(x1, x2, forcing, gyro, h):
     """One RK4 step of ``xdd = gyro(x2) + forcing``, ``forcing`` (3, 6) at t, t + h/2, t + h;
     ``x1``, ``x2`` (6,) advanced in place."""
@@ -81,7 +82,7 @@ def rk4_batch(x1, x2, forcing, gyro, h):
         rk4_row(x1[b], x2[b], forcing[:, b], gyro, h)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _stage_forcing(table, rho, j, g, u, out):
     """``table + rho (g u)`` (or ``table + g u`` without a fault table) at the three stages of
     block step ``j``; ``table`` and ``rho`` (count, 3, 6) for one member."""
@@ -134,9 +135,10 @@ def member_block(
             state (advanced in place).
         target: set-points (N, 6). x1, x2, f, u_prev, gamma_hat: the loop's (N, 6) carried
             signals, advanced in place.
-        forcing: additive forcing plus gravity at the stage times, (count, 3, N, 6) for the
-            block's samples; rho: effectiveness, same shape or (0, 3, N, 6) for none;
-            additive: the additive term at each sample (count, N, 6), for the true gamma.
+        forcing: additive forcing plus gravity at the stage times, (count, 3, M, 6) for the
+            block's samples, M = N or 1 (the same for every member); rho: effectiveness,
+            (count, 3, M, 6), or (0, 3, 1, 6) for none; additive: the additive term at each
+            sample (count, M, 6), for the true gamma.
         log: (rows, N, 36), written at the kept samples.
     """
     e = x1[b].copy()
@@ -145,9 +147,10 @@ def member_block(
     zeros[:] = 0.0
     u = zeros.copy()
     s = zeros.copy()
-    stage = forcing[0, :, b].copy()
-    member_forcing = forcing[:, :, b]
-    member_rho = rho[:, :, b]
+    stage = forcing[0, :, 0].copy()
+    member_forcing = forcing[:, :, 0 if forcing.shape[2] == 1 else np.int64(b)]
+    member_rho = rho[:, :, 0 if rho.shape[2] == 1 else np.int64(b)]
+    member_additive = additive[:, 0 if additive.shape[1] == 1 else np.int64(b)]
     for k in range(k_first, k_last + 1):
         j = k - k_first
         if k > 0:
@@ -161,7 +164,7 @@ def member_block(
         if k % log_every == 0:
             row = log[k // log_every, b]
             for i in range(6):
-                gamma = additive[j, b, i]
+                gamma = member_additive[j, i]
                 if member_rho.shape[0] > 0:
                     gamma = (member_rho[j, 0, i] - 1.0) * (g[i] * u[i]) + gamma
                 row[i] = x1[b, i]

@@ -25,6 +25,7 @@ import numpy as np
 
 from aero_pin.disturbances import Disturbance, FaultModel, FaultTarget, NoDisturbance
 from aero_pin.disturbances.targets import require_target
+from aero_pin.exceptions import DimensionError
 from aero_pin.kernels.paper_loop import rk4_batch
 from aero_pin.params import VehicleParams
 from aero_pin.plants.base import ChannelModel, Plant
@@ -95,24 +96,28 @@ class PaperPlant(Plant):
         """The time-only inputs of steps ``k_first .. k_first + count - 1`` for the compiled
         loop: ``(forcing, rho, additive)``.
 
-        ``forcing`` (count, 3, N, 6) is d + gravity at the three RK4 stages
-        [m/s^2 | rad/s^2]; ``rho`` the effectiveness at the same times, or shape
-        (0, 3, N, 6) without a multiplicative fault [-]; ``additive`` (count, N, 6) the
-        additive term d at each step's start (for the true gamma).
+        ``forcing`` (count, 3, M, 6) is d + gravity at the three RK4 stages
+        [m/s^2 | rad/s^2], M = N or 1 when every member has the same; ``rho`` the
+        effectiveness at the same times, or shape (0, 3, 1, 6) without a multiplicative
+        fault [-]; ``additive`` (count, M, 6) the additive term d at each step's start (for
+        the true gamma).
+
+        Raises:
+            DimensionError: a table has neither one row nor one per member.
         """
-        shape = (count, 3, n_batch, 6)
-        additive = self._additive.block(k_first, count)
+        additive = self._additive.block(k_first, count).reshape((count, 3, -1, 6))
         forcing = additive + self.nominal.gravity_offset
         if self._rho is None:
-            rho = np.empty((0, 3, n_batch, 6))
+            rho = np.empty((0, 3, 1, 6))
         else:
-            rho = self._rho.block(k_first, count)
-            rho = np.ascontiguousarray(np.broadcast_to(rho.reshape((count, 3, -1, 6)), shape))
-        forcing = np.ascontiguousarray(np.broadcast_to(forcing.reshape((count, 3, -1, 6)), shape))
-        start = np.ascontiguousarray(
-            np.broadcast_to(additive[:, 0].reshape((count, -1, 6)), (count, n_batch, 6))
-        )
-        return forcing, rho, start
+            rho = self._rho.block(k_first, count).reshape((count, 3, -1, 6))
+        for table in (forcing, rho, additive):
+            if table.shape[2] not in (1, n_batch):
+                raise DimensionError(
+                    f"a time-only input of the paper plant has {table.shape[2]} rows for "
+                    f"{n_batch} batch members; give one noise seed per member"
+                )
+        return forcing, np.ascontiguousarray(rho), np.ascontiguousarray(additive[:, 0])
 
     def true_gamma(self, state: PaperState, k: int, u: np.ndarray) -> np.ndarray:
         additive = self._additive.stages(k)[0]
