@@ -297,6 +297,19 @@ class _Signals:
             raise Interrupted(self.pending)
 
 
+def _wrapped_interrupt(exc: BaseException) -> Interrupted | None:
+    """The :class:`Interrupted` behind ``exc``, if any: a signal handler that raised inside a
+    Python callback of compiled code (numba, Pinocchio) reaches the command as a
+    ``SystemError`` caused by it."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, Interrupted):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
 def _signal_name(signum: int) -> str:
     try:
         return signal.Signals(signum).name
@@ -375,6 +388,10 @@ def run_command(command: Command, args: argparse.Namespace, argv: Sequence[str])
                 EXIT_USER_ERROR,
             )
         except Exception as exc:
+            interrupt = _wrapped_interrupt(exc)
+            if interrupt is not None:  # a signal that arrived inside a C extension's callback
+                signum = interrupt.signum
+                return fail(f"interrupted by {_signal_name(signum)}", EXIT_SIGNAL_BASE + signum)
             if os.environ.get(TRACEBACK_ENV):
                 traceback.print_exc()
             hint = f"set {TRACEBACK_ENV}=1 to see where"

@@ -1068,3 +1068,22 @@ def test_a_read_only_mount_is_refused_before_the_run(tmp_path, mounts):
             err.strip(),
         ), err
     assert sorted(p.name for p in ro.iterdir()) == ["run"]
+
+
+def test_a_signal_inside_a_compiled_callback_is_an_interrupt_not_a_bug(capsys):
+    """A handler that raises inside a Python callback of compiled code (numba unpickling a
+    constant) reaches the command as a SystemError caused by the interrupt."""
+    import argparse
+
+    from aero_pin.cli import Command, run_command
+    from aero_pin.exceptions import Interrupted
+
+    def run(args):
+        try:
+            raise Interrupted(signal.SIGTERM)
+        except Interrupted as exc:
+            raise SystemError("CPUDispatcher returned a result with an exception set") from exc
+
+    command = Command("probe", "probe", lambda parser: None, run)
+    assert run_command(command, argparse.Namespace(), []) == 128 + signal.SIGTERM
+    assert capsys.readouterr().err.strip() == "aero-pin probe: interrupted by SIGTERM"
