@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 from importlib.metadata import EntryPoint, entry_points
 from pathlib import Path
 
-from aero_pin import __version__
+from aero_pin import __version__, interrupts
 from aero_pin.commands import builtin_help
 from aero_pin.exceptions import AeroPinError, AeroPinWarning, Interrupted
 from aero_pin.outdir import OutputFolder, os_error_message
@@ -270,6 +270,7 @@ class _Signals:
         if self.deferring:
             self.pending = signum
             return
+        interrupts.note(signum)  # in case compiled code drops the exception (aero_pin.interrupts)
         raise Interrupted(signum)
 
     @contextmanager
@@ -333,11 +334,30 @@ def _one_line_warnings(prog: str) -> Iterator[None]:
         yield
 
 
+@contextmanager
+def _quiet_lost_interrupts() -> Iterator[None]:
+    """An :class:`Interrupted` raised where Python cannot propagate it (in a ``__del__``, a
+    compiled library's callback) is not printed: it is recorded (:mod:`aero_pin.interrupts`)
+    and raised again at the next check."""
+    previous = sys.unraisablehook
+
+    def hook(unraisable) -> None:
+        if not isinstance(unraisable.exc_value, Interrupted):
+            previous(unraisable)
+
+    sys.unraisablehook = hook
+    try:
+        yield
+    finally:
+        sys.unraisablehook = previous
+
+
 def run_command(command: Command, args: argparse.Namespace, argv: Sequence[str]) -> int:
     """Run one parsed command with the shared handling of errors, signals and output folders
     (see the module docstring); returns the exit status."""
     prog = f"aero-pin {command.name}"
     signals = _Signals()
+    interrupts.clear()
     folder: OutputFolder | None = None
     committed = False
 
@@ -352,7 +372,12 @@ def run_command(command: Command, args: argparse.Namespace, argv: Sequence[str])
         print(f"{prog}: {text}", file=sys.stderr)
         return code
 
-    with signals.installed(), _one_line_warnings(prog), ExitStack() as stack:
+    with (
+        signals.installed(),
+        _quiet_lost_interrupts(),
+        _one_line_warnings(prog),
+        ExitStack() as stack,
+    ):
         try:
             dest = getattr(args, OUT_DEST, None)
             if dest is not None and getattr(args, dest, None) is not None:
@@ -361,6 +386,7 @@ def run_command(command: Command, args: argparse.Namespace, argv: Sequence[str])
                 stack.enter_context(folder.streams_name_the_target())
                 setattr(args, dest, folder.work_for_command())
             code = command.run(args)
+            interrupts.raise_if_received()  # a signal whose exception was lost on the way
             if folder is None:
                 return code
             complete = command.kept_exit_codes.get(code)

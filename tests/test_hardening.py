@@ -1087,3 +1087,23 @@ def test_a_signal_inside_a_compiled_callback_is_an_interrupt_not_a_bug(capsys):
     command = Command("probe", "probe", lambda parser: None, run)
     assert run_command(command, argparse.Namespace(), []) == 128 + signal.SIGTERM
     assert capsys.readouterr().err.strip() == "aero-pin probe: interrupted by SIGTERM"
+
+
+def test_a_signal_whose_exception_was_lost_still_stops_the_command(capsys):
+    """Compiled code may drop the handler's exception; the recorded signal stops the command
+    at the next check (here: when it returns), with nothing printed from a ``__del__``."""
+    import argparse
+
+    from aero_pin.cli import Command, run_command
+
+    class Finalised:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGTERM)  # the handler raises inside __del__
+
+    def run(args):
+        Finalised()  # collected at once: the exception is unraisable, then lost
+        return 0
+
+    command = Command("probe", "probe", lambda parser: None, run)
+    assert run_command(command, argparse.Namespace(), []) == 128 + signal.SIGTERM
+    assert capsys.readouterr().err.strip() == "aero-pin probe: interrupted by SIGTERM"

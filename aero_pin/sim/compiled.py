@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aero_pin import interrupts
 from aero_pin.kernels import observers as observer_kernels
 from aero_pin.kernels.paper_loop import run_block, run_block_serial
 from aero_pin.observers import FiniteTimeObserver, LinearDOB, NoObserver, ReducedObserver
@@ -127,6 +128,7 @@ def run_compiled(
             log.buffer,
         )
         if k_last < n and k_last % check_every == 0:
+            interrupts.raise_if_received()
             status = check(x1, signals["x2"], (k_last + 1) * dt)
             if status:
                 break

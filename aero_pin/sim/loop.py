@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from aero_pin import interrupts
 from aero_pin.control.law import ControlLaw
 from aero_pin.exceptions import ConfigError, RunTooLarge, SimulationDiverged
 from aero_pin.kernels.observers import observer_batch
@@ -281,6 +282,7 @@ def _python_loop(plant, law, observer, state, obs_state, law_state, target, timi
             state = plant.step(state, k, command)
             x1, x2 = plant.channels(state)
             if k % CHECK_EVERY == 0:
+                interrupts.raise_if_received()
                 status = _outside_envelope(x1, x2, z0, (k + 1) * dt) or status
                 if status != "ok":
                     break
