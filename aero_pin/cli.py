@@ -378,6 +378,7 @@ def run_command(command: Command, args: argparse.Namespace, argv: Sequence[str])
         _one_line_warnings(prog),
         ExitStack() as stack,
     ):
+        stack.callback(interrupts.clear)  # nothing recorded outlives the command
         try:
             dest = getattr(args, OUT_DEST, None)
             if dest is not None and getattr(args, dest, None) is not None:

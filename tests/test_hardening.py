@@ -1087,6 +1087,9 @@ def test_a_signal_inside_a_compiled_callback_is_an_interrupt_not_a_bug(capsys):
     command = Command("probe", "probe", lambda parser: None, run)
     assert run_command(command, argparse.Namespace(), []) == 128 + signal.SIGTERM
     assert capsys.readouterr().err.strip() == "aero-pin probe: interrupted by SIGTERM"
+    from aero_pin import interrupts
+
+    interrupts.raise_if_received()  # forgotten once the command is over
 
 
 def test_a_signal_whose_exception_was_lost_still_stops_the_command(capsys):
@@ -1107,3 +1110,6 @@ def test_a_signal_whose_exception_was_lost_still_stops_the_command(capsys):
     command = Command("probe", "probe", lambda parser: None, run)
     assert run_command(command, argparse.Namespace(), []) == 128 + signal.SIGTERM
     assert capsys.readouterr().err.strip() == "aero-pin probe: interrupted by SIGTERM"
+    from aero_pin import interrupts
+
+    interrupts.raise_if_received()  # forgotten once the command is over
