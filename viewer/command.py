@@ -17,7 +17,7 @@ import sys
 import time
 from pathlib import Path
 
-from aero_pin import AerialRobot
+from aero_pin import AerialRobot, interrupts
 from aero_pin.cli import Command, build_parser, run_command
 from aero_pin.exceptions import FileAccessError
 from aero_pin.io import atomic_write_text
@@ -140,6 +140,7 @@ def _serve(robot: AerialRobot, primary, ghost, style: ViewStyle, port: int) -> i
         finally:
             server.stop()
     except KeyboardInterrupt:
+        interrupts.clear()  # handled: the stop this command waits for
         print("aero-pin view: stopped the meshcat server", file=sys.stderr)
         return 0
 
