@@ -96,10 +96,10 @@ def test_stage_acceleration_equals_the_previous_implementation(any_robot, noise)
         for j in range(3):
             expected = reference_stage_accel(plant, inputs, 0, j, q, v).copy()
             for two_joints in (True, False):
-                plant._two_joints = two_joints
+                plant._closed_form = two_joints
                 a = plant._stage_accel(inputs, 0, j, q, v)
                 worst[two_joints] = max(worst[two_joints], _relative(a, expected))
-    plant._two_joints = True
+    plant._closed_form = True
     assert max(worst.values()) < 1e-12, worst
 
 

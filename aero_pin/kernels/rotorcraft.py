@@ -215,3 +215,45 @@ def true_gamma_batch(
             for r in range(6):
                 moment += torque_rows[i, r] * command[b, r]
             out[b, 3 + i] = angular[i] - drifts[i] - gain[3 + i] * moment
+
+
+@njit(cache=True)
+def servo_accel(a0, minv, q, v, servo, arm_q, arm_v, kp, kd, extra, has_extra, closed_form, out):
+    """The multibody plant's servoed acceleration (nv,) from one ABA and its Minv.
+
+    ``a0`` (nv,) is the acceleration with zero arm torque, ``minv`` (nv, nv) the inverse mass
+    matrix; the arm torques make the arm accelerations ``a_cmd = servo - k_p q_arm - k_d
+    v_arm`` (``servo = a_ref + k_d v_ref + k_p q_ref``, per joint): ``tau = Minv_aa^-1
+    (a_cmd - a0_arm)``, ``a = a0 + Minv[:, arm] tau`` (Minv is symmetric, so its arm rows are
+    its arm columns), then the additive base accelerations ``extra`` (6,) when ``has_extra``.
+    With ``closed_form``, one and two joints are solved in closed form; otherwise (and for
+    more joints) by ``np.linalg.solve``.
+    """
+    n = arm_v.shape[0]
+    r = np.empty(n)
+    for j in range(n):
+        r[j] = servo[j] - kp * q[arm_q[j]] - kd * v[arm_v[j]] - a0[arm_v[j]]
+    tau = np.empty(n)
+    if closed_form and n == 1:
+        tau[0] = r[0] / minv[arm_v[0], arm_v[0]]
+    elif closed_form and n == 2:
+        i0, i1 = arm_v[0], arm_v[1]
+        m00, m01 = minv[i0, i0], minv[i0, i1]
+        m10, m11 = minv[i1, i0], minv[i1, i1]
+        det = m00 * m11 - m01 * m10
+        tau[0] = (m11 * r[0] - m01 * r[1]) / det
+        tau[1] = (m00 * r[1] - m10 * r[0]) / det
+    else:
+        block = np.empty((n, n))
+        for a in range(n):
+            for b in range(n):
+                block[a, b] = minv[arm_v[a], arm_v[b]]
+        tau[:] = np.linalg.solve(block, r)
+    for i in range(out.shape[0]):
+        total = a0[i]
+        for j in range(n):
+            total = total + minv[arm_v[j], i] * tau[j]
+        out[i] = total
+    if has_extra:
+        for i in range(6):
+            out[i] += extra[i]

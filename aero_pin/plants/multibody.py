@@ -54,6 +54,7 @@ from aero_pin.disturbances import Disturbance, FaultModel
 from aero_pin.dynamics.cf4 import CommutatorFreeRK4
 from aero_pin.dynamics.lie_rk4 import lie_rk4_step
 from aero_pin.exceptions import ConfigError
+from aero_pin.kernels.rotorcraft import servo_accel
 from aero_pin.params import VehicleParams
 from aero_pin.plants.rotorcraft import (
     RotorcraftPlant,
@@ -89,19 +90,6 @@ def system_com_in_base(robot: AerialRobot, q_arm_rad) -> np.ndarray:
     model = robot.model
     q = robot.configuration(q_arm_rad=np.asarray(q_arm_rad, dtype=float))
     return pin.centerOfMass(model, model.createData(), q).copy()
-
-
-def _solve_small(matrix: list[list[float]], rhs: list[float]) -> list[float]:
-    """``matrix^-1 rhs`` for the arm's tiny SPD block (closed form up to 2 x 2)."""
-    n = len(rhs)
-    if n == 1:
-        return [rhs[0] / matrix[0][0]]
-    if n == 2:
-        (m00, m01), (m10, m11) = matrix
-        r0, r1 = rhs
-        det = m00 * m11 - m01 * m10
-        return [(m11 * r0 - m01 * r1) / det, (m00 * r1 - m10 * r0) / det]
-    return np.linalg.solve(np.array(matrix).reshape(n, n), np.array(rhs)).tolist()
 
 
 class MultibodyPlant(RotorcraftPlant):
@@ -152,9 +140,10 @@ class MultibodyPlant(RotorcraftPlant):
         self.kd = 2.0 * servo_bandwidth_rad_s
         self._aq = contiguous_index(robot.arm_q_idx)
         self._av = contiguous_index(robot.arm_v_idx)
-        self._arm_q = [int(i) for i in robot.arm_q_idx]
-        self._arm_v = [int(i) for i in robot.arm_v_idx]
-        self._two_joints = robot.n_arm == 2
+        self._closed_form = True  # the servo's closed form for one or two joints (tests: False)
+        self._arm_q_array = np.asarray(robot.arm_q_idx, dtype=np.int64)
+        self._arm_v_array = np.asarray(robot.arm_v_idx, dtype=np.int64)
+        self._no_extra = np.zeros(6)
         self._com_data = robot.model.createData()
         self._reaction = ArmReaction(robot)
         kp, kd, motion = self.kp, self.kd, self.arm_motion
@@ -190,42 +179,35 @@ class MultibodyPlant(RotorcraftPlant):
         q0 = [float(x) for x in self.arm_motion.q0_rad]
         return q0, [0.0] * len(q0)
 
-    def _servo_terms(self, k: int) -> list[list[float]]:
-        """The time-only part of a_cmd per stage: ``a_ref + k_d v_ref + k_p q_ref``."""
-        return self._servo_ref.stages(k).tolist()
+    def _servo_terms(self, k: int) -> np.ndarray:
+        """The time-only part of a_cmd per stage (3, n_arm): ``a_ref + k_d v_ref + k_p q_ref``."""
+        return self._servo_ref.stages(k)
 
     def _stage_accel(self, inputs: StepInputs, b: int, j: int, q: np.ndarray, v: np.ndarray):
-        """The servoed acceleration (nv,): two Pinocchio calls, ABA then the reusing Minv.
-
-        ``Minv`` is symmetric, so its arm rows are its arm columns: ``a = a0 + rows^T tau``.
-        Scalar arithmetic on lists (cheaper than numpy at this size); closed form for the
-        two-joint arm of both shipped robots, a general path for any other arm.
-        """
+        """The servoed acceleration (nv,): two Pinocchio calls, ABA then the reusing Minv,
+        and the servo's correction (:func:`aero_pin.kernels.rotorcraft.servo_accel`)."""
         model, data = self.model, self.data
         # a0: rotor wrench on the base, zero arm torques. WORLD: see the module docstring.
-        a0 = pin.aba(model, data, q, v, inputs.wrench[b][j], pin.Convention.WORLD).tolist()
-        rows = pin.computeMinverse(model, data)[self._av].tolist()
-        q_list, v_list, kp, kd = q.tolist(), v.tolist(), self.kp, self.kd
-        if self._two_joints:
-            (iq0, iq1), (iv0, iv1), (s0, s1) = self._arm_q, self._arm_v, inputs.servo[j]
-            r0 = s0 - kp * q_list[iq0] - kd * v_list[iv0] - a0[iv0]
-            r1 = s1 - kp * q_list[iq1] - kd * v_list[iv1] - a0[iv1]
-            row0, row1 = rows
-            m00, m01, m10, m11 = row0[iv0], row0[iv1], row1[iv0], row1[iv1]
-            det = m00 * m11 - m01 * m10
-            t0, t1 = (m11 * r0 - m01 * r1) / det, (m00 * r1 - m10 * r0) / det
-            a = np.array([x + c0 * t0 + c1 * t1 for x, c0, c1 in zip(a0, row0, row1, strict=True)])
-        else:
-            arm_v = self._arm_v
-            error = [
-                ref - kp * q_list[iq] - kd * v_list[iv] - a0[iv]
-                for ref, iq, iv in zip(inputs.servo[j], self._arm_q, arm_v, strict=True)
-            ]
-            tau = _solve_small([[row[i] for i in arm_v] for row in rows], error)
-            a = np.array(a0) + np.array(tau) @ np.array(rows)
-        if inputs.extra is not None:
-            a[:6] += inputs.extra[b][j]
-        return a
+        a0 = pin.aba(model, data, q, v, inputs.wrench[b][j], pin.Convention.WORLD)
+        minv = pin.computeMinverse(model, data)
+        extra = inputs.extra
+        out = np.empty(model.nv)
+        servo_accel(
+            a0,
+            minv,
+            q,
+            v,
+            inputs.servo[j],
+            self._arm_q_array,
+            self._arm_v_array,
+            self.kp,
+            self.kd,
+            self._no_extra if extra is None else extra[b][j],
+            extra is not None,
+            self._closed_form,
+            out,
+        )
+        return out
 
     def _q_arm(self, state: RotorcraftState, inputs: StepInputs) -> np.ndarray:
         return state[0][:, self._aq]
