@@ -22,12 +22,11 @@ import numpy as np
 
 from aero_pin.analysis.plotting import plt, save_figure
 from aero_pin.disturbances import NoFault
-from aero_pin.exceptions import SimulationDiverged
 from aero_pin.io import atomic_write_json
 from aero_pin.robot import AerialRobot
 from aero_pin.scenarios import Scenario, load_scenario
 from aero_pin.scenarios.document import scenario_document
-from aero_pin.sim.runner import run
+from aero_pin.sim.parallel import run_specs
 from aero_pin.sim.spec import run_label, run_spec
 
 VARIANTS = (
@@ -82,22 +81,20 @@ def _variant_metrics(result, limits, start_s: float) -> dict:
     }
 
 
-def run_variants(robot: AerialRobot, progress=print, scenario: Scenario | None = None) -> dict:
-    """Every (controller, variant) on the multibody plant: ``{controller: {variant: metrics}}``."""
+def run_variants(
+    robot: AerialRobot, progress=print, scenario: Scenario | None = None, client=None
+) -> dict:
+    """Every (controller, variant) on the multibody plant: ``{controller: {variant: metrics}}``
+    (on ``client``'s Dask workers when given)."""
     scenario = scenario or arm_only_scenario()
-    out: dict = {}
-    for controller in CONTROLLERS:
-        out[controller] = {}
-        for name, observer, feedforward in VARIANTS:
-            spec = run_spec(scenario, PLANT, controller, observer, robot, feedforward=feedforward)
-            progress(f"{scenario.name}, {PLANT}, {spec.label}")
-            try:
-                result = run(spec, robot).result
-            except SimulationDiverged as exc:
-                result = exc.partial
-            entry = _variant_metrics(result, robot.thrust_limits_n, scenario.arm_motion.start_s)
-            entry["label"] = run_label(controller, observer, feedforward)
-            out[controller][name] = entry
+    cases = [(c, name, obs, ff) for c in CONTROLLERS for name, obs, ff in VARIANTS]
+    specs = [run_spec(scenario, PLANT, c, obs, robot, feedforward=ff) for c, _, obs, ff in cases]
+    out: dict = {controller: {} for controller in CONTROLLERS}
+    done = run_specs(specs, robot, client, progress)
+    for (controller, name, observer, feedforward), (result, _) in zip(cases, done, strict=True):
+        entry = _variant_metrics(result, robot.thrust_limits_n, scenario.arm_motion.start_s)
+        entry["label"] = run_label(controller, observer, feedforward)
+        out[controller][name] = entry
     return out
 
 
@@ -162,10 +159,11 @@ def variants_conclusion(variants: dict) -> str:
     return " ".join(sentences)
 
 
-def write_variants(out_dir: Path, robot: AerialRobot, progress=print) -> dict:
-    """Run the variants, write ``controller_variants.json`` and the figure; return the doc."""
+def write_variants(out_dir: Path, robot: AerialRobot, progress=print, client=None) -> dict:
+    """Run the variants (on ``client``'s Dask workers when given), write
+    ``controller_variants.json`` and the figure; return the doc."""
     scenario = arm_only_scenario()
-    variants = run_variants(robot, progress, scenario)
+    variants = run_variants(robot, progress, scenario, client)
     figure = plot_variants(
         variants,
         out_dir / "controller_variants.png",

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import time
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +21,6 @@ from aero_pin.analysis.controller_variants import write_variants
 from aero_pin.analysis.plotting import channel_axis_label, plt, save_figure
 from aero_pin.analysis.progress import Progress
 from aero_pin.cli import Command
-from aero_pin.exceptions import SimulationDiverged
 from aero_pin.io import atomic_write_json
 from aero_pin.metrics import result_metrics
 from aero_pin.params import CHANNELS
@@ -30,7 +28,7 @@ from aero_pin.robot import AerialRobot, load_robot
 from aero_pin.robot.options import add_robot_arguments, robot_from_args
 from aero_pin.scenarios import Scenario, load_scenario
 from aero_pin.scenarios.document import scenario_document
-from aero_pin.sim.runner import run
+from aero_pin.sim.parallel import run_specs
 from aero_pin.sim.spec import PAPER_MODEL_NOTE, RunKey, run_label, run_spec
 from aero_pin.studies import require_arm_motion_fits, require_flyable
 
@@ -83,27 +81,30 @@ def _gap(a: float | None, b: float | None) -> float | None:
     return None if a is None or b is None else a - b
 
 
+def _plant_entry(plant: str, result, wall_s: float, robot: AerialRobot) -> dict:
+    """One plant's result and its metrics."""
+    metrics = result_metrics(result)
+    metrics["estimation_vs_true_gamma"] = _estimation(result, metrics["onset_s"])
+    limits = robot.thrust_limits_n if plant != "paper" else (-np.inf, np.inf)
+    metrics["rotors"] = _saturation(result, limits)
+    metrics["wall_time_s"] = wall_s
+    return {"result": result, "metrics": metrics}
+
+
 def run_plants(
-    scenario: Scenario, controller: str, observer: str, progress, robot: AerialRobot
+    scenario: Scenario,
+    controller: str,
+    observer: str,
+    progress,
+    robot: AerialRobot,
+    client=None,
 ) -> dict:
     """All four plants on one scenario with one controller/observer pair, flying ``robot``
-    (the paper plant is the paper's own model whatever the robot)."""
-    out = {}
-    for plant in PLANTS:
-        spec = run_spec(scenario, plant, controller, observer, robot)
-        progress(f"{spec.title}")
-        started = time.perf_counter()
-        try:
-            result = run(spec, robot).result
-        except SimulationDiverged as exc:
-            result = exc.partial
-        metrics = result_metrics(result)
-        metrics["estimation_vs_true_gamma"] = _estimation(result, metrics["onset_s"])
-        limits = robot.thrust_limits_n if plant != "paper" else (-np.inf, np.inf)
-        metrics["rotors"] = _saturation(result, limits)
-        metrics["wall_time_s"] = time.perf_counter() - started
-        out[plant] = {"result": result, "metrics": metrics}
-    return out
+    (the paper plant is the paper's own model whatever the robot); on ``client``'s Dask
+    workers when given."""
+    specs = [run_spec(scenario, plant, controller, observer, robot) for plant in PLANTS]
+    done = run_specs(specs, robot, client, progress)
+    return {p: _plant_entry(p, r, wall, robot) for p, (r, wall) in zip(PLANTS, done, strict=True)}
 
 
 def gaps(by_plant: dict) -> dict:
@@ -200,6 +201,7 @@ def write_fidelity(
     duration_s: float | None = None,
     robot: AerialRobot | None = None,
     variants: bool = True,
+    client=None,
 ) -> dict:
     """Run the study; write ``fidelity.json`` and the figures; return the in-memory study.
 
@@ -207,6 +209,8 @@ def write_fidelity(
     rotorcraft plants fly (default: the toolkit's hexarotor); ``variants`` also runs the
     observer / feed-forward comparison on the multibody plant
     (:mod:`aero_pin.analysis.controller_variants`, ``controller_variants.json``).
+    ``client``: a ``distributed.Client`` whose workers run the simulations (all of them at
+    once; the numbers are the same as run here).
     """
     robot = robot or load_robot()
     require_flyable(robot, "the fidelity study")
@@ -218,23 +222,32 @@ def write_fidelity(
         require_arm_motion_fits(robot, scenario, "the fidelity study")
         loaded[name] = scenario
     study, figures = {}, []
-    for name, scenario in loaded.items():
-        for controller, observer in PAIRS + EXTRA_PAIRS.get(name, ()):
-            key = study_key(name, controller, observer)
-            by_plant = run_plants(scenario, controller, observer, progress, robot)
-            stem = f"{name}_{controller}"
-            label = f"{name}, {run_label(controller, observer)}, robot {robot.name}"
-            figures += [
-                plot_overlay(by_plant, out_dir / f"{stem}_channels.png", label).name,
-                plot_rotors(
-                    by_plant, out_dir / f"{stem}_rotors.png", label, robot.thrust_limits_n
-                ).name,
-            ]
-            if observer != "none":
-                figures.append(
-                    plot_estimation(by_plant, out_dir / f"{stem}_estimation.png", label).name
-                )
-            study[key] = by_plant
+    cases = [
+        (name, controller, observer)
+        for name in loaded
+        for controller, observer in PAIRS + EXTRA_PAIRS.get(name, ())
+    ]
+    specs = [
+        run_spec(loaded[name], plant, controller, observer, robot)
+        for name, controller, observer in cases
+        for plant in PLANTS
+    ]
+    done = iter(run_specs(specs, robot, client, progress))
+    for name, controller, observer in cases:
+        by_plant = {plant: _plant_entry(plant, *next(done), robot) for plant in PLANTS}
+        stem = f"{name}_{controller}"
+        label = f"{name}, {run_label(controller, observer)}, robot {robot.name}"
+        figures += [
+            plot_overlay(by_plant, out_dir / f"{stem}_channels.png", label).name,
+            plot_rotors(
+                by_plant, out_dir / f"{stem}_rotors.png", label, robot.thrust_limits_n
+            ).name,
+        ]
+        if observer != "none":
+            figures.append(
+                plot_estimation(by_plant, out_dir / f"{stem}_estimation.png", label).name
+            )
+        study[study_key(name, controller, observer)] = by_plant
     document = {
         "aero_pin_version": __version__,
         "robot": robot.name,
@@ -252,7 +265,7 @@ def write_fidelity(
         },
     }
     if variants:
-        document["controller_variants"] = write_variants(out_dir, robot, progress)
+        document["controller_variants"] = write_variants(out_dir, robot, progress, client)
         figures.append(document["controller_variants"]["figure"])
     atomic_write_json(out_dir / "fidelity.json", document)
     return {"document": document, "study": study}

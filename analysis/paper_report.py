@@ -43,8 +43,7 @@ def write_paper(out_dir: Path, progress=print) -> dict:
     for number, channel in ((2, "x"), (3, "theta")):
         name = f"fig{number:02d}_observer_{'pitch' if channel == 'theta' else channel}.png"
         title = (
-            f"Figure {number}: observers on channel {channel} (paper-observer, paper plant, "
-            "NFTSMC)"
+            f"Figure {number}: observers on channel {channel} (paper-observer, paper plant, NFTSMC)"
         )
         figures.append(plot_observers(shown, channel, out_dir / name, title).name)
     for scenario, entries in FIGURES.items():
@@ -55,9 +54,7 @@ def write_paper(out_dir: Path, progress=print) -> dict:
         for number, channel in entries:
             label = "pitch" if channel == "theta" else channel
             name = f"fig{number:02d}_{scenario[-4:]}_{label}.png"
-            title = (
-                f"Figure {number}: {label} tracking, {scenario}, paper plant (Table 1 vehicle)"
-            )
+            title = f"Figure {number}: {label} tracking, {scenario}, paper plant (Table 1 vehicle)"
             figures.append(plot_tracking(results, channel, out_dir / name, title).name)
 
     gap = float(np.max(np.abs(obs["fto"].result.gamma_hat - obs["reduced"].result.gamma_hat)))

@@ -37,6 +37,7 @@ from aero_pin.scenarios import load_scenario
 from aero_pin.sim.loop import check_scenario_memory
 from aero_pin.sim.spec import run_label
 from aero_pin.studies import require_arm_motion_fits, require_flyable
+from aero_pin.sweep.runner import local_client
 from aero_pin.viewer.page import write_compare_page
 
 
@@ -407,7 +408,25 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="leave out the coarse validity map and fault envelope (section 5)",
     )
+    parser.add_argument(
+        "--workers",
+        type=_workers,
+        default=None,
+        metavar="N",
+        help="Dask worker processes for the fidelity study's runs and the sweeps (default: "
+        "one per core; 0 runs everything in this process)",
+    )
     parser.add_argument("--out", required=True, type=Path, help="output folder")
+
+
+def _workers(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"--workers {text!r}: need an integer >= 0")
+    return value
 
 
 COUPLING_SCENARIO = "paper-exp1"
@@ -435,9 +454,25 @@ def _run(args: argparse.Namespace) -> int:
         "paper_claims": paper["summary"]["claims"],
         "claims": {c.id: {"verdict": c.verdict, "measured": c.measured} for c in paper["claims"]},
     }
+    with local_client(args.workers) as client:
+        later = _fidelity_and_sweeps(args, robot, coupling, progress, client, summary)
+    sections = [coupling_section(coupling), paper_section(paper), *later]
+    write_report(args.out, sections, summary)
+    progress(f"wrote {args.out / 'report.md'} and {args.out / 'summary.json'}")
+    return 0
+
+
+def _fidelity_and_sweeps(args, robot, coupling, progress, client, summary):
+    """The fidelity study, its meshcat pages, the controller variants and the coarse sweeps
+    (their runs on ``client``'s workers, here when None); returns the report sections and
+    fills ``summary``."""
     progress("fidelity study ...")
     fidelity = write_fidelity(
-        args.out / "fidelity", progress.nested(), duration_s=args.duration, robot=robot
+        args.out / "fidelity",
+        progress.nested(),
+        duration_s=args.duration,
+        robot=robot,
+        client=client,
     )
     pages = []
     for scenario in fidelity["document"]["scenarios"]:
@@ -450,18 +485,18 @@ def _run(args: argparse.Namespace) -> int:
     progress(f"wrote {', '.join(pages)}")
     text, headline = fidelity_section(fidelity, pages, coupling)
     summary["fidelity"] = headline
-    sections = [coupling_section(coupling), paper_section(paper), text]
+    sections = [text]
     if "controller_variants" in fidelity["document"]:
         sections.append(variants_section(fidelity["document"]))
         summary["controller_variants"] = fidelity["document"]["controller_variants"]["variants"]
     if not args.no_sweeps:
         progress("coarse sweeps: validity map and fault envelope ...")
-        text, sweeps = coarse_sweeps_section(args.out, robot, progress.nested())
+        text, sweeps = coarse_sweeps_section(
+            args.out, robot, progress.nested(), workers=args.workers, client=client
+        )
         sections.append(text)
         summary["sweeps"] = sweeps
-    write_report(args.out, sections, summary)
-    progress(f"wrote {args.out / 'report.md'} and {args.out / 'summary.json'}")
-    return 0
+    return sections
 
 
 COMMAND = Command(

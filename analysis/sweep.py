@@ -89,8 +89,9 @@ def _ok(rows: Sequence[dict]) -> list[dict]:
 
 def _paper_row(rows: Sequence[dict]) -> dict | None:
     """The point at the paper's vehicle and motion (the one with the paper's d_tau)."""
-    return next((r for r in _ok(rows) if r.get("ol.paper_dtau_pitch_rms_error_n_m") is not None),
-                None)
+    return next(
+        (r for r in _ok(rows) if r.get("ol.paper_dtau_pitch_rms_error_n_m") is not None), None
+    )
 
 
 def validity_boundary(rows: Sequence[dict], pair: str, label: str) -> dict:
@@ -102,8 +103,13 @@ def validity_boundary(rows: Sequence[dict], pair: str, label: str) -> dict:
     for mount in _values(rows, MOUNT) or [None]:
         for duration in _values(rows, DURATION) or [None]:
             cells = sorted(
-                (r for r in _ok(rows) if r.get(MOUNT) == mount and r.get(DURATION) == duration
-                 and r.get(column) is not None),
+                (
+                    r
+                    for r in _ok(rows)
+                    if r.get(MOUNT) == mount
+                    and r.get(DURATION) == duration
+                    and r.get(column) is not None
+                ),
                 key=lambda r: r[MASS],
             )
             largest = None
@@ -114,8 +120,7 @@ def validity_boundary(rows: Sequence[dict], pair: str, label: str) -> dict:
             out["boundary"][f"{mount}|{duration}"] = largest
             out["points"] += len(cells)
             out["valid"] += sum(bool(r[column]) for r in cells)
-            out["both_lost"] += sum(bool(r[column]) and r.get(ratio_column) is None
-                                    for r in cells)
+            out["both_lost"] += sum(bool(r[column]) and r.get(ratio_column) is None for r in cells)
     return out
 
 
@@ -125,8 +130,11 @@ def validity_summary(rows: Sequence[dict]) -> dict:
     pairs = [p for p in PAIR_NAMES if pair_label(p) in pairs] + [
         p for p in pairs if p not in {pair_label(q) for q in PAIR_NAMES}
     ]
-    summary: dict = {"points": len(rows), "failed": sum(r["status"] != "ok" for r in rows),
-                     "pairs": {}}
+    summary: dict = {
+        "points": len(rows),
+        "failed": sum(r["status"] != "ok" for r in rows),
+        "pairs": {},
+    }
     durations = _values(rows, DURATION)
     for pair in pairs:
         entry = {}
@@ -141,17 +149,19 @@ def validity_summary(rows: Sequence[dict]) -> dict:
             for m in _values(rows, MASS):
                 cells = [r[column] for r in _ok(rows) if r[MASS] == m and r.get(column) is not None]
                 by_mass[m] = (sum(bool(c) for c in cells), len(cells))
-            entry[label] = {"valid": b["valid"], "points": b["points"],
-                            "valid_because_both_lost": b["both_lost"],
-                            "valid_by_mass_fraction": by_mass,
-                            "mass_fraction_valid_up_to_by_duration_s": per_duration}
+            entry[label] = {
+                "valid": b["valid"],
+                "points": b["points"],
+                "valid_because_both_lost": b["both_lost"],
+                "valid_by_mass_fraction": by_mass,
+                "mass_fraction_valid_up_to_by_duration_s": per_duration,
+            }
         prefix = pair_label(pair)
         lost = [r for r in _ok(rows) if r.get(f"{prefix}.multibody.complete") is False]
         entry["truth_lost"] = {
             "points": len(lost),
             "smallest_mass_fraction": min((r[MASS] for r in lost), default=None),
-            "lumped_also_lost": sum(r.get(f"{prefix}.arm-ignored.complete") is False
-                                    for r in lost),
+            "lumped_also_lost": sum(r.get(f"{prefix}.arm-ignored.complete") is False for r in lost),
         }
         summary["pairs"][pair] = entry
     paper = _paper_row(rows)
@@ -166,16 +176,22 @@ def validity_summary(rows: Sequence[dict]) -> dict:
                     label: {
                         "valid": paper.get(f"{pair_label(pair)}.{label}.valid"),
                         "gap_peak_position_m": paper.get(
-                            f"{pair_label(pair)}.{label}.gap_peak_position_m"),
+                            f"{pair_label(pair)}.{label}.gap_peak_position_m"
+                        ),
                         "gap_peak_attitude_rad": paper.get(
-                            f"{pair_label(pair)}.{label}.gap_peak_attitude_rad"),
+                            f"{pair_label(pair)}.{label}.gap_peak_attitude_rad"
+                        ),
                     }
                     for label in LUMPED_LABELS
                 }
-                | {"truth_peak_position_error_m": paper.get(
-                       f"{pair_label(pair)}.multibody.peak_position_error_m"),
-                   "truth_peak_attitude_error_rad": paper.get(
-                       f"{pair_label(pair)}.multibody.peak_attitude_error_rad")}
+                | {
+                    "truth_peak_position_error_m": paper.get(
+                        f"{pair_label(pair)}.multibody.peak_position_error_m"
+                    ),
+                    "truth_peak_attitude_error_rad": paper.get(
+                        f"{pair_label(pair)}.multibody.peak_attitude_error_rad"
+                    ),
+                }
                 for pair in pairs
             },
         }
@@ -210,8 +226,10 @@ def validity_text(summary: dict) -> str:
                 spans = ", ".join(
                     f"{d:g} s: {'none' if f is None else _pct(f)}" for d, f in by_d.items()
                 )
-                text += (f"; the largest mass fraction up to which it holds at every mount "
-                         f"offset, by motion duration: {spans}")
+                text += (
+                    f"; the largest mass fraction up to which it holds at every mount "
+                    f"offset, by motion duration: {spans}"
+                )
             parts.append(text)
         lost = entry["truth_lost"]
         if lost["points"]:
@@ -231,7 +249,8 @@ def validity_text(summary: dict) -> str:
                 f"{LUMPED_NAMES[label]} {'valid' if cl[label]['valid'] else 'not valid'} "
                 f"(peak position gap {_mm(cl[label]['gap_peak_position_m'])}, attitude "
                 f"{_mrad(cl[label]['gap_peak_attitude_rad'])})"
-                for label in LUMPED_LABELS if cl[label]["valid"] is not None
+                for label in LUMPED_LABELS
+                if cl[label]["valid"] is not None
             )
             words.append(
                 f"with {_pair_name(pair)} (truth: peak position error "
@@ -279,36 +298,67 @@ def plot_validity_maps(rows: Sequence[dict], folder: Path, title: str) -> list[s
     paper = _paper_row(rows)
     names = []
     for mount in _values(rows, MOUNT):
-        fig, axes = plt.subplots(2, len(pairs), figsize=(4.8 * len(pairs) + 1.5, 8.0),
-                                 squeeze=False, layout="constrained")
+        fig, axes = plt.subplots(
+            2,
+            len(pairs),
+            figsize=(4.8 * len(pairs) + 1.5, 8.0),
+            squeeze=False,
+            layout="constrained",
+        )
         for col, pair in enumerate(pairs):
             for row, label in enumerate(("arm-ignored", "pitch-exact")):
                 ax = axes[row, col]
                 ratio, valid, text = _grid(rows, pair, label, mount, masses, durations)
-                image = ax.imshow(np.log10(np.clip(ratio, 1e-2, 1e2)), origin="lower",
-                                  cmap="RdYlGn_r", vmin=-2, vmax=2, aspect="auto")
+                image = ax.imshow(
+                    np.log10(np.clip(ratio, 1e-2, 1e2)),
+                    origin="lower",
+                    cmap="RdYlGn_r",
+                    vmin=-2,
+                    vmax=2,
+                    aspect="auto",
+                )
                 if min(ratio.shape) >= 2 and np.isfinite(ratio).all():
-                    ax.contour(np.log10(np.clip(ratio, 1e-2, 1e2)), levels=[0.0], colors="k",
-                               linewidths=1.6)
+                    ax.contour(
+                        np.log10(np.clip(ratio, 1e-2, 1e2)),
+                        levels=[0.0],
+                        colors="k",
+                        linewidths=1.6,
+                    )
                 for i in range(len(masses)):
                     for j in range(len(durations)):
                         ax.text(j, i + 0.25, text[i, j], ha="center", va="center", fontsize=7)
                 if paper is not None and paper.get(MOUNT) == mount:
-                    ax.plot(durations.index(paper[DURATION]), masses.index(paper[MASS]), "*",
-                            ms=16, mfc="none", mec="b", mew=1.6)
-                    ax.annotate("paper", (durations.index(paper[DURATION]),
-                                          masses.index(paper[MASS]) - 0.3),
-                                ha="center", va="center", fontsize=7, color="b")
+                    ax.plot(
+                        durations.index(paper[DURATION]),
+                        masses.index(paper[MASS]),
+                        "*",
+                        ms=16,
+                        mfc="none",
+                        mec="b",
+                        mew=1.6,
+                    )
+                    ax.annotate(
+                        "paper",
+                        (durations.index(paper[DURATION]), masses.index(paper[MASS]) - 0.3),
+                        ha="center",
+                        va="center",
+                        fontsize=7,
+                        color="b",
+                    )
                 ax.set_xticks(range(len(durations)), [f"{d:g}" for d in durations])
                 ax.set_yticks(range(len(masses)), [f"{100 * m:.3g}" for m in masses])
                 ax.set_xlabel("arm motion duration [s]")
                 ax.set_ylabel("arm mass / total mass [%]")
                 ax.set_title(f"{_pair_name(pair)}\n{LUMPED_NAMES[label]}", fontsize=9)
-        fig.colorbar(image, ax=axes, shrink=0.6,
-                     label="log10(|lumped - truth| / tolerance), peak errors")
-        fig.suptitle(f"{title}: mount {mount:g} m below the CoM\nblack contour: the lumped "
-                     "peak errors within 20 % (or 1 mm / 1 mrad) of multibody; star: the "
-                     "paper's vehicle; 'lost': a run left the flight envelope", fontsize=9)
+        fig.colorbar(
+            image, ax=axes, shrink=0.6, label="log10(|lumped - truth| / tolerance), peak errors"
+        )
+        fig.suptitle(
+            f"{title}: mount {mount:g} m below the CoM\nblack contour: the lumped "
+            "peak errors within 20 % (or 1 mm / 1 mrad) of multibody; star: the "
+            "paper's vehicle; 'lost': a run left the flight envelope",
+            fontsize=9,
+        )
         name = f"validity_map_mount_{mount:g}m.png"
         save_figure(fig, folder / name)
         names.append(name)
@@ -318,8 +368,10 @@ def plot_validity_maps(rows: Sequence[dict], folder: Path, title: str) -> list[s
 def plot_open_loop(rows: Sequence[dict], folder: Path, title: str) -> str:
     """The open-loop error of the lumped structure over mass fraction x duration, per mount."""
     masses, durations, mounts = _values(rows, MASS), _values(rows, DURATION), _values(rows, MOUNT)
-    quantities = (("ol.pitch_moment_peak_n_m", "pitch moment the arm-ignored model misses [N m]"),
-                  ("ol.force_peak_n", "force no pitch-only term carries [N]"))
+    quantities = (
+        ("ol.pitch_moment_peak_n_m", "pitch moment the arm-ignored model misses [N m]"),
+        ("ol.force_peak_n", "force no pitch-only term carries [N]"),
+    )
     fig, axes = plt.subplots(2, len(mounts), figsize=(3.6 * len(mounts) + 1, 6.6), squeeze=False)
     for col, mount in enumerate(mounts):
         for row, (column, label) in enumerate(quantities):
@@ -335,8 +387,9 @@ def plot_open_loop(rows: Sequence[dict], folder: Path, title: str) -> str:
             ax.set_xlabel("arm motion duration [s]")
             ax.set_ylabel("arm mass / total [%]")
             ax.set_title(f"mount {mount:g} m: {label}", fontsize=8)
-    fig.suptitle(f"{title}: open loop, airframe held level (peak over the motion +- 1 s)",
-                 fontsize=10)
+    fig.suptitle(
+        f"{title}: open loop, airframe held level (peak over the motion +- 1 s)", fontsize=10
+    )
     fig.tight_layout()
     name = "validity_open_loop.png"
     save_figure(fig, folder / name)
@@ -359,8 +412,13 @@ def envelope_summary(
     onsets = _values(rows, ONSET) or [default_onset]
     singles = [s for s in _values(rows, ROTORS) if "+" not in s]
     sets = _values(rows, ROTORS)
-    out: dict = {"points": len(rows), "failed": sum(r["status"] != "ok" for r in rows),
-                 "onsets_s": onsets, "default_onset_s": default_onset, "pairs": {}}
+    out: dict = {
+        "points": len(rows),
+        "failed": sum(r["status"] != "ok" for r in rows),
+        "onsets_s": onsets,
+        "default_onset_s": default_onset,
+        "pairs": {},
+    }
     for pair in pairs:
         column = f"{pair_label(pair)}.survived"
         by_onset = {}
@@ -369,8 +427,11 @@ def envelope_summary(
             full_loss = {}
             for rotor_set in sets:
                 cells = sorted(
-                    (r for r in _ok(rows)
-                     if r[ROTORS] == rotor_set and _onset_of(r, default_onset) == onset),
+                    (
+                        r
+                        for r in _ok(rows)
+                        if r[ROTORS] == rotor_set and _onset_of(r, default_onset) == onset
+                    ),
                     key=lambda r: r[LOSS],
                 )
                 best = None
@@ -385,7 +446,8 @@ def envelope_summary(
                         "survived": total[0][column],
                         "reason": total[0].get(f"{pair_label(pair)}.reason"),
                         "final_yaw_rate_rad_s": total[0].get(
-                            f"{pair_label(pair)}.final_yaw_rate_rad_s"),
+                            f"{pair_label(pair)}.final_yaw_rate_rad_s"
+                        ),
                     }
             by_onset[f"{onset:g}"] = {"largest_loss_survived": largest, "total_loss": full_loss}
         out["pairs"][pair] = by_onset
@@ -396,8 +458,11 @@ def envelope_summary(
         check = check_single_rotor_loss(robot)
         fatal = set(check.details["fatal"])
         names = list(check.details["per_rotor"])
-        out["known_result"] = {"check": "single_rotor_loss", "message": check.message,
-                               "fatal_rotors": sorted(fatal)}
+        out["known_result"] = {
+            "check": "single_rotor_loss",
+            "message": check.message,
+            "fatal_rotors": sorted(fatal),
+        }
         agree, disagree = [], []
         for pair, by_onset in out["pairs"].items():
             for onset, entry in by_onset.items():
@@ -407,7 +472,8 @@ def envelope_summary(
                     name = names[int(rotor_set) - 1]
                     expected_lost = name in fatal
                     (agree if expected_lost == (not total["survived"]) else disagree).append(
-                        f"{pair}@{onset}:rotor {rotor_set}")
+                        f"{pair}@{onset}:rotor {rotor_set}"
+                    )
         out["known_result"]["agree"] = len(agree)
         out["known_result"]["disagree"] = disagree
     return out
@@ -435,14 +501,18 @@ def envelope_text(summary: dict) -> str:
             total = {k: v for k, v in entry["total_loss"].items() if "+" not in k}
             lost = [v for v in total.values() if not v["survived"]]
             if lost:
-                rates = [v["final_yaw_rate_rad_s"] for v in lost
-                         if v["final_yaw_rate_rad_s"] is not None]
+                rates = [
+                    v["final_yaw_rate_rad_s"] for v in lost if v["final_yaw_rate_rad_s"] is not None
+                ]
                 first = (lost[0]["reason"] or "").split(";")[0].split(" (")[0]
-                text += (f"; with one rotor completely gone it is lost in {len(lost)} of "
-                         f"{len(total)} cases (e.g. {first})")
+                text += (
+                    f"; with one rotor completely gone it is lost in {len(lost)} of "
+                    f"{len(total)} cases (e.g. {first})"
+                )
                 if rates:
-                    text += (f", yawing at {min(rates):.2g}-{max(rates):.2g} rad/s at the "
-                             "end of the run")
+                    text += (
+                        f", yawing at {min(rates):.2g}-{max(rates):.2g} rad/s at the end of the run"
+                    )
             sentences.append(text + ".")
     known = summary.get("known_result")
     if known is not None:
@@ -455,23 +525,29 @@ def envelope_text(summary: dict) -> str:
                 f"{len(known['fatal_rotors'])} of the rotors gone (the known result for "
                 "alternating-spin hexarotors)"
             )
-        verdict = ("the envelope agrees at every total single-rotor loss"
-                   if not known["disagree"] else
-                   f"the envelope disagrees at {len(known['disagree'])} of {total} total "
-                   f"single-rotor losses ({', '.join(known['disagree'][:4])})")
-        sentences.append(f"Known result: {expected}; {verdict} ({known['agree']} of {total} "
-                         "controller/onset/rotor cases).")
+        verdict = (
+            "the envelope agrees at every total single-rotor loss"
+            if not known["disagree"]
+            else f"the envelope disagrees at {len(known['disagree'])} of {total} total "
+            f"single-rotor losses ({', '.join(known['disagree'][:4])})"
+        )
+        sentences.append(
+            f"Known result: {expected}; {verdict} ({known['agree']} of {total} "
+            "controller/onset/rotor cases)."
+        )
     return " ".join(sentences)
 
 
-def plot_envelope(rows: Sequence[dict], summary: dict, folder: Path, title: str,
-                  robot: AerialRobot | None) -> list[str]:
+def plot_envelope(
+    rows: Sequence[dict], summary: dict, folder: Path, title: str, robot: AerialRobot | None
+) -> list[str]:
     """The polar plot of the largest loss survived per rotor, and the survival grid."""
     singles = summary["single_rotors"]
     n_rotors = 6 if robot is None else len(robot.sidecar.rotors)
     if robot is not None:
-        azimuth = {str(k + 1): math.atan2(p[1], p[0])
-                   for k, p in enumerate(robot.rotor_positions_m)}
+        azimuth = {
+            str(k + 1): math.atan2(p[1], p[0]) for k, p in enumerate(robot.rotor_positions_m)
+        }
     else:
         azimuth = {str(k + 1): math.pi + k * math.pi / 3 for k in range(n_rotors)}
     fig = plt.figure(figsize=(6.4, 6.4))
@@ -486,22 +562,35 @@ def plot_envelope(rows: Sequence[dict], summary: dict, folder: Path, title: str,
             theta = [azimuth[s] for s in shown] + [azimuth[shown[0]]]
             radius = [100 * (largest[s] or 0.0) for s in shown]
             radius.append(radius[0])
-            ax.plot(theta, radius, styles[j % 4], marker="o", color=f"C{i}",
-                    label=f"{_pair_name(pair)}, onset {onset} s")
-    ax.set_thetagrids([math.degrees(azimuth[s]) % 360 for s in singles],
-                      [f"rotor {s}" for s in singles], fontsize=8)
+            ax.plot(
+                theta,
+                radius,
+                styles[j % 4],
+                marker="o",
+                color=f"C{i}",
+                label=f"{_pair_name(pair)}, onset {onset} s",
+            )
+    ax.set_thetagrids(
+        [math.degrees(azimuth[s]) % 360 for s in singles],
+        [f"rotor {s}" for s in singles],
+        fontsize=8,
+    )
     ax.set_rlim(0, 100)
     ax.set_theta_zero_location("N")  # body +x (forward) up
     ax.set_theta_direction(1)
-    ax.set_title(f"{title}\nlargest loss of effectiveness survived [%] per rotor "
-                 "(azimuth in the body frame, +x up)", fontsize=9)
+    ax.set_title(
+        f"{title}\nlargest loss of effectiveness survived [%] per rotor "
+        "(azimuth in the body frame, +x up)",
+        fontsize=9,
+    )
     ax.legend(loc="lower center", bbox_to_anchor=(0.5, -0.28), fontsize=8)
     fig.tight_layout()
     names = [save_figure(fig, folder / "fault_envelope_polar.png").name]
     sets, losses = _values(rows, ROTORS), _values(rows, LOSS)
     panels = [(p, o) for p in summary["pairs"] for o in summary["pairs"][p]]
-    fig, axes = plt.subplots(1, len(panels), figsize=(3.4 * len(panels) + 1, 0.35 * len(sets) + 2),
-                             squeeze=False)
+    fig, axes = plt.subplots(
+        1, len(panels), figsize=(3.4 * len(panels) + 1, 0.35 * len(sets) + 2), squeeze=False
+    )
     for ax, (pair, onset) in zip(axes[0], panels, strict=True):
         grid = np.full((len(sets), len(losses)), np.nan)
         for r in _ok(rows):
@@ -567,14 +656,26 @@ metric, units in the column names); each point's record is in `points/`; the spe
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("spec", help="a sweep spec .toml, or a shipped study: validity-map, "
-                        "fault-envelope (and their -coarse versions)")
+    parser.add_argument(
+        "spec",
+        help="a sweep spec .toml, or a shipped study: validity-map, "
+        "fault-envelope (and their -coarse versions)",
+    )
     parser.add_argument("--out", required=True, type=Path, help="the sweep folder (resumable)")
     where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, default=None, metavar="N",
-                       help="local worker processes (default: one per core; 0: in this process)")
-    where.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
-                       help="run on an existing Dask scheduler")
+    where.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="local worker processes (default: one per core; 0: in this process)",
+    )
+    where.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="tcp://HOST:PORT",
+        help="run on an existing Dask scheduler",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -584,19 +685,28 @@ def _run(args: argparse.Namespace) -> int:
         from aero_pin.exceptions import ConfigError
 
         raise ConfigError(f"--workers {args.workers}: need 0 or more")
-    outcome = run_sweep(sweep, args.out, workers=args.workers, scheduler=args.scheduler,
-                        progress=not args.no_progress,
-                        log=lambda m: print(f"aero-pin sweep: {m}", file=sys.stderr))
+    outcome = run_sweep(
+        sweep,
+        args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not args.no_progress,
+        log=lambda m: print(f"aero-pin sweep: {m}", file=sys.stderr),
+    )
     if not outcome.complete:
         example = next(iter(outcome.missing.values()))
-        print(f"aero-pin sweep: {len(outcome.missing)} point(s) could not be computed (e.g. "
-              f"{example}); the others are stored: rerun the same command to finish",
-              file=sys.stderr)
+        print(
+            f"aero-pin sweep: {len(outcome.missing)} point(s) could not be computed (e.g. "
+            f"{example}); the others are stored: rerun the same command to finish",
+            file=sys.stderr,
+        )
         return EXIT_MISSING
     headline, _, _ = write_study_outputs(sweep, outcome, Path(args.out))
-    print(f"{sweep.name}: {outcome.n_points} points ({outcome.reused} reused, {outcome.computed} "
-          f"computed, {len(outcome.failed)} failed) in {outcome.wall_time_s:.1f} s; wrote "
-          f"{args.out}/sweep.csv, sweep.json, report.md")
+    print(
+        f"{sweep.name}: {outcome.n_points} points ({outcome.reused} reused, {outcome.computed} "
+        f"computed, {len(outcome.failed)} failed) in {outcome.wall_time_s:.1f} s; wrote "
+        f"{args.out}/sweep.csv, sweep.json, report.md"
+    )
     print(headline)
     return 0
 
@@ -635,28 +745,31 @@ def coarse_sweeps_section(
     robot: AerialRobot | None = None,
     progress: Callable[[str], None] = print,
     workers: int | None = None,
+    client=None,
 ) -> tuple[str, dict]:
     """Run ``validity-map-coarse`` and ``fault-envelope-coarse`` into ``out_dir/sweeps/`` and
     return the report section (Markdown; figure paths relative to ``out_dir``) and the summary.
 
     The validity map generates the toolkit's arm for every point, so it always maps the
     default hexarotor; the fault envelope flies ``robot`` (default: the toolkit's hexarotor).
-    ``workers``: local worker processes (default one per core; 0: in this process).
+    ``workers``: local worker processes (default one per core; 0: in this process);
+    ``client``: an existing ``distributed.Client`` to run on instead (left open).
     """
     out_dir = Path(out_dir)
     studies = [load_sweep("validity-map-coarse"), load_sweep("fault-envelope-coarse")]
     if robot is not None:
         studies[1] = dataclasses.replace(studies[1], robot=RobotSource.of(robot))
-    client = cluster = None
-    if workers != 0:
+    cluster = None
+    if client is None and workers != 0:
         client, cluster = _local_client(workers)
     parts, summary = [], {}
     try:
         for sweep in studies:
             folder = out_dir / "sweeps" / sweep.name
             progress(f"sweep {sweep.name}: {len(sweep.points())} points ...")
-            outcome = run_sweep(sweep, folder, workers=0 if client is None else None,
-                                client=client, progress=False)
+            outcome = run_sweep(
+                sweep, folder, workers=0 if client is None else None, client=client, progress=False
+            )
             if not outcome.complete:
                 raise RuntimeError(f"sweep {sweep.name}: points missing: {outcome.missing}")
             headline, numbers, figures = write_study_outputs(sweep, outcome, folder)
@@ -666,13 +779,17 @@ def coarse_sweeps_section(
             parts.append((sweep, outcome, headline, images, rel))
             progress(f"sweep {sweep.name} done in {outcome.wall_time_s:.1f} s")
     finally:
-        if client is not None:
+        if cluster is not None:
             client.close()
             cluster.close()
     (vm, vm_out, vm_text, vm_images, vm_rel), (fe, fe_out, fe_text, fe_images, fe_rel) = parts
-    robot_note = "" if robot is None or robot.source == "default" else (
-        f" The validity map generates the toolkit's arm at every point, so it maps the default "
-        f"hexarotor; the fault envelope flies {robot.name}."
+    robot_note = (
+        ""
+        if robot is None or robot.source == "default"
+        else (
+            f" The validity map generates the toolkit's arm at every point, so it maps the default "
+            f"hexarotor; the fault envelope flies {robot.name}."
+        )
     )
     text = f"""## 5. Sweeps: where the lumped model holds, how much rotor loss is survived
 

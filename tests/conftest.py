@@ -57,7 +57,14 @@ def reproduced_borinot(tmp_path_factory):
     reproduction runs in full): the main job on a robot other than the default, end to end."""
     out = tmp_path_factory.mktemp("reproduce_borinot")
     done = run_cli(
-        "reproduce", "--robot", "borinot", "--duration", "2", "--no-sweeps", "--out", out,
+        "reproduce",
+        "--robot",
+        "borinot",
+        "--duration",
+        "2",
+        "--no-sweeps",
+        "--out",
+        out,
         timeout=900,
     )
     assert done.returncode == 0, done.stderr

@@ -118,7 +118,7 @@ def test_the_designed_filter_follows_the_rule_from_the_gains():
     g = NFTSMCGains.paper_table2()
     by_hand = max(g.k[i] * 1e-3 ** (g.alpha[i] - 1) / (g.eta[i] + g.zeta[i]) for i in range(3))
     assert designed_filter_rad_s(g) == pytest.approx(2 * by_hand, rel=1e-12)
-    assert by_hand == pytest.approx(3.2 * 1e-3 ** -0.35 / 0.8, rel=1e-12)  # z: alpha 0.65
+    assert by_hand == pytest.approx(3.2 * 1e-3**-0.35 / 0.8, rel=1e-12)  # z: alpha 0.65
     slower = NFTSMCGains.from_channels({"z": {"k": 1.6}, "x": {"k": 1.6}, "y": {"k": 1.6}})
     assert designed_filter_rad_s(slower) == pytest.approx(designed_filter_rad_s(g) / 2)
     with pytest.raises(ConfigError, match="too fast for the control period"):

@@ -437,9 +437,7 @@ CASES = [
         lambda d: _robot_files(d, _edit_once(ARM_MASS, '<mass value="-0.16"/>')),
         ("coupling", "--urdf", "r.urdf", "--out", "out"),
         2,
-        _refused(
-            "coupling", r"r\.urdf: link 'arm_link_1' has mass -0\.16 kg; a mass must be >= 0"
-        ),
+        _refused("coupling", r"r\.urdf: link 'arm_link_1' has mass -0\.16 kg; a mass must be >= 0"),
         only("r.urdf", "r.rotors.toml"),
     ),
     Case(

@@ -71,9 +71,20 @@ def test_same_table_on_a_dask_cluster_a_local_cluster_and_in_process(tmp_path):
     sweep = _sweep(TINY)
     scheduler_file = tmp_path / "scheduler.json"
     scheduler = subprocess.Popen(
-        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-         "--port", "0", "--no-dashboard", "--scheduler-file", str(scheduler_file)],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        [
+            sys.executable,
+            "-m",
+            "distributed.cli.dask_scheduler",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            "0",
+            "--no-dashboard",
+            "--scheduler-file",
+            str(scheduler_file),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
     )
     workers = []
     try:
@@ -82,9 +93,20 @@ def test_same_table_on_a_dask_cluster_a_local_cluster_and_in_process(tmp_path):
         assert address.startswith("tcp://127.0.0.1:")
         workers = [
             subprocess.Popen(
-                [sys.executable, "-m", "distributed.cli.dask_worker", address, "--host",
-                 "127.0.0.1", "--nthreads", "1", "--no-dashboard", "--no-nanny"],
-                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                [
+                    sys.executable,
+                    "-m",
+                    "distributed.cli.dask_worker",
+                    address,
+                    "--host",
+                    "127.0.0.1",
+                    "--nthreads",
+                    "1",
+                    "--no-dashboard",
+                    "--no-nanny",
+                ],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
             )
             for _ in range(2)
         ]
@@ -106,8 +128,8 @@ def test_same_table_on_a_dask_cluster_a_local_cluster_and_in_process(tmp_path):
     inline = run_sweep(sweep, tmp_path / "inline", workers=0, progress=False)
     assert remote.computed == local.computed == inline.computed == 4
     assert not remote.failed and remote.complete
-    assert _tables(tmp_path / "remote") == _tables(tmp_path / "local") == _tables(
-        tmp_path / "inline"
+    assert (
+        _tables(tmp_path / "remote") == _tables(tmp_path / "local") == _tables(tmp_path / "inline")
     )
     rows = json.loads((tmp_path / "inline" / "sweep.json").read_text())["rows"]
     assert [r["seed"] for r in rows] == [3, 4, 3, 4]
@@ -159,8 +181,11 @@ def test_corrupt_altered_or_foreign_point_files_are_recomputed_never_merged(tmp_
     assert len(again.untrusted) == 3 and again.foreign == ["0123456789abcdef.json"]
     assert all(row[column] != 123.0 for row in again.rows)
     assert _tables(folder) == tables
-    changed = _sweep(TINY.replace("values = [3, 4]", "values = [3, 5]").replace(
-        'plants = ["multibody"]', 'plants = ["rigid-lumped"]'))
+    changed = _sweep(
+        TINY.replace("values = [3, 4]", "values = [3, 5]").replace(
+            'plants = ["multibody"]', 'plants = ["rigid-lumped"]'
+        )
+    )
     with pytest.raises(ConfigError, match="holds the points of another sweep spec"):
         run_sweep(changed, folder, workers=0, progress=False)
 
@@ -182,8 +207,9 @@ name = "robot.arm.link1_m"
 values = [0.2, -1.0]
 """)
     outcome = run_sweep(sweep, tmp_path / "d", workers=0, progress=False)
-    status = {(r["controller.options.gains.k_p.0"], r["robot.arm.link1_m"]): r for r in
-              outcome.rows}
+    status = {
+        (r["controller.options.gains.k_p.0"], r["robot.arm.link1_m"]): r for r in outcome.rows
+    }
     assert len(outcome.rows) == 6 and outcome.complete
     assert status[(10000.0, 0.2)]["status"] == "failed"
     assert "diverged" in status[(10000.0, 0.2)]["reason"]
@@ -198,13 +224,24 @@ values = [0.2, -1.0]
 
 def test_validity_open_loop_at_the_paper_point_equals_the_coupling_study():
     sweep = load_sweep("validity-map")
-    paper = next(p for p in sweep.points() if p.values == {
-        "robot.arm.mass_fraction": 0.32 / 4.17, "scenario.arm_motion.duration_s": 3.0,
-        "robot.arm.mount_below_com_m": 0.1})
+    paper = next(
+        p
+        for p in sweep.points()
+        if p.values
+        == {
+            "robot.arm.mass_fraction": 0.32 / 4.17,
+            "scenario.arm_motion.duration_s": 3.0,
+            "robot.arm.mount_below_com_m": 0.1,
+        }
+    )
     task = plan_point(sweep, paper)
     assert task.is_base
     assert [r.label for r in task.runs if r.pair == "nftsmc + fto"] == [
-        "multibody", "arm-ignored", "pitch-exact", "paper-dtau"]
+        "multibody",
+        "arm-ignored",
+        "pitch-exact",
+        "paper-dtau",
+    ]
     others = [plan_point(sweep, p) for p in sweep.points()[:3]]
     assert not any(t.is_base for t in others)
     from aero_pin.sim.spec import RunSpec
@@ -213,11 +250,13 @@ def test_validity_open_loop_at_the_paper_point_equals_the_coupling_study():
     robot = spec.make_robot()
     default = load_robot()
     assert robot.arm_mass_kg == default.arm_mass_kg and spec.robot.sha256 == (
-        RunSpec.from_toml(task.runs[0].spec_toml).robot.sha256)
+        RunSpec.from_toml(task.runs[0].spec_toml).robot.sha256
+    )
     ours = open_loop_errors(robot, spec.scenario, True, 1.0)
     exp1 = load_scenario("paper-exp1")
-    study = summarize(run_coupling_study(default, exp1.arm_motion, dt_s=exp1.dt_s,
-                                         lumped=lumped_term_of(exp1)))
+    study = summarize(
+        run_coupling_study(default, exp1.arm_motion, dt_s=exp1.dt_s, lumped=lumped_term_of(exp1))
+    )
     fixed = study["fixed_airframe"]
     expected = {
         "pitch_moment_peak_n_m": fixed["axes"]["ty"]["unmodelled_peak"],
@@ -260,8 +299,12 @@ values = [1e-6, 0.07673860911270984]
     light, paper = outcome.rows
     assert light["status"] == paper["status"] == "ok"
     for label in ("arm-ignored", "pitch-exact"):
-        for gap in ("gap_peak_position_m", "gap_peak_attitude_rad", "gap_rms_position_m",
-                    "gap_rms_attitude_rad"):
+        for gap in (
+            "gap_peak_position_m",
+            "gap_peak_attitude_rad",
+            "gap_rms_position_m",
+            "gap_rms_attitude_rad",
+        ):
             small = light[f"nftsmc+fto.{label}.{gap}"]
             large = paper[f"nftsmc+fto.{label}.{gap}"]
             assert abs(small) < 1e-6, (label, gap, small)  # [m | rad]
@@ -299,8 +342,13 @@ values = [0.0, 1.0]
 
 def test_fault_envelope_zero_loss_is_the_healthy_run_and_an_uncompensable_loss_fails():
     sweep = _sweep(ENVELOPE)
-    points = {(p.values["fault.rotors"] if isinstance(p.values["fault.rotors"], int) else 12,
-               p.values["fault.loss_fraction"]): p for p in sweep.points()}
+    points = {
+        (
+            p.values["fault.rotors"] if isinstance(p.values["fault.rotors"], int) else 12,
+            p.values["fault.loss_fraction"],
+        ): p
+        for p in sweep.points()
+    }
     zero, zero_pair = plan_point(sweep, points[(1, 0.0)]), plan_point(sweep, points[(12, 0.0)])
     assert zero.key == zero_pair.key  # no loss on rotor 1 or on rotors 1 and 2: one run
     record = compute_point(zero, toolkit_versions())
@@ -313,8 +361,11 @@ def test_fault_envelope_zero_loss_is_the_healthy_run_and_an_uncompensable_loss_f
         result = run(healthy).result
         expected = survival(result, 0.2, zero.study)
         prefix = entry.pair.replace(" ", "")
-        got = {k[len(prefix) + 1:]: v for k, v in record["metrics"].items()
-               if k.startswith(prefix + ".")}
+        got = {
+            k[len(prefix) + 1 :]: v
+            for k, v in record["metrics"].items()
+            if k.startswith(prefix + ".")
+        }
         assert got == expected
         assert got["survived"] is True
     lost = compute_point(plan_point(sweep, points[(12, 1.0)]), toolkit_versions())
@@ -347,16 +398,14 @@ def test_shipped_studies_parse_and_have_the_documented_size():
     first = plan_point(validity, points[0])
     again = plan_point(load_sweep("validity-map"), load_sweep("validity-map").points()[0])
     assert first.key == again.key  # keys come from the spec, never from time
-    assert math.isclose(
-        json.loads(json.dumps(first.values))["robot.arm.mass_fraction"], 0.02
-    )
+    assert math.isclose(json.loads(json.dumps(first.values))["robot.arm.mass_fraction"], 0.02)
 
 
 def test_bad_specs_and_other_versions_are_refused():
     with pytest.raises(ConfigError, match="unknown name 'robot.arm.colour'"):
         _sweep(TINY.replace("robot.arm.tip_mass_kg", "robot.arm.colour"))
     with pytest.raises(ConfigError, match="unknown key 'axis'"):
-        _sweep(TINY + '\naxis = 1\n')
+        _sweep(TINY + "\naxis = 1\n")
     with pytest.raises(ConfigError, match="give either --workers"):
         run_sweep(_sweep(TINY), "/nonexistent", workers=1, scheduler="tcp://127.0.0.1:1")
     sweep = _sweep(TINY)
@@ -381,4 +430,5 @@ def test_pitch_exact_plant_applies_the_coupling_studys_fixed_pitch_moment():
     k = int(round(9.0 / exp1.dt_s))
     assert plant.name == "rigid-pitch-exact" and plant.arm_term is None
     assert plant._lumped.stages(k)[0] == pytest.approx(
-        planned_pitch_moment(robot, exp1.arm_motion)(np.array([k * exp1.dt_s]))[0], rel=1e-15)
+        planned_pitch_moment(robot, exp1.arm_motion)(np.array([k * exp1.dt_s]))[0], rel=1e-15
+    )

@@ -21,7 +21,8 @@ import logging
 import os
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -145,6 +146,23 @@ def _local_cluster(workers: int):
         dashboard_address=None,
         silence_logs=logging.ERROR,
     )
+
+
+@contextmanager
+def local_client(workers: int | None = None) -> Iterator:
+    """A ``distributed.Client`` on a local cluster of ``workers`` processes (default one per
+    core), closed on exit; ``None`` for ``workers = 0`` (run in this process)."""
+    if workers == 0:
+        yield None
+        return
+    from distributed import Client
+
+    cluster = _local_cluster(workers or os.cpu_count() or 1)
+    try:
+        with Client(cluster) as client:
+            yield client
+    finally:
+        cluster.close()
 
 
 def run_sweep(

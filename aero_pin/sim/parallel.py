@@ -1,0 +1,68 @@
+"""Many independent runs at once: on a Dask client's workers, or one after the other here.
+
+:func:`run_specs` takes run specs and returns their results in the same order. On a Dask
+client each spec travels as its TOML text (robot included) and the worker rebuilds
+everything from it, so a result is the same bits wherever it ran (the runs are
+deterministic; tested). A run that diverges returns its partial result (``complete`` False),
+as the studies want it.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+
+from aero_pin.exceptions import SimulationDiverged
+from aero_pin.robot.loader import AerialRobot
+from aero_pin.sim.result import SimResult
+from aero_pin.sim.runner import run
+from aero_pin.sim.spec import RunSpec
+
+_ROBOTS: dict[str, AerialRobot] = {}
+"""Robots a worker has built, by the SHA-256 of their files (a worker runs many specs)."""
+
+
+def run_one(spec: RunSpec, robot: AerialRobot | None = None) -> tuple[SimResult, float]:
+    """``(result, wall seconds)`` of ``spec``; the partial result if it diverged."""
+    started = time.perf_counter()
+    try:
+        result = run(spec, robot).result
+    except SimulationDiverged as exc:
+        result = exc.partial
+    return result, time.perf_counter() - started
+
+
+def run_spec_text(text: str) -> tuple[SimResult, float]:
+    """A worker's task: :func:`run_one` of the run spec in ``text`` (TOML)."""
+    spec = RunSpec.from_toml(text)
+    robot = _ROBOTS.get(spec.robot.sha256)
+    if robot is None:
+        robot = _ROBOTS[spec.robot.sha256] = spec.make_robot()
+    return run_one(spec, robot)
+
+
+def run_specs(
+    specs: Sequence[RunSpec],
+    robot: AerialRobot | None = None,
+    client=None,
+    progress: Callable[[str], None] | None = None,
+) -> list[tuple[SimResult, float]]:
+    """``(result, wall seconds)`` of every spec, in order.
+
+    Args:
+        specs: the runs.
+        robot: the already loaded robot of the specs (used when running here).
+        client: a ``distributed.Client``: the runs go to its workers; None runs them here.
+        progress: one line per run (here) or one for the batch (on Dask).
+    """
+    say = progress or (lambda message: None)
+    if client is None:
+        out = []
+        for spec in specs:
+            say(spec.title)
+            out.append(run_one(spec, robot))
+        return out
+    workers = len(client.scheduler_info().get("workers", {}))
+    say(f"{len(specs)} runs on {workers} Dask worker{'s' if workers != 1 else ''} ...")
+    futures = client.map(run_spec_text, [spec.to_toml() for spec in specs], pure=False)
+    return client.gather(futures)
