@@ -17,7 +17,8 @@ _NO_WRENCH = (0.0,) * 6
 
 
 class PythonGlue:
-    """The previous ``RotorcraftPlant`` glue (poses, channels, inputs, step, true gamma)."""
+    """The previous ``RotorcraftPlant`` glue (poses, channels, inputs, true gamma; the
+    library's ``_first_stage`` and ``step`` call these)."""
 
     def _poses(self, state: RotorcraftState) -> list[Pose]:
         cache = self._poses_cache
@@ -119,31 +120,6 @@ class PythonGlue:
         arm = self._arm.stages(k)
         extras = None if extras[0] is None else extras
         return StepInputs(k, thrust, rho, arm, wrenches, extras, self._servo_terms(k))
-
-    def _first_stage(self, state: RotorcraftState, k: int, u: np.ndarray):
-        """(inputs, a1): the period's inputs and first-stage accelerations (N, nv), cached."""
-        key = np.ascontiguousarray(u, dtype=float).tobytes()
-        cache = self._stage_cache
-        if cache is not None and cache[0] is state and cache[1] == k and cache[2] == key:
-            return cache[3], cache[4]
-        inputs = self._prepare(state, k, u)
-        Q, V = state
-        a1 = [self._stage_accel(inputs, b, 0, Q[b], V[b]) for b in range(Q.shape[0])]
-        self._stage_cache = (state, k, key, inputs, a1)
-        return inputs, a1
-
-    def step(self, state: RotorcraftState, k: int, u: np.ndarray) -> RotorcraftState:
-        inputs, a1 = self._first_stage(state, k, u)
-        Q, V = state
-        q_next, v_next = np.empty_like(Q), np.empty_like(V)
-        cf4, accel = self._cf4.step, self._stage_accel
-        for b in range(Q.shape[0]):
-
-            def member_accel(j, q, v, b=b):
-                return accel(inputs, b, j, q, v)
-
-            q_next[b], v_next[b] = cf4(Q[b], V[b], member_accel, a1[b])
-        return q_next, v_next
 
     def true_gamma(self, state: RotorcraftState, k: int, u: np.ndarray) -> np.ndarray:
         """``xdd - f(x2) - g * u_virtual``, (N, 6).
