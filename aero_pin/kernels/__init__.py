@@ -28,6 +28,10 @@ from pathlib import Path
 
 import numba
 
+# The reference path uses the C library's scalar maths, never Intel's vector library (SVML,
+# used by numba whenever it is installed): its results differ in the last bits.
+numba.config.DISABLE_INTEL_SVML = True
+
 if "NUMBA_THREADING_LAYER" not in os.environ:
     # The built-in work queue: it survives a fork (GNU OpenMP, which numba would otherwise
     # pick where it is installed, aborts a forked child such as a process-pool worker). It
