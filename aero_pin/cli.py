@@ -298,19 +298,6 @@ class _Signals:
             raise Interrupted(self.pending)
 
 
-def _wrapped_interrupt(exc: BaseException) -> Interrupted | None:
-    """The :class:`Interrupted` behind ``exc``, if any: a signal handler that raised inside a
-    Python callback of compiled code (numba, Pinocchio) reaches the command as a
-    ``SystemError`` caused by it."""
-    seen = set()
-    while exc is not None and id(exc) not in seen:
-        if isinstance(exc, Interrupted):
-            return exc
-        seen.add(id(exc))
-        exc = exc.__cause__ or exc.__context__
-    return None
-
-
 def _signal_name(signum: int) -> str:
     try:
         return signal.Signals(signum).name
@@ -372,60 +359,64 @@ def run_command(command: Command, args: argparse.Namespace, argv: Sequence[str])
         print(f"{prog}: {text}", file=sys.stderr)
         return code
 
-    with (
-        signals.installed(),
-        _quiet_lost_interrupts(),
-        _one_line_warnings(prog),
-        ExitStack() as stack,
-    ):
-        stack.callback(interrupts.clear)  # nothing recorded outlives the command
-        try:
-            dest = getattr(args, OUT_DEST, None)
-            if dest is not None and getattr(args, dest, None) is not None:
-                folder = OutputFolder.open(getattr(args, dest))
-                stack.callback(folder.abort)
-                stack.enter_context(folder.streams_name_the_target())
-                setattr(args, dest, folder.work_for_command())
-            code = command.run(args)
-            interrupts.raise_if_received()  # a signal whose exception was lost on the way
-            if folder is None:
+    try:
+        with (
+            signals.installed(),
+            _quiet_lost_interrupts(),
+            _one_line_warnings(prog),
+            ExitStack() as stack,
+        ):
+            try:
+                dest = getattr(args, OUT_DEST, None)
+                if dest is not None and getattr(args, dest, None) is not None:
+                    folder = OutputFolder.open(getattr(args, dest))
+                    stack.callback(folder.abort)
+                    stack.enter_context(folder.streams_name_the_target())
+                    setattr(args, dest, folder.work_for_command())
+                code = command.run(args)
+                interrupts.raise_if_received()  # a signal whose exception was lost on the way
+                if folder is None:
+                    return code
+                complete = command.kept_exit_codes.get(code)
+                if complete is None:
+                    folder.abort()
+                    return code
+                with signals.deferred():
+                    folder.commit(complete, code, ["aero-pin", *argv])
+                    committed = True
                 return code
-            complete = command.kept_exit_codes.get(code)
-            if complete is None:
-                folder.abort()
-                return code
-            with signals.deferred():
-                folder.commit(complete, code, ["aero-pin", *argv])
-                committed = True
-            return code
-        except Interrupted as exc:
-            return fail(f"interrupted by {_signal_name(exc.signum)}", EXIT_SIGNAL_BASE + exc.signum)
-        except KeyboardInterrupt:
-            return fail("interrupted", EXIT_SIGNAL_BASE + signal.SIGINT)
-        except AeroPinError as exc:
-            return fail(f"error: {exc}", EXIT_USER_ERROR)
-        except UnicodeError as exc:
-            return fail(f"error: a file is not UTF-8 text: {exc}", EXIT_USER_ERROR)
-        except OSError as exc:
-            return fail(f"error: {os_error_message(exc)}", EXIT_USER_ERROR)
-        except MemoryError:
-            return fail(
-                "error: out of memory; shorten the run (duration_s), lower control_rate_hz "
-                "or the batch size",
-                EXIT_USER_ERROR,
-            )
-        except Exception as exc:
-            interrupt = _wrapped_interrupt(exc)
-            if interrupt is not None:  # a signal that arrived inside a C extension's callback
-                signum = interrupt.signum
-                return fail(f"interrupted by {_signal_name(signum)}", EXIT_SIGNAL_BASE + signum)
-            if os.environ.get(TRACEBACK_ENV):
-                traceback.print_exc()
-            hint = f"set {TRACEBACK_ENV}=1 to see where"
-            return fail(
-                f"internal error: {type(exc).__name__}: {exc} (a bug in aero-pin; {hint})",
-                EXIT_INTERNAL_ERROR,
-            )
+            except Interrupted as exc:
+                return fail(
+                    f"interrupted by {_signal_name(exc.signum)}", EXIT_SIGNAL_BASE + exc.signum
+                )
+            except KeyboardInterrupt:
+                return fail("interrupted", EXIT_SIGNAL_BASE + signal.SIGINT)
+            except AeroPinError as exc:
+                return fail(f"error: {exc}", EXIT_USER_ERROR)
+            except UnicodeError as exc:
+                return fail(f"error: a file is not UTF-8 text: {exc}", EXIT_USER_ERROR)
+            except OSError as exc:
+                return fail(f"error: {os_error_message(exc)}", EXIT_USER_ERROR)
+            except MemoryError:
+                return fail(
+                    "error: out of memory; shorten the run (duration_s), lower control_rate_hz "
+                    "or the batch size",
+                    EXIT_USER_ERROR,
+                )
+            except Exception as exc:
+                interrupt = interrupts.interrupt_behind(exc)
+                if interrupt is not None:  # a signal that arrived inside a C extension's callback
+                    signum = interrupt.signum
+                    return fail(f"interrupted by {_signal_name(signum)}", EXIT_SIGNAL_BASE + signum)
+                if os.environ.get(TRACEBACK_ENV):
+                    traceback.print_exc()
+                hint = f"set {TRACEBACK_ENV}=1 to see where"
+                return fail(
+                    f"internal error: {type(exc).__name__}: {exc} (a bug in aero-pin; {hint})",
+                    EXIT_INTERNAL_ERROR,
+                )
+    finally:
+        interrupts.clear()  # nothing recorded outlives the command (handlers restored)
 
 
 def _listed_help(ep: EntryPoint) -> str | Callable[[], str]:

@@ -32,3 +32,22 @@ def raise_if_received() -> None:
     """
     if _received:
         raise Interrupted(_received[0])
+
+
+def interrupt_behind(exc: BaseException) -> Interrupted | None:
+    """The :class:`Interrupted` behind ``exc`` (itself, or in its cause or context chain), if
+    any: a handler that raised inside a Python callback of compiled code reaches the caller
+    as a ``SystemError`` caused by it."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, Interrupted):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
+def is_interrupt(exc: BaseException) -> bool:
+    """Whether ``exc`` is, or hides, an interrupt, or one was recorded meanwhile (a caller
+    that records failures must re-raise these instead)."""
+    return bool(_received) or interrupt_behind(exc) is not None

@@ -41,6 +41,6 @@ def test_bench_json_has_every_number_and_they_agree(tmp_path):
     assert all(0 < m < 2000 for m in numbers["peak_memory_mb"].values())
     assert numbers["batch"]["steps_per_s_2_processes"] > 0
     # a cold numba cache compiles the kernels; a warm one only loads them
-    assert numbers["compile_s"] > numbers["cache_load_s"] >= 0
+    assert numbers["compile_s"] > numbers["cache_load_s"]  # a difference of timings: may be < 0
     assert 0 < numbers["help_s"] < 30
     assert set(numbers["targets"]["realtime_factor"]) == plants

@@ -439,3 +439,26 @@ def test_arrays_of_another_batch_size_are_refused():
         law(state, x, x, x, x, law_nominal_gain(), np.zeros((2, 6)))
     with pytest.raises(DimensionError, match="must be"):
         law.start(x, x[:2], x)
+
+
+def test_a_cascade_subclass_overriding_a_part_is_refused():
+    """The parts are helpers of the compiled cascade, not hooks: overriding one is an error
+    instead of a change that would be silently ignored."""
+    from aero_pin import load_robot
+    from aero_pin.control import NFTSMC
+    from aero_pin.control.cascade import CascadeLaw
+    from aero_pin.exceptions import ConfigError
+
+    class Mine(CascadeLaw):
+        def attitude_command(self, u_position, yaw):
+            return super().attitude_command(u_position, yaw)
+
+    robot = load_robot()
+    with pytest.raises(ConfigError, match="Mine overrides attitude_command.*override __call__"):
+        Mine(NFTSMC(), robot.allocation, robot.thrust_limits_n, 1e-3)
+
+    class Fine(CascadeLaw):  # overriding __call__ itself stays possible
+        def __call__(self, *args):
+            return super().__call__(*args)
+
+    Fine(NFTSMC(), robot.allocation, robot.thrust_limits_n, 1e-3)

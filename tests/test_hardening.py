@@ -23,6 +23,7 @@ import signal
 import subprocess
 import sys
 import time
+import types
 import warnings
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -1111,3 +1112,31 @@ def test_a_signal_whose_exception_was_lost_still_stops_the_command(capsys):
     from aero_pin import interrupts
 
     interrupts.raise_if_received()  # forgotten once the command is over
+
+
+def test_an_interrupt_inside_an_in_process_sweep_point_is_not_recorded_as_its_failure(
+    monkeypatch,
+):
+    """Ctrl-C while a point computes (wrapped by compiled code as SystemError) stops the sweep;
+    the point is not stored as failed, so a rerun computes it. Any other error is recorded."""
+    from aero_pin.exceptions import Interrupted
+    from aero_pin.sweep import points
+
+    def interrupted(task):
+        try:
+            raise Interrupted(signal.SIGINT)
+        except Interrupted as exc:
+            raise SystemError("returned a result with an exception set") from exc
+
+    task = types.SimpleNamespace(key="k", values={"seed": 0})
+    monkeypatch.setattr(points, "_measure", interrupted)
+    with pytest.raises(SystemError) as caught:
+        points.compute_point(task)
+    assert isinstance(caught.value.__cause__, Interrupted)
+
+    def broken(task):
+        raise SystemError("a real bug")
+
+    monkeypatch.setattr(points, "_measure", broken)
+    record = points.compute_point(task)
+    assert record["status"] == "failed" and "a real bug" in record["reason"]

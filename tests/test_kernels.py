@@ -131,6 +131,7 @@ def test_a_step_leaves_its_input_state_unchanged(rng):
 
 
 def _paper_run(scenario, controller, observer, plant_cls=PaperPlant, seeds=(0,), engine="auto"):
+    """One run of the paper plant (class ``plant_cls``) with a channel law."""
     plant = plant_cls(
         fault=scenario.fault_model(),
         disturbance=scenario.disturbance(list(seeds)),
@@ -192,12 +193,38 @@ def test_the_compiled_loop_equals_the_python_loop_bit_for_bit(name, ctrl):
         assert status == python_status
 
 
+ORACLE_PAIRS = {  # runs that stay in the envelope (the printed form's start from rest diverges)
+    "nftsmc + fto": (NFTSMC, NFTSMCOracle, {}, FiniteTimeObserver, FTOOracle, {}),
+    "nftsmc + reduced (direct)": (
+        NFTSMC,
+        NFTSMCOracle,
+        {},
+        ReducedObserver,
+        ReducedOracle,
+        {"form": "direct"},
+    ),
+    "smc + dob": (SMC, SMCOracle, {}, LinearDOB, DOBOracle, {}),
+    "smc + reduced": (SMC, SMCOracle, {}, ReducedObserver, ReducedOracle, {}),
+}
+
+
+@pytest.mark.parametrize("pair", list(ORACLE_PAIRS))
 @pytest.mark.parametrize("name", list_scenarios())
-def test_the_compiled_loop_equals_the_numpy_oracles(name):
+def test_the_compiled_loop_equals_the_numpy_oracles(name, pair):
+    ctrl, ctrl_oracle, ctrl_options, obs, obs_oracle, obs_options = ORACLE_PAIRS[pair]
     scenario = _shortened(name)
-    compiled = _paper_run(scenario, NFTSMC(), FiniteTimeObserver(), engine="compiled")
-    oracle = _paper_run(scenario, NFTSMCOracle(), FTOOracle(), PaperPlantOracle, engine="python")
-    assert close(_logged(compiled), _logged(oracle), rtol=1e-9)
+    compiled, status = _paper_outcome(
+        scenario, ctrl(**ctrl_options), obs(**obs_options), engine="compiled"
+    )
+    oracle, oracle_status = _paper_outcome(
+        scenario,
+        ctrl_oracle(**ctrl_options),
+        obs_oracle(**obs_options),
+        PaperPlantOracle,
+        engine="python",
+    )
+    assert status == oracle_status
+    assert close(compiled, oracle, rtol=1e-9)
 
 
 def test_a_batch_equals_its_members_bit_for_bit():
@@ -218,14 +245,18 @@ def test_blocks_end_where_the_envelope_is_checked():
 
 
 def test_a_user_observer_runs_in_the_python_loop_and_compiled_is_refused():
+    steps = []
+
     class Halved(FiniteTimeObserver):  # not a built-in: its step may be anything
         def step(self, *args):
+            steps.append(1)
             state, est = super().step(*args)
             return state, 0.5 * est
 
     scenario = _shortened("paper-exp1")
     result = _paper_run(scenario, NFTSMC(), Halved())
     assert result.complete
+    assert len(steps) == scenario.n_steps  # its own step ran at every sample after the first
     with pytest.raises(ConfigError, match="no compiled form"):
         _paper_run(scenario, NFTSMC(), Halved(), engine="compiled")
 
@@ -260,3 +291,94 @@ def test_kernels_equal_the_oracles_bit_for_bit_without_avx512():
         check=True,
     ).stdout.split()
     assert out == [w for name in list_scenarios() for w in (name, "True")]
+
+
+def test_batch_arrays_of_the_wrong_shape_are_refused_not_read_out_of_bounds(rng):
+    from aero_pin.control.cascade import CascadeLaw, thrust_axis
+    from aero_pin.exceptions import DimensionError
+    from aero_pin.params import VehicleParams
+    from aero_pin.plants import ChannelModel
+
+    e = rng.normal(size=(1, 6))
+    for controller in (NFTSMC(), SMC()):
+        state = controller.init_state(e, e)
+        wide = rng.normal(size=(3, 6))
+        with pytest.raises(DimensionError, match=r"gamma_hat has shape \(3, 6\).*\(1, 6\)"):
+            controller.compute(state, e, e, e, e, G, wide)
+        with pytest.raises(DimensionError, match="g has shape"):
+            controller.compute(state, e, e, e, e, G[:5], e)
+    for observer in (FiniteTimeObserver(), ReducedObserver(), LinearDOB()):
+        obs_state = observer.init_state(e, e, G)
+        with pytest.raises(DimensionError, match=r"x2 has shape \(4, 6\)"):
+            observer.step(obs_state, rng.normal(size=(4, 6)), e, e, G, 1e-3)
+    with pytest.raises(DimensionError, match=r"x2 has shape \(2, 7\)"):
+        ChannelModel.from_params(VehicleParams()).drift(np.zeros((2, 7)))
+    with pytest.raises(DimensionError, match=r"need \(N, 3\)"):
+        thrust_axis(np.zeros((2, 2)))
+    from aero_pin import load_robot
+
+    robot = load_robot()
+    law = CascadeLaw(NFTSMC(), robot.allocation, robot.thrust_limits_n, 1e-3)
+    with pytest.raises(DimensionError, match=r"need \(N, 2\)"):
+        law.filter_omega(np.zeros((2, 1)), np.zeros((2, 1)))
+
+
+def test_an_integer_velocity_gives_a_float_estimate():
+    observer = LinearDOB()
+    x2 = np.ones((1, 6), dtype=np.int64)
+    state = observer.init_state(x2, x2, G)
+    _, estimate = observer.step(state, 2 * x2, x2, x2, G, 1e-3)
+    assert estimate.dtype == np.float64
+    _, reference = DOBOracle().step(DOBOracle().init_state(x2, x2, G), 2.0 * x2, x2, x2, G, 1e-3)
+    assert np.array_equal(estimate, reference)
+
+
+def test_the_sign_of_zero_is_numpys():
+    e = np.array([[0.0, -0.0, 1.0, -1.0, 0.0, -0.0]])
+    zeros = np.zeros_like(e)
+    new, old = SMC(), SMCOracle()
+    u, s = new.compute(new.init_state(e, zeros), -0.0 * e, zeros, zeros, zeros, G, zeros)
+    u_ref, s_ref = old.compute(old.init_state(e, zeros), -0.0 * e, zeros, zeros, zeros, G, zeros)
+    assert np.array_equal(np.signbit(u), np.signbit(u_ref))
+    assert np.array_equal(np.signbit(s), np.signbit(s_ref))
+
+
+def test_subclasses_of_the_paper_plant_and_the_channel_law_run_in_the_python_loop():
+    scenario = _shortened("paper-exp1")
+    calls = {"step": 0, "law": 0}
+
+    class CountingPlant(PaperPlant):
+        def step(self, state, k, u):
+            calls["step"] += 1
+            return super().step(state, k, u)
+
+    class CountingLaw(ChannelLaw):
+        def __call__(self, *args):
+            calls["law"] += 1
+            return super().__call__(*args)
+
+    compiled = _paper_run(scenario, NFTSMC(), FiniteTimeObserver())
+    counted = _paper_run(scenario, NFTSMC(), FiniteTimeObserver(), CountingPlant)
+    assert calls["step"] == scenario.n_steps
+    assert np.array_equal(_logged(compiled), _logged(counted))  # the same numbers
+    plant = PaperPlant(dt_s=scenario.dt_s, duration_s=scenario.duration_s)
+    x0, v0 = scenario.initial_state(1)
+    run_closed_loop(
+        plant,
+        CountingLaw(NFTSMC()),
+        FiniteTimeObserver(),
+        x0,
+        v0,
+        scenario.target(1),
+        LoopTiming(scenario.duration_s, scenario.dt_s),
+    )
+    assert calls["law"] == scenario.n_steps + 1
+
+
+def test_an_unknown_engine_is_refused():
+    scenario = _shortened("paper-exp1")
+    for engine in ("bogus", "Python", "numpy"):
+        with pytest.raises(
+            ConfigError, match=r"engine = .*; valid engines: auto, python, compiled"
+        ):
+            _paper_run(scenario, NFTSMC(), FiniteTimeObserver(), engine=engine)

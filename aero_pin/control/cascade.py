@@ -63,7 +63,7 @@ from aero_pin.control.gains import NFTSMCGains
 from aero_pin.control.law import ControlLaw
 from aero_pin.control.nftsmc import NFTSMC
 from aero_pin.control.smc import SMC
-from aero_pin.exceptions import ConfigError
+from aero_pin.exceptions import ConfigError, DimensionError
 from aero_pin.kernels import cascade as kernels
 
 PAPER_ROWS = [2, 3, 4, 5]
@@ -75,7 +75,10 @@ subclass may override ``compute`` and runs in Python between the cascade's two h
 
 def thrust_axis(angles: np.ndarray) -> np.ndarray:
     """The body z axis in the world, ``R[:, :, 2]`` (N, 3), from ZYX Euler angles (N, 3)."""
-    return kernels.thrust_axis_batch(np.asarray(angles, dtype=float))
+    angles = np.asarray(angles, dtype=float)
+    if angles.ndim != 2 or angles.shape[1] != 3:  # the kernel indexes unchecked
+        raise DimensionError(f"angles have shape {angles.shape}; need (N, 3)")
+    return kernels.thrust_axis_batch(angles)
 
 
 POSITION_TOLERANCE_M = 1e-3
@@ -167,6 +170,11 @@ class CascadeSettings:
             )
 
 
+CASCADE_PARTS = ("_errors", "attitude_command", "filter_omega", "filter_step", "reference_accel")
+""":class:`CascadeLaw` methods that compute parts of one sample. They are helpers, not hooks:
+``__call__`` runs the compiled kernels, so a subclass overriding one is refused."""
+
+
 @dataclass(frozen=True)
 class CascadeState:
     """Controller state and the attitude-reference filter (value, rate) for phi and theta."""
@@ -203,6 +211,16 @@ class CascadeLaw(ControlLaw):
         gravity_m_s2: float | None = None,
         feedforward: FeedForward | None = None,
     ) -> None:
+        overridden = [
+            name
+            for name in CASCADE_PARTS
+            if getattr(type(self), name) is not getattr(CascadeLaw, name)
+        ]
+        if overridden:
+            raise ConfigError(
+                f"{type(self).__name__} overrides {', '.join(overridden)}: the cascade runs as "
+                "compiled kernels that do not call these methods; override __call__ instead"
+            )
         self.controller = controller
         self.feedforward = feedforward or FeedForward()
         self.name = f"cascade-{controller.name}"
@@ -263,6 +281,8 @@ class CascadeLaw(ControlLaw):
         measured yaw (N,): ``U_z = |U|``, ``phi_d = asin((U1 sin psi - U2 cos psi) / U_z)``,
         ``theta_d = atan2(U1 cos psi + U2 sin psi, U3)``, both clipped to ``max_tilt_rad``."""
         u_position = np.asarray(u_position, dtype=float)
+        if u_position.ndim != 2 or u_position.shape[1] != 3:  # the kernel indexes unchecked
+            raise DimensionError(f"u_position has shape {u_position.shape}; need (N, 3)")
         yaw = np.broadcast_to(np.asarray(yaw, dtype=float), u_position.shape[:1])
         return kernels.attitude_command_batch(self._constants, u_position, yaw)
 
@@ -323,5 +343,12 @@ class CascadeLaw(ControlLaw):
 
 
 def _as_pairs(*arrays):
-    """Float arrays broadcast to a common (N, 2) shape (roll, pitch)."""
-    return np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in arrays))
+    """Float arrays broadcast to a common (N, 2) shape (roll, pitch).
+
+    Raises:
+        DimensionError: they do not broadcast to (N, 2) (the kernels index unchecked).
+    """
+    out = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in arrays))
+    if out[0].ndim != 2 or out[0].shape[1] != 2:
+        raise DimensionError(f"roll and pitch arrays have shape {out[0].shape}; need (N, 2)")
+    return out

@@ -43,7 +43,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aero_pin.control.base import ControllerState, SlidingModeController, as_batch, tile
+from aero_pin.control.base import (
+    ControllerState,
+    SlidingModeController,
+    as_batch,
+    batch_signals,
+    tile,
+)
 from aero_pin.control.gains import NFTSMCGains
 from aero_pin.control.reaching_law import nu_from_s0, reaching_time
 from aero_pin.exceptions import UnknownNameError
@@ -168,9 +174,8 @@ class NFTSMC(SlidingModeController):
         See :meth:`SlidingModeController.compute` for the arguments and the module docstring for the
         formulas.
         """
-        return channel_laws.law_batch(
-            self.law_code, state.packed, e, e_dot, xdd_ref, f, g, gamma_hat
-        )
+        signals = batch_signals(state.packed.shape[0], e, e_dot, xdd_ref, f, g, gamma_hat)
+        return channel_laws.law_batch(self.law_code, state.packed, *signals)
 
     def reaching_time_formula(self, state: ControllerState) -> np.ndarray:
         """Corrected closed form of law (10) from s0 [s], ``(N, 6)`` (docs/design.md 3.9).

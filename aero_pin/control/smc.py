@@ -19,7 +19,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aero_pin.control.base import ControllerState, SlidingModeController, as_batch, tile
+from aero_pin.control.base import (
+    ControllerState,
+    SlidingModeController,
+    as_batch,
+    batch_signals,
+    tile,
+)
 from aero_pin.control.gains import SMCGains
 from aero_pin.kernels import channel_laws
 
@@ -89,9 +95,8 @@ class SMC(SlidingModeController):
 
         See :meth:`SlidingModeController.compute` for the arguments.
         """
-        return channel_laws.law_batch(
-            self.law_code, state.packed, e, e_dot, xdd_ref, f, g, gamma_hat
-        )
+        signals = batch_signals(state.packed.shape[0], e, e_dot, xdd_ref, f, g, gamma_hat)
+        return channel_laws.law_batch(self.law_code, state.packed, *signals)
 
     def reaching_time_formula(self, state: ControllerState) -> np.ndarray:
         """Time for ``s_dot = -eps_sw sign(s) - k_p s`` to reach 0 from s0 [s], ``(N, 6)``.

@@ -59,7 +59,7 @@ if "NUMBA_CACHE_DIR" not in os.environ:
     try:
         _folder = kernel_cache_dir()
         _folder.mkdir(parents=True, exist_ok=True)
-    except OSError:  # no writable cache home: numba's default places (beside the modules)
+    except (OSError, RuntimeError):  # no (writable) home: numba's default places
         pass
     else:
         numba.config.CACHE_DIR = str(_folder)

@@ -55,6 +55,19 @@ def maximum(a: float, b: float) -> float:
 
 
 @njit(cache=True, inline="always")
+def sign(x: float) -> float:
+    """``np.sign`` of a float: 1.0, -1.0, +0.0 for either zero (numba's ``np.sign(-0.0)`` is
+    -0.0), NaN for NaN."""
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    if x == 0.0:
+        return 0.0
+    return x
+
+
+@njit(cache=True, inline="always")
 def nftsmc_row(p, printed, e, e_dot, xdd_ref, f, g, gamma_hat, u, s):
     """Law (27), standard (``printed`` False) or printed form, for one member."""
     for i in range(e.shape[0]):
@@ -86,7 +99,7 @@ def smc_row(p, e, e_dot, xdd_ref, f, g, gamma_hat, u, s):
             - f[i]
             - gamma_hat[i]
             + p[0, i] * e_dot[i]
-            + p[1, i] * np.sign(si)
+            + p[1, i] * sign(si)
             + p[2, i] * si
         ) / g[i]
         s[i] = si

@@ -32,6 +32,8 @@ import math
 import numpy as np
 from numba import njit
 
+from aero_pin.kernels.channel_laws import sign
+
 NONE = 0
 FTO = 1
 REDUCED = 2
@@ -67,10 +69,10 @@ def differentiator_channel(c, z, err, zrow, i, y):
     """
     n = int(c[0])
     r = math.exp(math.log(abs(err[i]) + c[2]) * c[1])  # |e|^(1/(n+1))
-    sign = np.sign(err[i])
+    sign_e = sign(err[i])
     taylor = DIFF_HEADER + n + 1
     for row in range(n + 1):  # rows ascending: row + j > row still holds z_{k-1}
-        power = sign  # sig^((n-row)/(n+1))(e) = sign(e) r^(n-row), multiplied out in order
+        power = sign_e  # sig^((n-row)/(n+1))(e) = sign(e) r^(n-row), multiplied out in order
         for _ in range(n - row):
             power = power * r
         value = z[zrow + row, i] - power * c[DIFF_HEADER + row]

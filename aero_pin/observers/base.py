@@ -160,7 +160,19 @@ class CompiledObserver(Observer):
 
     def step(self, state, x2, u_prev, f, g, dt_s):
         block = self.pack_state(state)
+        signals = []
+        for name, value in (("x2", x2), ("u_prev", u_prev), ("f", f)):
+            array = np.asarray(value, dtype=float)
+            if array.shape != (block.shape[0], N_CHANNELS):  # the kernel indexes unchecked
+                raise DimensionError(
+                    f"{name} has shape {array.shape}; the observer's state is for a batch of "
+                    f"{block.shape[0]}, so it must be ({block.shape[0]}, {N_CHANNELS})"
+                )
+            signals.append(array)
+        g = np.asarray(g, dtype=float)
+        if g.shape != (N_CHANNELS,):
+            raise DimensionError(f"g has shape {g.shape}; an observer needs ({N_CHANNELS},)")
         gamma_hat = observer_batch(
-            self.kernel_code, self.kernel_constants(dt_s), block, x2, u_prev, f, g
+            self.kernel_code, self.kernel_constants(dt_s), block, *signals, g
         )
         return self.unpack_state(block), gamma_hat

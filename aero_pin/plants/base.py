@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aero_pin.exceptions import DimensionError
 from aero_pin.kernels.paper_loop import drift_batch
 from aero_pin.params import VehicleParams
 from aero_pin.robot.loader import AerialRobot
@@ -79,8 +80,11 @@ class ChannelModel:
         """f(x2), shape (N, 6) [m/s^2 | rad/s^2] (the compiled
         :func:`aero_pin.kernels.paper_loop.drift_batch`, the same products as
         :meth:`gyroscopic`)."""
-        out = np.empty(np.shape(x2))
-        drift_batch(self._gyro, float(self.gravity_m_s2), np.asarray(x2, dtype=float), out)
+        x2 = np.asarray(x2, dtype=float)
+        if x2.ndim != 2 or x2.shape[1] != 6:  # the kernel indexes unchecked
+            raise DimensionError(f"x2 has shape {x2.shape}; need (N, 6)")
+        out = np.empty(x2.shape)
+        drift_batch(self._gyro, float(self.gravity_m_s2), x2, out)
         return out
 
 

@@ -86,6 +86,10 @@ class PaperPlant(Plant):
 
     def step(self, state: PaperState, k: int, u: np.ndarray) -> PaperState:
         x1, x2 = (np.array(a, dtype=float) for a in state)
+        if x1.ndim != 2 or x1.shape[1] != 6 or x2.shape != x1.shape or np.shape(u) != x1.shape:
+            raise DimensionError(
+                f"state ({x1.shape}, {x2.shape}) and u {np.shape(u)} must all be (N, 6)"
+            )
         forcing = np.ascontiguousarray(np.broadcast_to(self._stage_forcing(k, u), (3,) + x1.shape))
         rk4_batch(x1, x2, forcing, self.nominal.gyro_coeff, self.dt_s)
         return x1, x2

@@ -17,9 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from aero_pin import interrupts
+from aero_pin.control.law import ChannelLaw
 from aero_pin.kernels import observers as observer_kernels
 from aero_pin.kernels.paper_loop import run_block, run_block_serial
 from aero_pin.observers import FiniteTimeObserver, LinearDOB, NoObserver, ReducedObserver
+from aero_pin.plants.paper import PaperPlant
 
 COMPILED_OBSERVERS = (FiniteTimeObserver, ReducedObserver, LinearDOB)
 """The observer classes whose step is a kernel (exactly these: a subclass may override it)."""
@@ -45,12 +47,12 @@ class CompiledParts:
 def compiled_parts(plant, law, observer, law_state, obs_state, dt_s: float) -> CompiledParts | None:
     """The kernel's inputs if plant, law and observer all have compiled forms, else None.
 
-    Only the built-in observer classes themselves qualify: a subclass may override ``step``,
-    and then runs in the Python loop, which calls it."""
-    if getattr(plant, "kernel_tables", None) is None:
-        return None
-    kernel_form = getattr(law, "kernel_form", None)
-    form = kernel_form(law_state) if kernel_form is not None else None
+    Only the built-in classes themselves qualify (the paper plant, the channel law, the
+    observers): a subclass may override a method, and then runs in the Python loop, which
+    calls it."""
+    if type(plant) is not PaperPlant or type(law) is not ChannelLaw:
+        return None  # a subclass may override step, true_gamma or __call__
+    form = law.kernel_form(law_state)
     if form is None:
         return None
     if type(observer) in COMPILED_OBSERVERS:

@@ -359,6 +359,8 @@ def run_closed_loop(
     law_state = law.start(x1, x2, target)
     u_prev = gamma_hat
     log = _Log(n // timing.log_every + 1, x1.shape[0])
+    if engine not in ENGINES:
+        raise ConfigError(f"engine = {engine!r}; valid engines: {', '.join(ENGINES)}")
     parts = None
     if engine != "python":
         parts = compiled_parts(plant, law, observer, law_state, obs_state, dt)
@@ -367,8 +369,6 @@ def run_closed_loop(
                 f"engine = 'compiled': plant {plant.name!r}, law {law.name!r} and observer "
                 f"{observer.name!r} have no compiled form; use engine = 'auto' or 'python'"
             )
-    elif engine not in ENGINES:
-        raise ConfigError(f"engine = {engine!r}; valid engines: {', '.join(ENGINES)}")
     if parts is not None:
         signals = {"x1": x1.copy(), "x2": x2.copy(), "f": f, "u_prev": u_prev.copy()}
         signals["gamma_hat"] = gamma_hat.copy()

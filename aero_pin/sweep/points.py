@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from aero_pin import __version__
+from aero_pin import __version__, interrupts
 from aero_pin.coupling.study import AXES, LumpedTerm, _trace, lumped_term_of
 from aero_pin.exceptions import ConfigError, SimulationDiverged
 from aero_pin.robot.loader import AerialRobot
@@ -514,6 +514,8 @@ def compute_point(task: PointTask, expected_versions: Mapping[str, str] | None =
     except PointFailed as exc:
         metrics, status, reason = {}, "failed", f"diverged: {exc}"
     except Exception as exc:  # noqa: BLE001  (any error is the point's outcome, recorded)
+        if interrupts.is_interrupt(exc):  # Ctrl-C inside compiled code: not the point's fault
+            raise
         metrics, status, reason = {}, "failed", f"error: {type(exc).__name__}: {exc}"
     return {
         "key": task.key,
