@@ -87,3 +87,30 @@ def test_a_rotorcraft_batch_equals_its_members(name):
         alone = run_scenario(scenario, plant=name, seeds=[seed]).result
         for key in LOGGED:
             assert np.array_equal(getattr(batch, key)[:, b], getattr(alone, key)[:, 0]), key
+
+
+def test_the_cf4_kernels_equal_the_numpy_step(rng):
+    """The CF4 vector algebra (kernels, sums in order) against the numpy step it replaced
+    (matrix products), on the multibody model with state-dependent accelerations."""
+    import pinocchio as pin
+    from oracles.rotorcraft import cf4_step_numpy
+
+    from aero_pin import load_robot
+    from aero_pin.dynamics.cf4 import CommutatorFreeRK4
+
+    robot = load_robot()
+    model, data = robot.model, robot.model.createData()
+    cf4 = CommutatorFreeRK4(model, 1e-3)
+    tau = rng.normal(size=model.nv)
+
+    def accel(j, q, v):
+        return pin.aba(model, data, q, v, tau + j)
+
+    for _ in range(10):
+        q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+        v = rng.normal(size=model.nv)
+        new = cf4.step(q, v, accel)
+        old = cf4_step_numpy(cf4, q, v, accel)
+        for a, b in zip(new, old, strict=True):
+            np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13)
+        assert np.abs(new[1] - v).max() > 1e-4  # the step moved the state

@@ -227,3 +227,27 @@ class RigidExactOracle(PythonRigidFold, PythonGlue, RigidExactPlant):
 
 class MultibodyOracle(PythonGlue, MultibodyPlant):
     """``multibody`` with the previous glue (its servo is the library's)."""
+
+
+def cf4_step_numpy(cf4, q, v, accel, a1=None):
+    """The CF4 step as it was in numpy (matrix products for the final combinations)."""
+    import pinocchio as pin
+
+    model, h = cf4.model, cf4.dt_s
+    half = 0.5 * h
+    vel, acc = np.empty((4, model.nv)), np.empty((4, model.nv))
+    acc[0] = accel(0, q, v) if a1 is None else a1
+    vel[0] = v
+    half_v = half * v
+    q2 = pin.integrate(model, q, half_v)
+    vel[1] = v + half * acc[0]
+    acc[1] = accel(1, q2, vel[1])
+    q3 = pin.integrate(model, q, half * vel[1])
+    vel[2] = v + half * acc[1]
+    acc[2] = accel(1, q3, vel[2])
+    q4 = pin.integrate(model, q2, h * vel[2] - half_v)
+    vel[3] = v + h * acc[2]
+    acc[3] = accel(2, q4, vel[3])
+    moves = cf4._final @ vel
+    q_next = pin.integrate(model, pin.integrate(model, q, moves[0]), moves[1])
+    return q_next, v + cf4._weights @ acc
