@@ -63,6 +63,8 @@ def reproduced_borinot(tmp_path_factory):
         "--duration",
         "2",
         "--no-sweeps",
+        "--workers",
+        "0",  # the tests run on every core already (tests/test_parallel_runs.py: Dask runs)
         "--out",
         out,
         timeout=900,

@@ -9,6 +9,10 @@ import pytest
 from aero_pin.analysis import claims as audit
 from aero_pin.scenarios import load_scenario
 
+# Tests that share the session's reproduce run (conftest.reproduced_borinot) run on one
+# xdist worker, so the main job runs once.
+pytestmark = pytest.mark.xdist_group("reproduce")
+
 
 @pytest.fixture(scope="module")
 def paper_out(reproduced_borinot):

@@ -4,8 +4,14 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from aero_pin.sim import SimResult
 from tests.conftest import run_cli
+
+# Tests that share the session's reproduce run (conftest.reproduced_borinot) run on one
+# xdist worker, so the main job runs once.
+pytestmark = pytest.mark.xdist_group("reproduce")
 
 
 def test_reproduce_on_borinot_writes_a_complete_report(reproduced_borinot):
