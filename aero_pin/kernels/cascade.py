@@ -46,7 +46,7 @@ import numpy as np
 from numba import njit
 
 from aero_pin.exceptions import DimensionError
-from aero_pin.kernels.channel_laws import law_batch, maximum
+from aero_pin.kernels.channel_laws import law_batch, maximum, minimum
 
 PINV = 0
 TORQUE = 4
@@ -100,14 +100,6 @@ def pack_constants(
 
 
 # -- per element ---------------------------------------------------------------------------
-
-
-@njit(cache=True)
-def minimum(a: float, b: float) -> float:
-    """``np.minimum`` of two floats (NaN propagates from either side)."""
-    if a != a or b != b:
-        return a + b
-    return a if a <= b else b
 
 
 @njit(cache=True)

@@ -55,6 +55,14 @@ def maximum(a: float, b: float) -> float:
 
 
 @njit(cache=True, inline="always")
+def minimum(a: float, b: float) -> float:
+    """``np.minimum`` of two floats (NaN propagates from either side)."""
+    if a != a or b != b:
+        return a + b
+    return a if a <= b else b
+
+
+@njit(cache=True, inline="always")
 def sign(x: float) -> float:
     """``np.sign`` of a float: 1.0, -1.0, +0.0 for either zero (numba's ``np.sign(-0.0)`` is
     -0.0), NaN for NaN."""

@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from aero_pin.kernels.channel_laws import maximum
+from aero_pin.kernels.channel_laws import maximum, minimum
 from aero_pin.kernels.pose import (
     body_rates,
     cross,
@@ -41,14 +41,6 @@ FOLD_EXTRA = 0
 FOLD_RIGID = 1
 TY = 4
 """Index of the body-y torque in a wrench."""
-
-
-@njit(cache=True)
-def _minimum(a, b):
-    """``np.minimum`` of two floats (NaN propagates)."""
-    if a != a or b != b:
-        return a + b
-    return a if a <= b else b
 
 
 @njit(cache=True)
@@ -135,7 +127,7 @@ def prepare_batch(
         for s in range(3):
             for r in range(6):
                 value = maximum(rho[s, r] * command[b, r], t_min[r])
-                thrust[b, s, r] = _minimum(value, t_max[r])
+                thrust[b, s, r] = minimum(value, t_max[r])
             for c in range(nv):
                 total = 0.0
                 for r in range(6):
