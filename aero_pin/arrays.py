@@ -68,6 +68,28 @@ def real_vector(name: str, value: object, size: int, finite: bool = True) -> np.
     return arr
 
 
+def batch_arrays(owner: str, n: int, named: dict[str, object]) -> list[np.ndarray]:
+    """The values of ``named`` as float64, after checking each is ``(n, 6)`` (a batch of
+    ``n`` members, six channels), or ``(6,)`` for the input gains ``g``.
+
+    The compiled kernels index rows without bounds checks, so their callers check here.
+
+    Raises:
+        DimensionError: naming the argument, its shape, the ``owner`` and the shape needed.
+    """
+    out = []
+    for name, value in named.items():
+        array = np.asarray(value, dtype=float)
+        need = (6,) if name == "g" else (n, 6)
+        if array.shape != need:
+            raise DimensionError(
+                f"{name} has shape {array.shape}; the {owner}'s state is for a batch of {n}, "
+                f"so it must be {need}"
+            )
+        out.append(array)
+    return out
+
+
 def require_unit_quaternion(name: str, quat: np.ndarray) -> np.ndarray:
     """``quat`` (4,), unchanged, if its norm is 1 within :data:`QUATERNION_TOLERANCE`.
 

@@ -45,30 +45,6 @@ def as_batch(name: str, array: np.ndarray) -> np.ndarray:
     return out
 
 
-SIGNAL_NAMES = ("e", "e_dot", "xdd_ref", "f", "g", "gamma_hat")
-"""The arguments of :meth:`Controller.compute` after the state, in order."""
-
-
-def batch_signals(n: int, *signals: np.ndarray) -> tuple[np.ndarray, ...]:
-    """``(e, e_dot, xdd_ref, f, g, gamma_hat)`` as float64 after checking that each is
-    ``(n, 6)`` and ``g`` is ``(6,)`` (the compiled laws index rows without bounds checks).
-
-    Raises:
-        DimensionError: naming the argument, its shape and the one needed.
-    """
-    out = []
-    for name, value in zip(SIGNAL_NAMES, signals, strict=True):
-        array = np.asarray(value, dtype=float)
-        need = (N_CHANNELS,) if name == "g" else (n, N_CHANNELS)
-        if array.shape != need:
-            raise DimensionError(
-                f"{name} has shape {array.shape}; the controller's state is for a batch of {n}, "
-                f"so it must be {need}"
-            )
-        out.append(array)
-    return tuple(out)
-
-
 def tile(values: np.ndarray, n: int) -> np.ndarray:
     """Per-channel ``values`` (6,) as a contiguous read-only ``(n, 6)`` array."""
     out = np.ascontiguousarray(np.broadcast_to(np.asarray(values, dtype=float), (n, N_CHANNELS)))

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from aero_pin.arrays import batch_arrays
 from aero_pin.exceptions import ConfigError, DimensionError
 from aero_pin.kernels.observers import observer_batch
 from aero_pin.params import CHANNELS
@@ -160,19 +161,7 @@ class CompiledObserver(Observer):
 
     def step(self, state, x2, u_prev, f, g, dt_s):
         block = self.pack_state(state)
-        signals = []
-        for name, value in (("x2", x2), ("u_prev", u_prev), ("f", f)):
-            array = np.asarray(value, dtype=float)
-            if array.shape != (block.shape[0], N_CHANNELS):  # the kernel indexes unchecked
-                raise DimensionError(
-                    f"{name} has shape {array.shape}; the observer's state is for a batch of "
-                    f"{block.shape[0]}, so it must be ({block.shape[0]}, {N_CHANNELS})"
-                )
-            signals.append(array)
-        g = np.asarray(g, dtype=float)
-        if g.shape != (N_CHANNELS,):
-            raise DimensionError(f"g has shape {g.shape}; an observer needs ({N_CHANNELS},)")
-        gamma_hat = observer_batch(
-            self.kernel_code, self.kernel_constants(dt_s), block, *signals, g
-        )
+        named = {"x2": x2, "u_prev": u_prev, "f": f, "g": g}
+        signals = batch_arrays("observer", block.shape[0], named)
+        gamma_hat = observer_batch(self.kernel_code, self.kernel_constants(dt_s), block, *signals)
         return self.unpack_state(block), gamma_hat
