@@ -50,12 +50,7 @@ class StageTable:
         if self._values is None or not 0 <= i < self._count:
             self._first = k
             self._count = max(1, min(self._chunk, self._last - k + 1))
-            steps = k + np.arange(self._count)
-            t = (steps[:, None] * self._dt + self._offsets).ravel()
-            # step ``last`` is only sampled, never integrated: keep its stages inside the run
-            np.minimum(t, self._last * self._dt, out=t)
-            values = np.asarray(self._fn(t))
-            self._values = values.reshape((self._count, 3) + values.shape[1:])
+            self._values = self.block(k, self._count)
             i = 0
         return self._values[i]
 
@@ -65,6 +60,7 @@ class StageTable:
         at the same times)."""
         steps = k_first + np.arange(count)
         t = (steps[:, None] * self._dt + self._offsets).ravel()
+        # step ``last`` is only sampled, never integrated: keep its stages inside the run
         np.minimum(t, self._last * self._dt, out=t)
         values = np.asarray(self._fn(t))
         return values.reshape((count, 3) + values.shape[1:])
