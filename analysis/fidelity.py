@@ -26,7 +26,7 @@ from aero_pin.metrics import result_metrics
 from aero_pin.params import CHANNELS
 from aero_pin.robot import AerialRobot, load_robot
 from aero_pin.robot.options import add_robot_arguments, robot_from_args
-from aero_pin.scenarios import Scenario, load_scenario
+from aero_pin.scenarios import load_scenario
 from aero_pin.scenarios.document import scenario_document
 from aero_pin.sim.parallel import run_specs
 from aero_pin.sim.spec import PAPER_MODEL_NOTE, RunKey, run_label, run_spec
@@ -89,22 +89,6 @@ def _plant_entry(plant: str, result, wall_s: float, robot: AerialRobot) -> dict:
     metrics["rotors"] = _saturation(result, limits)
     metrics["wall_time_s"] = wall_s
     return {"result": result, "metrics": metrics}
-
-
-def run_plants(
-    scenario: Scenario,
-    controller: str,
-    observer: str,
-    progress,
-    robot: AerialRobot,
-    client=None,
-) -> dict:
-    """All four plants on one scenario with one controller/observer pair, flying ``robot``
-    (the paper plant is the paper's own model whatever the robot); on ``client``'s Dask
-    workers when given."""
-    specs = [run_spec(scenario, plant, controller, observer, robot) for plant in PLANTS]
-    done = run_specs(specs, robot, client, progress)
-    return {p: _plant_entry(p, r, wall, robot) for p, (r, wall) in zip(PLANTS, done, strict=True)}
 
 
 def gaps(by_plant: dict) -> dict:

@@ -139,7 +139,6 @@ class MultibodyPlant(RotorcraftPlant):
         self.kp = servo_bandwidth_rad_s**2
         self.kd = 2.0 * servo_bandwidth_rad_s
         self._aq = contiguous_index(robot.arm_q_idx)
-        self._av = contiguous_index(robot.arm_v_idx)
         self._closed_form = True  # the servo's closed form for one or two joints (tests: False)
         self._arm_q_array = np.asarray(robot.arm_q_idx, dtype=np.int64)
         self._arm_v_array = np.asarray(robot.arm_v_idx, dtype=np.int64)

@@ -161,11 +161,6 @@ class RotorcraftPlant(Plant):
         self._allocation_t = np.ascontiguousarray(allocation.T)
         self._thrust_min, self._thrust_max = robot.thrust_limits_n
         self._torque_allocation = np.ascontiguousarray(robot.allocation[3:6], dtype=float)
-        self._nominal_terms = (
-            self.nominal.input_gain.tolist(),
-            tuple(self.nominal.gyro_coeff[3:].tolist()),
-            float(self.nominal.gravity_m_s2),
-        )
         self._cf4 = CommutatorFreeRK4(model, self.dt_s)
         require_target(self.fault, FaultTarget.ROTORS, self.timing, self.name)
         last = self.timing.n_steps
@@ -185,8 +180,8 @@ class RotorcraftPlant(Plant):
         self._gyro = np.ascontiguousarray(self.nominal.gyro_coeff, dtype=float)
         self._gain = np.ascontiguousarray(self.nominal.input_gain, dtype=float)
         self._no_point = np.zeros((0, 3))
-        self._poses_cache: tuple | None = None
-        self._channels_cache: tuple | None = None
+        self._pose_array_cache: tuple | None = None
+        self._channel_cache: tuple | None = None
         self._stage_cache: tuple | None = None
 
     # -- state <-> channels ------------------------------------------------------------------
@@ -217,17 +212,18 @@ class RotorcraftPlant(Plant):
 
     def _pose_array(self, state: RotorcraftState) -> np.ndarray:
         """The poses of the members (N, 13) (:mod:`aero_pin.kernels.pose`), cached per state
-        (shared with the channels when they were computed first)."""
-        for cache in (self._channels_cache, self._poses_cache):
-            if cache is not None and cache[0] is state:
-                return cache[1][0] if cache is self._channels_cache else cache[1]
+        (the channels fill the same cache)."""
+        cache = self._pose_array_cache
+        if cache is not None and cache[0] is state:
+            return cache[1]
         poses = np.empty((state[0].shape[0], POSE_SIZE))
         poses_of(state[0], poses)
-        self._poses_cache = (state, poses)
+        self._pose_array_cache = (state, poses)
         return poses
 
-    def _kernel_channels(self, state: RotorcraftState):
-        cache = self._channels_cache
+    def channels(self, state: RotorcraftState) -> tuple[np.ndarray, np.ndarray]:
+        """CoM position [m] and ZYX angles [rad]; CoM world velocity [m/s], angle rates [rad/s]."""
+        cache = self._channel_cache
         if cache is not None and cache[0] is state:
             return cache[1]
         Q, V = state
@@ -237,17 +233,9 @@ class RotorcraftPlant(Plant):
         point = self._position_point(state)
         if point is not None:
             x1[:, :3], x2[:, :3] = point
-        out = (poses, (x1, x2))
-        self._channels_cache = (state, out)
-        return out
-
-    def _poses(self, state: RotorcraftState) -> list[Pose]:
-        """The members' attitudes as :class:`~aero_pin.dynamics.attitude.Pose` objects."""
-        return [Pose(*quat) for quat in state[0][:, 3:7].tolist()]
-
-    def channels(self, state: RotorcraftState) -> tuple[np.ndarray, np.ndarray]:
-        """CoM position [m] and ZYX angles [rad]; CoM world velocity [m/s], angle rates [rad/s]."""
-        return self._kernel_channels(state)[1]
+        self._pose_array_cache = (state, poses)
+        self._channel_cache = (state, (x1, x2))
+        return x1, x2
 
     def _position_point(self, state: RotorcraftState):
         """Hook: ``(position, velocity)`` (N, 3) each, world frame, of the point the position

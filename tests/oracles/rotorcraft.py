@@ -21,7 +21,7 @@ class PythonGlue:
     library's ``_first_stage`` and ``step`` call these)."""
 
     def _poses(self, state: RotorcraftState) -> list[Pose]:
-        cache = self._poses_cache
+        cache = getattr(self, "_poses_cache", None)
         if cache is not None and cache[0] is state:
             return cache[1]
         poses = [Pose(*quat) for quat in state[0][:, 3:7].tolist()]
@@ -30,7 +30,7 @@ class PythonGlue:
 
     def channels(self, state: RotorcraftState) -> tuple[np.ndarray, np.ndarray]:
         """CoM position [m] and ZYX angles [rad]; CoM world velocity [m/s], angle rates [rad/s]."""
-        cache = self._channels_cache
+        cache = getattr(self, "_channels_cache", None)
         if cache is not None and cache[0] is state:
             return cache[1]
         Q, V = state
@@ -133,7 +133,9 @@ class PythonGlue:
         _, a1 = self._first_stage(state, k, u)
         point_accel = self._position_point_accel(state, a1)
         com, torque_allocation = self._com, self._torque_allocation
-        gain, (c_phi, c_theta, c_psi), g = self._nominal_terms
+        gain = self.nominal.input_gain.tolist()
+        c_phi, c_theta, c_psi = self.nominal.gyro_coeff[3:].tolist()
+        g = float(self.nominal.gravity_m_s2)
         rows = []
         u = np.asarray(u, dtype=float)
         for b, (pose, v, a, thrust) in enumerate(
