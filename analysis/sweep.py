@@ -26,13 +26,13 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
-import os
 import shutil
 import sys
 import tempfile
 import time
 import tomllib
 from collections.abc import Callable, Sequence
+from contextlib import ExitStack
 from pathlib import Path
 
 import numpy as np
@@ -45,7 +45,7 @@ from aero_pin.robot import AerialRobot
 from aero_pin.robot.source import RobotSource, robot_from_source
 from aero_pin.sweep import SweepSpec, load_sweep, parse_sweep, run_sweep
 from aero_pin.sweep.points import LUMPED_LABELS, pair_label
-from aero_pin.sweep.runner import EXIT_MISSING
+from aero_pin.sweep.runner import EXIT_MISSING, local_client
 from aero_pin.sweep.spec import pair_text
 
 MASS = "robot.arm.mass_fraction"
@@ -731,15 +731,6 @@ COMMAND = _command()
 # -- for the main job and the benchmark -------------------------------------------------------
 
 
-def _local_client(workers: int | None):
-    from distributed import Client
-
-    from aero_pin.sweep.runner import _local_cluster
-
-    cluster = _local_cluster(workers or os.cpu_count() or 1)
-    return Client(cluster), cluster
-
-
 def coarse_sweeps_section(
     out_dir: str | Path,
     robot: AerialRobot | None = None,
@@ -759,11 +750,10 @@ def coarse_sweeps_section(
     studies = [load_sweep("validity-map-coarse"), load_sweep("fault-envelope-coarse")]
     if robot is not None:
         studies[1] = dataclasses.replace(studies[1], robot=RobotSource.of(robot))
-    cluster = None
-    if client is None and workers != 0:
-        client, cluster = _local_client(workers)
     parts, summary = [], {}
-    try:
+    with ExitStack() as stack:
+        if client is None:  # a local cluster of its own (None again for workers = 0)
+            client = stack.enter_context(local_client(workers))
         for sweep in studies:
             folder = out_dir / "sweeps" / sweep.name
             progress(f"sweep {sweep.name}: {len(sweep.points())} points ...")
@@ -778,10 +768,6 @@ def coarse_sweeps_section(
             images = "\n".join(f"![{n}]({rel.as_posix()}/{n})" for n in figures)
             parts.append((sweep, outcome, headline, images, rel))
             progress(f"sweep {sweep.name} done in {outcome.wall_time_s:.1f} s")
-    finally:
-        if cluster is not None:
-            client.close()
-            cluster.close()
     (vm, vm_out, vm_text, vm_images, vm_rel), (fe, fe_out, fe_text, fe_images, fe_rel) = parts
     robot_note = (
         ""
@@ -827,16 +813,14 @@ def sweep_throughput(points: int = 6, workers: int = 1, duration_s: float = 1.0)
         "axes": [{"name": "seed", "values": list(range(points))}],
     }
     sweep = parse_sweep(tomllib.loads(_toml(doc)), "throughput")
-    client, cluster = _local_client(workers)
     folder = Path(tempfile.mkdtemp(prefix="aero_pin_sweep_bench_"))
     try:
-        client.run(_warm_up)
-        started = time.perf_counter()
-        run_sweep(sweep, folder, client=client, progress=False)
-        return points / (time.perf_counter() - started)
+        with local_client(workers or None) as client:
+            client.run(_warm_up)
+            started = time.perf_counter()
+            run_sweep(sweep, folder, client=client, progress=False)
+            return points / (time.perf_counter() - started)
     finally:
-        client.close()
-        cluster.close()
         shutil.rmtree(folder, ignore_errors=True)
 
 
