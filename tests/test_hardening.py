@@ -922,6 +922,16 @@ however fast the loop gets); the tests stop it within a second."""
 LONG_RUN = ["simulate", "long.toml", "--plant", "multibody", "--out", "run"]
 
 
+@pytest.fixture(scope="module")
+def warm_kernels(tmp_path_factory):
+    """A short multibody run in this process first, so the interrupted runs find the compiled
+    kernels cached: what they test is a running simulation, not a first compile (which takes
+    tens of seconds under load before the loop can act on a signal)."""
+    folder = tmp_path_factory.mktemp("warm")
+    (folder / "s.toml").write_text(SHORT)
+    assert _main(folder, "simulate", "s.toml", "--plant", "multibody", "--out", "run") == (0, "")
+
+
 def _main(folder: Path, *argv: str) -> tuple[int, str]:
     """``aero-pin ARGV`` in this process, in ``folder``: (exit status, stderr)."""
     import contextlib
@@ -942,7 +952,7 @@ def _hidden(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.iterdir() if p.name.startswith("."))
 
 
-def test_a_second_command_on_the_same_folder_is_refused(tmp_path):
+def test_a_second_command_on_the_same_folder_is_refused(tmp_path, warm_kernels):
     (tmp_path / "long.toml").write_text(LONG)
     (tmp_path / "s.toml").write_text(SHORT)
     first = _popen(LONG_RUN, tmp_path)
@@ -968,7 +978,7 @@ def test_a_second_command_on_the_same_folder_is_refused(tmp_path):
     [(signal.SIGTERM, 143, False), (signal.SIGINT, 130, True)],
     ids=["sigterm", "sigint_inherited_ignored"],
 )
-def test_an_interrupted_run_leaves_the_previous_output(tmp_path, sig, code, ignored):
+def test_an_interrupted_run_leaves_the_previous_output(tmp_path, sig, code, ignored, warm_kernels):
     (tmp_path / "s.toml").write_text(SHORT)
     (tmp_path / "long.toml").write_text(LONG)
     assert _main(tmp_path, "simulate", "s.toml", "--out", "run") == (0, "")
@@ -994,7 +1004,7 @@ def test_an_interrupted_run_leaves_the_previous_output(tmp_path, sig, code, igno
     assert _hidden(tmp_path) == []  # no temporary folder, no lock file
 
 
-def test_a_killed_run_leaves_only_hidden_leftovers_the_next_run_clears(tmp_path):
+def test_a_killed_run_leaves_only_hidden_leftovers_the_next_run_clears(tmp_path, warm_kernels):
     (tmp_path / "long.toml").write_text(LONG)
     (tmp_path / "s.toml").write_text(SHORT)
     proc = _popen(LONG_RUN, tmp_path)
