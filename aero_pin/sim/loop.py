@@ -252,14 +252,15 @@ def _observer_stepper(observer, obs_state, dt_s: float):
     return step
 
 
-def _python_loop(plant, law, observer, state, obs_state, law_state, target, timing, log) -> str:
-    """The loop in Python, one call of each part per sample; returns the status."""
+def _python_loop(
+    plant, law, observer, state, obs_state, law_state, target, timing, log, z0, f
+) -> str:
+    """The loop in Python, one call of each part per sample, from ``state`` with its drift
+    ``f`` and initial height ``z0``; returns the status."""
     dt, n = timing.dt_s, timing.n_steps
     step_observer = _observer_stepper(observer, obs_state, dt)
     g, drift = plant.nominal.input_gain, plant.nominal.drift
     x1, x2 = plant.channels(state)
-    z0 = x1[:, 2].copy()
-    f = drift(x2)
     gamma_hat = np.zeros_like(x1)
     u_prev = gamma_hat
     status = "ok"
@@ -347,20 +348,17 @@ def run_closed_loop(
             f"{needed / 2**30:.3g} GiB, above the limit of {LOG_MEMORY_LIMIT_BYTES / 2**30:g} "
             "GiB; shorten duration_s, lower control_rate_hz or log every n-th sample"
         )
+    if engine not in ENGINES:
+        raise ConfigError(f"engine = {engine!r}; valid engines: {', '.join(ENGINES)}")
     g = plant.nominal.input_gain
-    drift = plant.nominal.drift
     state = plant.initial_state(x0, v0)
     x1, x2 = plant.channels(state)
     z0 = x1[:, 2].copy()
     target = np.broadcast_to(np.asarray(target, float), x1.shape).copy()
-    f = drift(x2)
+    f = plant.nominal.drift(x2)
     obs_state = observer.init_state(x2, f, g)
-    gamma_hat = np.zeros_like(x1)
     law_state = law.start(x1, x2, target)
-    u_prev = gamma_hat
     log = _Log(n // timing.log_every + 1, x1.shape[0])
-    if engine not in ENGINES:
-        raise ConfigError(f"engine = {engine!r}; valid engines: {', '.join(ENGINES)}")
     parts = None
     if engine != "python":
         parts = compiled_parts(plant, law, observer, law_state, obs_state, dt)
@@ -370,8 +368,8 @@ def run_closed_loop(
                 f"{observer.name!r} have no compiled form; use engine = 'auto' or 'python'"
             )
     if parts is not None:
-        signals = {"x1": x1.copy(), "x2": x2.copy(), "f": f, "u_prev": u_prev.copy()}
-        signals["gamma_hat"] = gamma_hat.copy()
+        signals = {"x1": x1.copy(), "x2": x2.copy(), "f": f}
+        signals["u_prev"], signals["gamma_hat"] = np.zeros_like(x1), np.zeros_like(x1)
         status, log.count = run_compiled(
             plant,
             parts,
@@ -384,7 +382,7 @@ def run_closed_loop(
         )
     else:
         status = _python_loop(
-            plant, law, observer, state, obs_state, law_state, target, timing, log
+            plant, law, observer, state, obs_state, law_state, target, timing, log, z0, f
         )
     kept = log.last_finite()
     if kept < log.count and status == "ok":
