@@ -6,6 +6,7 @@ import numpy as np
 import pinocchio as pin
 
 from aero_pin.kernels import lie_group
+from aero_pin.kernels.lie_group import INC, MOVE, V_NEXT, VEL
 
 
 class CommutatorFreeRK4:
@@ -23,35 +24,36 @@ class CommutatorFreeRK4:
 
     Stage accelerations are requested as ``accel(j, q, v)`` with ``j`` the time-table index
     of the stage: 0 (t), 1 (t + h/2, twice), 2 (t + h). The vector combinations between the
-    Pinocchio calls are the kernels of :mod:`aero_pin.kernels.lie_group`.
+    Pinocchio calls are :func:`aero_pin.kernels.lie_group.stage`, on one workspace block
+    whose rows the Pinocchio calls read as they are (no copies).
     """
 
     def __init__(self, model: pin.Model, dt_s: float) -> None:
         self.model = model
         self.dt_s = float(dt_s)
-        h = self.dt_s
-        self._final = h * np.array(
-            [[0.25, 1.0 / 6, 1.0 / 6, -1.0 / 12], [-1.0 / 12, 1.0 / 6, 1.0 / 6, 0.25]]
-        )
-        self._weights = h / 6.0 * np.array([1.0, 2.0, 2.0, 1.0])
-        self._v = np.empty((4, model.nv))
-        self._a = np.empty((4, model.nv))
-        self._inc = np.empty((3, model.nv))
-        self._moves = np.empty((2, model.nv))
+        self._c = lie_group.constants(self.dt_s)
+        self._w = np.zeros((lie_group.ROWS, model.nv))
+        w = self._w
+        self._rows = (w[INC], w[INC + 1], w[INC + 2], w[VEL + 1], w[VEL + 2], w[VEL + 3])
+        self._moves = (w[MOVE], w[MOVE + 1])
+        self._v_next = w[V_NEXT]
 
     def step(self, q: np.ndarray, v: np.ndarray, accel, a1: np.ndarray | None = None):
         """(q, v) one step later; ``a1`` is the first-stage acceleration if already known."""
-        model, h = self.model, self.dt_s
-        vel, acc, inc, moves = self._v, self._a, self._inc, self._moves
-        acc[0] = accel(0, q, v) if a1 is None else a1
-        lie_group.after_first(h, v, acc, vel, inc)
-        q2 = pin.integrate(model, q, inc[0])
-        acc[1] = accel(1, q2, vel[1])
-        lie_group.after_second(h, v, acc, vel, inc)
-        acc[2] = accel(1, pin.integrate(model, q, inc[1]), vel[2])
-        lie_group.after_third(h, v, acc, vel)
-        acc[3] = accel(2, pin.integrate(model, q2, inc[2]), vel[3])
         v_next = np.empty_like(v)
-        lie_group.finish(self._final, self._weights, v, acc, vel, moves, v_next)
-        q_next = pin.integrate(model, pin.integrate(model, q, moves[0]), moves[1])
-        return q_next, v_next
+        return self.advance(q, v, accel, a1, v_next), v_next
+
+    def advance(self, q: np.ndarray, v: np.ndarray, accel, a1: np.ndarray | None, v_out):
+        """:meth:`step` that writes the new velocity into ``v_out`` (nv,) and returns the new
+        configuration; ``v_out`` may be ``v`` itself (it is written last)."""
+        model, c, w, stage = self.model, self._c, self._w, lie_group.stage
+        to_q2, to_q3, q2_to_q4, vel1, vel2, vel3 = self._rows
+        integrate = pin.integrate
+        stage(0, c, v, accel(0, q, v) if a1 is None else a1, w)
+        q2 = integrate(model, q, to_q2)
+        stage(1, c, v, accel(1, q2, vel1), w)
+        stage(2, c, v, accel(1, integrate(model, q, to_q3), vel2), w)
+        stage(3, c, v, accel(2, integrate(model, q2, q2_to_q4), vel3), w)
+        move1, move2 = self._moves
+        v_out[:] = self._v_next
+        return integrate(model, integrate(model, q, move1), move2)

@@ -249,3 +249,14 @@ def servo_accel(a0, minv, q, v, servo, arm_q, arm_v, kp, kd, extra, has_extra, c
     if has_extra:
         for i in range(6):
             out[i] += extra[i]
+
+
+@njit(cache=True)
+def base_position_batch(Q, poses, offset, out):
+    """The base-link origins (N, 3) [m] of bodies whose configuration's position is the
+    point ``offset`` (3,) of the base frame: ``Q[:, :3] - R offset``."""
+    turn = np.empty(3)
+    for b in range(Q.shape[0]):
+        to_world(poses[b], offset, turn)
+        for i in range(3):
+            out[b, i] = Q[b, i] - turn[i]

@@ -182,6 +182,9 @@ class MultibodyPlant(RotorcraftPlant):
         """The time-only part of a_cmd per stage (3, n_arm): ``a_ref + k_d v_ref + k_p q_ref``."""
         return self._servo_ref.stages(k)
 
+    def _time_tables(self):
+        return super()._time_tables() | {"servo": self._servo_ref}
+
     def _stage_accel(self, inputs: StepInputs, b: int, j: int, q: np.ndarray, v: np.ndarray):
         """The servoed acceleration (nv,): two Pinocchio calls, ABA then the reusing Minv,
         and the servo's correction (:func:`aero_pin.kernels.rotorcraft.servo_accel`)."""

@@ -28,7 +28,7 @@ import pinocchio as pin
 from aero_pin.coupling.arm_motion import CycloidMotion
 from aero_pin.coupling.reaction import ArmReaction
 from aero_pin.disturbances import Disturbance, FaultModel, LumpedArmTerm
-from aero_pin.kernels.rotorcraft import FOLD_RIGID
+from aero_pin.kernels.rotorcraft import FOLD_RIGID, base_position_batch
 from aero_pin.params import CHANNELS, VehicleParams
 from aero_pin.plants.rotorcraft import (
     RotorcraftPlant,
@@ -38,7 +38,6 @@ from aero_pin.plants.rotorcraft import (
 )
 from aero_pin.plants.time_table import StageTable
 from aero_pin.robot.loader import AerialRobot
-from aero_pin.robot.virtual_input import matvec
 
 PITCH = CHANNELS.index("theta")
 TY = 4
@@ -99,7 +98,7 @@ class _RigidPlant(RotorcraftPlant):
         self._fold_mode = FOLD_RIGID  # additive accelerations: the wrench [m a_lin, I a_ang]
         self._mass = float(mass_kg)
         self._inertia = np.ascontiguousarray(inertia_kg_m2, dtype=float)
-        self._airframe_com = robot.airframe_com_m
+        self._airframe_com = np.ascontiguousarray(robot.airframe_com_m, dtype=float)
         self._airframe_com_is_origin = not np.any(self._airframe_com)
 
     def _stage_accel(self, inputs: StepInputs, b: int, j: int, q: np.ndarray, v: np.ndarray):
@@ -109,7 +108,9 @@ class _RigidPlant(RotorcraftPlant):
         """Base-link origin = CoM - R c (c: the airframe CoM in the base-link frame)."""
         if self._airframe_com_is_origin:
             return state[0][:, :3]
-        return state[0][:, :3] - matvec(self.rotations(state), self._airframe_com)
+        out = np.empty((state[0].shape[0], 3))
+        base_position_batch(state[0], self._pose_array(state), self._airframe_com, out)
+        return out
 
 
 class RigidLumpedPlant(_RigidPlant):
@@ -164,9 +165,14 @@ class RigidLumpedPlant(_RigidPlant):
         """The lumped pitch torque ``Iyy d_tau`` at the three RK stages [N m]."""
         return self._no_torque if self._lumped is None else self._lumped.stages(k)
 
+    def _time_tables(self):
+        return super()._time_tables() | {"torque": self._lumped}
+
     def _arm_wrench(self, state, inputs, a1):
-        torque = 0.0 if self._lumped is None else float(self._lumped.stages(inputs.k)[0])
-        return np.array([[0.0, 0.0, 0.0, 0.0, torque, 0.0]] * state[0].shape[0])
+        out = np.zeros((state[0].shape[0], 6))
+        if self._lumped is not None:
+            out[:, TY] = self._lumped.stages(inputs.k)[0]
+        return out
 
 
 class RigidExactPlant(_RigidPlant):

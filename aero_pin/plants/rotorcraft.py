@@ -32,7 +32,7 @@ held conversion is off by O(h |omega|) ~ 1e-3 of d inside a 1 ms period).
 from __future__ import annotations
 
 from abc import abstractmethod
-from typing import NamedTuple
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -73,8 +73,13 @@ def contiguous_index(indices: np.ndarray) -> slice | np.ndarray:
     return idx
 
 
-class StepInputs(NamedTuple):
+@dataclass(slots=True)
+class StepInputs:
     """What one control period applies, at the RK stage-table times (t, t + h/2, t + h).
+
+    The Python loop builds one per period; the compiled rotorcraft loop
+    (:mod:`aero_pin.sim.rotorcraft_loop`) keeps one whose arrays it fills in place and
+    whose time-only rows it points at each period.
 
     Attributes:
         k: the control step.
@@ -257,6 +262,19 @@ class RotorcraftPlant(Plant):
     def _servo_terms(self, k: int):
         """Hook: plant-specific time-only terms of period k (None by default)."""
         return None
+
+    def _time_tables(self) -> dict[str, StageTable | None]:
+        """The plant's time-only stage tables: effectiveness ``rho``, ``additive``
+        accelerations, scripted ``arm`` motion, the rigid body's ``torque`` and the
+        multibody ``servo`` reference (None for one the plant does not have). Their rows are
+        what :meth:`_prepare` reads for a period."""
+        return {
+            "rho": self._rho,
+            "additive": self._additive,
+            "arm": self._arm,
+            "torque": None,
+            "servo": None,
+        }
 
     def _stage_torque(self, k: int) -> np.ndarray:
         """Hook: a time-only body-y torque per RK stage (3,) [N m] a rigid body adds to its

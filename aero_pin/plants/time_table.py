@@ -49,10 +49,22 @@ class StageTable:
         i = k - self._first
         if self._values is None or not 0 <= i < self._count:
             self._first = k
-            self._count = max(1, min(self._chunk, self._last - k + 1))
-            self._values = self.block(k, self._count)
+            self._values = self.chunk(k)
+            self._count = self._values.shape[0]
             i = 0
         return self._values[i]
+
+    def chunk(self, k_first: int) -> np.ndarray:
+        """The chunk :meth:`stages` tabulates when step ``k_first`` starts one: the stage
+        values of steps ``k_first ..`` up to ``chunk_steps`` of them (fewer at the end of the
+        run), ``(count, 3, ...)``. A loop that reads whole chunks from step 0 on sees the
+        numbers :meth:`stages` gives step by step."""
+        return self.block(k_first, max(1, min(self._chunk, self._last - k_first + 1)))
+
+    @property
+    def chunk_steps(self) -> int:
+        """Steps per chunk."""
+        return self._chunk
 
     def block(self, k_first: int, count: int) -> np.ndarray:
         """The stage values of steps ``k_first .. k_first + count - 1`` at once:

@@ -359,10 +359,14 @@ def run_closed_loop(
     obs_state = observer.init_state(x2, f, g)
     law_state = law.start(x1, x2, target)
     log = _Log(n // timing.log_every + 1, x1.shape[0])
-    parts = None
+    parts = rotorcraft = None
     if engine != "python":
         parts = compiled_parts(plant, law, observer, law_state, obs_state, dt)
-        if parts is None and engine == "compiled":
+        if parts is None and plant.robot is not None:
+            from aero_pin.sim.rotorcraft_loop import rotorcraft_parts
+
+            rotorcraft = rotorcraft_parts(plant, law, observer, law_state, obs_state, dt)
+        if parts is None and rotorcraft is None and engine == "compiled":
             raise ConfigError(
                 f"engine = 'compiled': plant {plant.name!r}, law {law.name!r} and observer "
                 f"{observer.name!r} have no compiled form; use engine = 'auto' or 'python'"
@@ -374,6 +378,19 @@ def run_closed_loop(
             plant,
             parts,
             signals,
+            target,
+            timing,
+            log,
+            lambda a, b, t: _outside_envelope(a, b, z0, t),
+            CHECK_EVERY,
+        )
+    elif rotorcraft is not None:
+        from aero_pin.sim.rotorcraft_loop import run_rotorcraft
+
+        status, log.count = run_rotorcraft(
+            plant,
+            rotorcraft,
+            state,
             target,
             timing,
             log,

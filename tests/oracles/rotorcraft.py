@@ -250,6 +250,7 @@ def cf4_step_numpy(cf4, q, v, accel, a1=None):
     q4 = pin.integrate(model, q2, h * vel[2] - half_v)
     vel[3] = v + h * acc[2]
     acc[3] = accel(2, q4, vel[3])
-    moves = cf4._final @ vel
+    final = h * np.array([[0.25, 1.0 / 6, 1.0 / 6, -1.0 / 12], [-1.0 / 12, 1.0 / 6, 1.0 / 6, 0.25]])
+    moves = final @ vel
     q_next = pin.integrate(model, pin.integrate(model, q, moves[0]), moves[1])
-    return q_next, v + cf4._weights @ acc
+    return q_next, v + (h / 6.0 * np.array([1.0, 2.0, 2.0, 1.0])) @ acc
