@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from aero_pin.kernels.rotorcraft import reaction_from_rnea
 from aero_pin.robot.loader import BASE_JOINT_ID, AerialRobot
 
 
@@ -22,11 +23,15 @@ class ArmReaction:
         self.model = model
         self.data = model.createData()
         com = np.asarray(robot.airframe_com_m, dtype=float)
-        self._to_com = (
-            -pin.SE3(np.eye(3), -com).toDualActionMatrix() if np.any(com != 0.0) else None
-        )
+        self.has_offset = bool(np.any(com != 0.0))
+        """Whether the airframe CoM is off the base-link origin (the wrench is moved)."""
+        self.to_com = np.ascontiguousarray(-pin.SE3(np.eye(3), -com).toDualActionMatrix())
+        """(6, 6): the free-flyer force -> the reaction about the airframe CoM (sign
+        included), used when :attr:`has_offset`."""
 
     def __call__(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """(6,) ``[fx fy fz tx ty tz]`` [N, N m] at the full-model state (q, v, a)."""
-        wrench = pin.rnea(self.model, self.data, q, v, a)[:6]
-        return -wrench if self._to_com is None else self._to_com @ wrench
+        out = np.empty(6)
+        tau = pin.rnea(self.model, self.data, q, v, a)
+        reaction_from_rnea(self.to_com, self.has_offset, tau, out)
+        return out

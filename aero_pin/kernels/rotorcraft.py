@@ -260,3 +260,36 @@ def base_position_batch(Q, poses, offset, out):
         to_world(poses[b], offset, turn)
         for i in range(3):
             out[b, i] = Q[b, i] - turn[i]
+
+
+@njit(cache=True)
+def _matvec6(m, x, out):
+    """``out = m @ x[:6]`` for a (6, 6) ``m``, sums from 0.0 over the columns in order."""
+    for r in range(6):
+        total = 0.0
+        for c in range(6):
+            total += m[r, c] * x[c]
+        out[r] = total
+
+
+@njit(cache=True)
+def twist_at_base(to_base, has_offset, v, out):
+    """The airframe twist (6,) moved from its CoM to the base-link origin (the action matrix
+    ``to_base`` (6, 6) when ``has_offset``, else unchanged)."""
+    if has_offset:
+        _matvec6(to_base, v, out)
+    else:
+        for i in range(6):
+            out[i] = v[i]
+
+
+@njit(cache=True)
+def reaction_from_rnea(to_com, has_offset, tau, out):
+    """The arm's reaction on the airframe (6,) from the free-flyer's generalised force
+    ``tau[:6]`` of an RNEA on the massless-airframe model: ``-tau[:6]`` moved to the
+    airframe CoM (``to_com`` (6, 6), the minus sign included, when ``has_offset``)."""
+    if has_offset:
+        _matvec6(to_com, tau, out)
+    else:
+        for i in range(6):
+            out[i] = -tau[i]

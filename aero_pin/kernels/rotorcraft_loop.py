@@ -35,32 +35,50 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from aero_pin.kernels import lie_group
 from aero_pin.kernels.cascade import cascade_batch
+from aero_pin.kernels.lie_group import ACC, V_NEXT, VEL, stage
 from aero_pin.kernels.observers import observer_batch
 from aero_pin.kernels.paper_loop import drift_batch
 from aero_pin.kernels.rotorcraft import (
     base_position_batch,
     channels_batch,
     prepare_batch,
+    reaction_from_rnea,
+    servo_accel,
     true_gamma_batch,
+    twist_at_base,
 )
 
 X1, X2, F, GAMMA_HAT, U, S, COMMAND, TARGET = range(8)
 SIGNALS = 8
 
-OBS_CODE, LAW_CODE, FOLD, COM_IS_ORIGIN, BASE_OFFSET, ARM_FROM_STATE, N_ARM = range(7)
-ARM_Q = 7
+(OBS_CODE, LAW_CODE, FOLD, COM_IS_ORIGIN, BASE_OFFSET, ARM_FROM_STATE, N_ARM, KIND) = range(8)
+(HAS_EXTRA, CLOSED_FORM, COM_OFFSET, LUMPED) = range(8, 12)
+ARM_Q = 12
 """Integer constants: the observer's and the law's codes, the fold mode, whether the channel
 point is the base origin, whether the logged base position is ``Q - R c_airframe`` (rigid
 bodies with an offset CoM), whether the logged arm angles come from the state (else from the
-scripted motion), the number of arm joints, and from :data:`ARM_Q` the arm's q indices."""
+scripted motion), the number of arm joints, the plant's :data:`KIND`, whether the multibody
+servo adds base accelerations and solves in closed form, whether the rigid-exact airframe CoM
+is off its base-link origin, whether a rigid body logs its stage torque as the arm wrench;
+from :data:`ARM_Q` the arm's q indices (n_arm), then its v indices (n_arm)."""
 
-GRAVITY, MASS = 0, 1
-GAIN, GYRO, COM, AIRFRAME_COM, T_MIN, T_MAX = 2, 8, 14, 17, 20, 26
-FLOAT_CONSTANTS = 32
-"""Float constants: gravity [m/s^2], the rigid body's mass [kg], the nominal input gains and
-Euler coefficients (6 each), the channel point and the airframe CoM in the base frame (3
-each) [m], the rotor limits (6 each) [N]."""
+RIGID, RIGID_EXACT, MULTIBODY = 0, 1, 2
+"""Plant kinds: what the stage accelerations are made of. ``RIGID``: ABA with the stage
+wrench. ``RIGID_EXACT``: ABA with the stage wrench plus the arm's reaction from an RNEA on
+the full model. ``MULTIBODY``: ABA and Minv of the full model, then the servo."""
+
+GRAVITY, MASS, KP, KD = 0, 1, 2, 3
+GAIN, GYRO, COM, AIRFRAME_COM, T_MIN, T_MAX = 4, 10, 16, 19, 22, 28
+C4, TO_BASE, TO_COM = 34, 47, 83
+FLOAT_CONSTANTS = 119
+"""Float constants: gravity [m/s^2], the rigid body's mass [kg], the servo's k_p [1/s^2] and
+k_d [1/s], the nominal input gains and Euler coefficients (6 each), the channel point and the
+airframe CoM in the base frame (3 each) [m], the rotor limits (6 each) [N], the CF4
+constants (:func:`aero_pin.kernels.lie_group.constants`), and the rigid-exact plant's twist
+and wrench maps (6 x 6 each, row-major)."""
+CF4_CONSTANTS = lie_group.CONSTANTS
 
 EXTRA_SIGNALS = (
     ("base_position_m", 3),
@@ -96,8 +114,8 @@ _Q_ARM = 7
 """Fixed columns of ``log_extra`` (:func:`extra_columns`); the rest follow the arm angles."""
 
 
-@njit(cache=True)
-def period_start(
+@njit(cache=True, inline="always")
+def sample_start(
     k,
     i,
     row,
@@ -190,7 +208,7 @@ def period_start(
         _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, thrust, log, log_extra)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, thrust, log, log_extra):
     """The log row of a sample but for the true uncertainty and the arm wrench."""
     n, n_arm = Q.shape[0], ic[N_ARM]
@@ -222,8 +240,8 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, thrust, log, log_extra):
             log_extra[row, b, rotor + 6 + c] = rho[i, 0, c]
 
 
-@njit(cache=True)
-def period_log(
+@njit(cache=True, inline="always")
+def sample_log(
     row, ic, pc, torque_rows, poses, V, a1, sig, point_accel, arm_wrench, log, log_extra
 ):
     """The true lumped uncertainty and the arm wrench of a logged sample into its row
@@ -256,3 +274,131 @@ def period_log(
         for c in range(6):
             log[row, b, 30 + c] = gamma[b, c]
             log_extra[row, b, wrench_at + c] = arm_wrench[b, c]
+
+
+LOG, MOVE, CHECK, RNEA = 4, 5, 6, 7
+"""What :func:`run_chunk` pauses for (besides 0 .. 3, stage s's Pinocchio calls): the
+logged sample's calls, the configuration's final move, the envelope check, and (RNEA + s)
+stage s's RNEA."""
+
+STAGE_TIME = (0, 1, 1, 2)
+"""The time-table index (t, t + h/2, t + h) of each CF4 stage."""
+
+
+@njit(cache=True, inline="always")
+def _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, acc):
+    """The acceleration of stage ``s`` of each member from what Pinocchio returned into
+    ``raw`` (and ``minv``), stored by :func:`aero_pin.kernels.lie_group.stage`."""
+    tj = STAGE_TIME[s]
+    n_arm = ic[N_ARM]
+    arm_q = ic[ARM_Q : ARM_Q + n_arm]
+    arm_v = ic[ARM_Q + n_arm : ARM_Q + 2 * n_arm]
+    for b in range(Q.shape[0]):
+        if ic[KIND] == MULTIBODY:
+            q = Q[b] if s == 0 else qs[b]
+            v = V[b] if s == 0 else W[b, VEL + s]
+            servo_accel(
+                raw[b], minv[b], q, v, servo[i, tj], arm_q, arm_v, pc[KP], pc[KD], extra[b, tj],
+                ic[HAS_EXTRA] != 0, ic[CLOSED_FORM] != 0, acc,
+            )  # fmt: skip
+            stage(s, pc[C4 : C4 + CF4_CONSTANTS], V[b], acc, W[b])
+        else:
+            stage(s, pc[C4 : C4 + CF4_CONSTANTS], V[b], raw[b], W[b])
+        if s == 3:
+            V[b, :] = W[b, V_NEXT]
+
+
+@njit(cache=True, inline="always")
+def _arm_inputs(s, i, ic, pc, V, W, arm, vf, af, qf):
+    """The rigid-exact arm reaction's RNEA inputs for stage ``s``: the airframe twist at the
+    base-link origin and the scripted arm ``(q, v, a)`` at the stage's time."""
+    tj = STAGE_TIME[s]
+    n_arm = ic[N_ARM]
+    for b in range(V.shape[0]):
+        v = V[b] if s == 0 else W[b, VEL + s]
+        twist_at_base(pc[TO_BASE : TO_BASE + 36].reshape(6, 6), ic[COM_OFFSET] != 0, v, vf[b])
+        for j in range(n_arm):
+            qf[b, ic[ARM_Q + j]] = arm[i, tj, j]
+            vf[b, ic[ARM_Q + n_arm + j]] = arm[i, tj, n_arm + j]
+            af[b, ic[ARM_Q + n_arm + j]] = arm[i, tj, 2 * n_arm + j]
+
+
+@njit(cache=True, inline="always")
+def _stage_wrench(s, ic, pc, wrench, rf, total, arm_wrench):
+    """The rigid-exact stage wrench: the rotors' plus the arm's reaction (from the RNEA's
+    free-flyer force ``rf``); the first stage's reaction is also the logged arm wrench."""
+    tj = STAGE_TIME[s]
+    reaction = np.empty(6)
+    for b in range(wrench.shape[0]):
+        to_com = pc[TO_COM : TO_COM + 36].reshape(6, 6)
+        reaction_from_rnea(to_com, ic[COM_OFFSET] != 0, rf[b], reaction)
+        for c in range(6):
+            total[b, c] = wrench[b, tj, c] + reaction[c]
+        if s == 0:
+            arm_wrench[b, :] = reaction
+
+
+@njit(cache=True)
+def run_chunk(
+    k_first, k_stop, n, every, check_every, ic, pc, Q, V, point, sig, ref, poses, obs_c,
+    obs_state, law_p,
+    cascade_c, allocation_t, inertia, rho, additive, torque, arm, servo, thrust, wrench, extra,
+    W, raw, minv, qs, vf, af, qf, rf, total, torque_rows, point_accel, arm_wrench, log,
+    log_extra,
+):  # fmt: skip
+    """Samples ``k_first .. k_stop - 1`` of the loop, as a generator that pauses wherever the
+    plant needs Pinocchio (:mod:`aero_pin.sim.rotorcraft_loop` makes those calls and resumes
+    it). Per sample it pauses after:
+
+    1. :func:`sample_start` (and, rigid-exact, the first stage's RNEA inputs): the envelope
+       check is due here, then the first stage's Pinocchio calls;
+    2. the first stage's acceleration and CF4 combination: the logged sample's Pinocchio
+       calls (multibody), then, unless ``k == n`` (where the generator logs and ends), the
+       second stage's calls;
+    3. and 4. the second and the third stage: the next stage's calls;
+    5. the fourth stage (the velocity is then ``V``): the configuration's final move.
+
+    Rigid-exact pauses once more inside every stage, between the RNEA (its inputs made here
+    into ``vf``, ``af``, ``qf``; its result read from ``rf``) and the ABA on the wrench
+    ``total``. Pinocchio's results come back in ``raw`` (ABA), ``minv`` (Minv) and ``qs``
+    (the stage configuration, multibody).
+
+    Args: as :func:`sample_start` and :func:`sample_log`, plus the time-only chunk of the
+    servo reference ``servo`` (C, 3, n_arm), the per-member CF4 workspaces ``W`` (N, rows,
+    nv) and the arrays named above.
+    """
+    exact = ic[KIND] == RIGID_EXACT
+    acc = np.empty(V.shape[1])
+    a1 = np.empty(V.shape)
+    for k in range(k_first, k_stop):
+        i = k - k_first
+        row = k // every if k % every == 0 else -1
+        sample_start(
+            k, i, row, ic, pc, Q, V, point, sig, ref, poses, obs_c, obs_state, law_p, cascade_c,
+            allocation_t, inertia, rho, additive, torque, arm, thrust, wrench, extra, log,
+            log_extra,
+        )  # fmt: skip
+        if k > 0 and (k - 1) % check_every == 0:
+            yield CHECK
+        for s in range(4):
+            if exact:  # the pause numbers are the driver's protocol (module docstring)
+                _arm_inputs(s, i, ic, pc, V, W, arm, vf, af, qf)
+                yield RNEA + s
+                _stage_wrench(s, ic, pc, wrench, rf, total, arm_wrench)
+            yield s
+            _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, acc)
+            if s == 0:
+                if row >= 0:
+                    yield LOG
+                    for b in range(Q.shape[0]):
+                        a1[b] = W[b, ACC]
+                        if ic[KIND] == RIGID:
+                            arm_wrench[b, :] = 0.0
+                            arm_wrench[b, 4] = torque[i, 0]
+                    sample_log(
+                        row, ic, pc, torque_rows, poses, V, a1, sig, point_accel, arm_wrench,
+                        log, log_extra,
+                    )  # fmt: skip
+                if k == n:
+                    return
+        yield MOVE

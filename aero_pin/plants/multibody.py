@@ -160,8 +160,8 @@ class MultibodyPlant(RotorcraftPlant):
         model, data = self.model, self._com_data
         pos, vel = np.empty((len(Q), 3)), np.empty((len(Q), 3))
         for b in range(len(Q)):
-            pin.centerOfMass(model, data, Q[b], V[b])
-            pos[b], vel[b] = data.com[0], data.vcom[0]
+            pos[b] = pin.centerOfMass(model, data, Q[b], V[b])  # data.com[0]
+            vel[b] = data.vcom[0]
         return pos, vel
 
     def _position_point_accel(self, state: RotorcraftState, a1: list[np.ndarray]) -> np.ndarray:

@@ -28,7 +28,7 @@ import pinocchio as pin
 from aero_pin.coupling.arm_motion import CycloidMotion
 from aero_pin.coupling.reaction import ArmReaction
 from aero_pin.disturbances import Disturbance, FaultModel, LumpedArmTerm
-from aero_pin.kernels.rotorcraft import FOLD_RIGID, base_position_batch
+from aero_pin.kernels.rotorcraft import FOLD_RIGID, base_position_batch, twist_at_base
 from aero_pin.params import CHANNELS, VehicleParams
 from aero_pin.plants.rotorcraft import (
     RotorcraftPlant,
@@ -102,7 +102,7 @@ class _RigidPlant(RotorcraftPlant):
         self._airframe_com_is_origin = not np.any(self._airframe_com)
 
     def _stage_accel(self, inputs: StepInputs, b: int, j: int, q: np.ndarray, v: np.ndarray):
-        return pin.aba(self.model, self.data, q, v, inputs.wrench[b][j])
+        return pin.aba(self.model, self.data, q, v, inputs.wrench[b][j], pin.Convention.WORLD)
 
     def _base_position(self, state: RotorcraftState) -> np.ndarray:
         """Base-link origin = CoM - R c (c: the airframe CoM in the base-link frame)."""
@@ -221,7 +221,8 @@ class RigidExactPlant(_RigidPlant):
         self._a_full = np.zeros(full.nv)
         com = robot.airframe_com_m
         # twist at the CoM -> twist at the base-link origin (same axes)
-        self._twist_to_base = pin.SE3(np.eye(3), com).toActionMatrix() if np.any(com) else None
+        self._com_offset = bool(np.any(com))
+        self._twist_to_base = np.ascontiguousarray(pin.SE3(np.eye(3), com).toActionMatrix())
         n = robot.n_arm
         self._arm_slices = (slice(0, n), slice(n, 2 * n), slice(2 * n, 3 * n))
         self._aq = contiguous_index(robot.arm_q_idx)
@@ -238,14 +239,14 @@ class RigidExactPlant(_RigidPlant):
         q_full, v_full, a_full = self._q_full, self._v_full, self._a_full
         q_full[3:7] = q[3:7]
         q_full[self._aq] = j_arm[sq]
-        v_full[:6] = v if self._twist_to_base is None else self._twist_to_base @ v
+        twist_at_base(self._twist_to_base, self._com_offset, v, v_full)
         v_full[self._av] = j_arm[sv]
         a_full[self._av] = j_arm[sa]
         return self._reaction(q_full, v_full, a_full)
 
     def _stage_accel(self, inputs: StepInputs, b: int, j: int, q: np.ndarray, v: np.ndarray):
         wrench = inputs.wrench[b][j] + self.arm_reaction(inputs.arm[j], q, v)
-        return pin.aba(self.model, self.data, q, v, wrench)
+        return pin.aba(self.model, self.data, q, v, wrench, pin.Convention.WORLD)
 
     def _arm_wrench(self, state, inputs, a1):
         Q, V = state

@@ -18,14 +18,15 @@ are read a chunk of the plant's stage tables at a time
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import partial
 
 import numpy as np
+import pinocchio as pin
 
 from aero_pin import interrupts
 from aero_pin.control.cascade import KERNEL_CONTROLLERS, CascadeLaw
 from aero_pin.control.feedforward import FeedForward
 from aero_pin.exceptions import DimensionError
+from aero_pin.kernels import lie_group
 from aero_pin.kernels import observers as observer_kernels
 from aero_pin.kernels import rotorcraft_loop as kernels
 from aero_pin.kernels.pose import POSE_SIZE
@@ -86,18 +87,30 @@ def _constants(plant, parts: RotorcraftParts) -> tuple[np.ndarray, np.ndarray]:
     """The integer and float constants of the kernels (:mod:`aero_pin.kernels.rotorcraft_loop`)."""
     k = kernels
     robot, nominal = plant.robot, plant.nominal
-    ints = np.zeros(k.ARM_Q + robot.n_arm, dtype=np.int64)
+    multibody = isinstance(plant, MultibodyPlant)
+    ints = np.zeros(k.ARM_Q + 2 * robot.n_arm, dtype=np.int64)
     ints[k.OBS_CODE], ints[k.LAW_CODE] = parts.obs_code, parts.law_code
     ints[k.FOLD] = plant._fold_mode
     ints[k.COM_IS_ORIGIN] = plant._com_is_origin
-    rigid_offset = not isinstance(plant, MultibodyPlant) and not plant._airframe_com_is_origin
+    rigid_offset = not multibody and not plant._airframe_com_is_origin
     ints[k.BASE_OFFSET] = rigid_offset
-    ints[k.ARM_FROM_STATE] = isinstance(plant, MultibodyPlant)
+    ints[k.ARM_FROM_STATE] = multibody
     ints[k.N_ARM] = robot.n_arm
-    ints[k.ARM_Q :] = robot.arm_q_idx if isinstance(plant, MultibodyPlant) else 0
+    ints[k.KIND] = (
+        k.MULTIBODY
+        if multibody
+        else k.RIGID_EXACT
+        if isinstance(plant, RigidExactPlant)
+        else k.RIGID
+    )
+    ints[k.HAS_EXTRA] = plant._additive is not None and plant._fold_mode == FOLD_EXTRA
+    ints[k.CLOSED_FORM] = getattr(plant, "_closed_form", True)
+    ints[k.ARM_Q : k.ARM_Q + robot.n_arm] = robot.arm_q_idx
+    ints[k.ARM_Q + robot.n_arm :] = robot.arm_v_idx
     floats = np.zeros(k.FLOAT_CONSTANTS)
     floats[k.GRAVITY] = nominal.gravity_m_s2
     floats[k.MASS] = plant._mass
+    floats[k.KP], floats[k.KD] = getattr(plant, "kp", 0.0), getattr(plant, "kd", 0.0)
     floats[k.GAIN : k.GAIN + 6] = nominal.input_gain
     floats[k.GYRO : k.GYRO + 6] = nominal.gyro_coeff
     floats[k.COM : k.COM + 3] = plant._com_array
@@ -105,6 +118,11 @@ def _constants(plant, parts: RotorcraftParts) -> tuple[np.ndarray, np.ndarray]:
         floats[k.AIRFRAME_COM : k.AIRFRAME_COM + 3] = plant._airframe_com
     floats[k.T_MIN : k.T_MIN + 6] = np.broadcast_to(plant._thrust_min, (6,))
     floats[k.T_MAX : k.T_MAX + 6] = np.broadcast_to(plant._thrust_max, (6,))
+    floats[k.C4 : k.C4 + k.CF4_CONSTANTS] = plant._cf4._c
+    if isinstance(plant, RigidExactPlant):
+        ints[k.COM_OFFSET] = plant._com_offset
+        floats[k.TO_BASE : k.TO_BASE + 36] = plant._twist_to_base.ravel()
+        floats[k.TO_COM : k.TO_COM + 36] = plant._reaction.to_com.ravel()
     return ints, floats
 
 
@@ -164,8 +182,9 @@ def run_rotorcraft(
     Q = np.array(state[0], dtype=float)
     V = np.array(state[1], dtype=float)
     n_batch, nv = V.shape
-    dt, n, every = timing.dt_s, timing.n_steps, timing.log_every
+    n, every = timing.n_steps, timing.log_every
     ints, floats = _constants(plant, parts)
+    kind = ints[kernels.KIND]
     n_arm = plant.robot.n_arm
     extra_log = np.empty((log.buffer.shape[0], n_batch, kernels.extra_width(n_arm)))
     for name, columns in kernels.extra_columns(n_arm).items():
@@ -174,58 +193,115 @@ def run_rotorcraft(
     sig[kernels.TARGET] = target
     ref, poses = parts.reference.copy(), np.empty((n_batch, POSE_SIZE))
     thrust = np.empty((n_batch, 3, 6))
-    wrench, extra = np.empty((n_batch, 3, nv)), np.empty((n_batch, 3, 6))
-    a1 = np.empty((n_batch, nv))
-    multibody = isinstance(plant, MultibodyPlant)
+    wrench, extra = np.empty((n_batch, 3, nv)), np.zeros((n_batch, 3, 6))
+    W = np.zeros((n_batch, lie_group.ROWS, nv))
+    raw, qs, total = np.zeros((n_batch, nv)), Q.copy(), np.zeros((n_batch, nv))
+    minv = np.zeros((n_batch, nv, nv) if kind == kernels.MULTIBODY else (n_batch, 0, 0))
+    full = plant.robot.model
+    exact = kind == kernels.RIGID_EXACT
+    qf = np.tile(pin.neutral(full), (n_batch, 1)) if exact else np.zeros((n_batch, 0))
+    vf, af, rf = (np.zeros((n_batch, full.nv if exact else 0)) for _ in range(3))
+    multibody = kind == kernels.MULTIBODY
     point = np.empty((n_batch, 6)) if multibody else np.empty((0, 6))
-    no_point_accel = np.empty((0, 3))
+    point_accel = np.zeros((n_batch, 3) if multibody else (0, 3))
+    arm_wrench = np.zeros((n_batch, 6))
     inputs = StepInputs(0, thrust.transpose(1, 0, 2), None, None, wrench, None, None)
-    if plant._additive is not None and plant._fold_mode == FOLD_EXTRA:
-        inputs.extra = extra
-    members = [partial(plant._stage_accel, inputs, b) for b in range(n_batch)]
-    advance = plant._cf4.advance
-    start, finish = kernels.period_start, kernels.period_log
+    stage_of = _stage_calls(plant, kind, V, W, raw, minv, qs, qf, vf, af, rf, total, wrench)
+    model, integrate = plant.model, pin.integrate
+    members = range(n_batch)
+    start = [(Q[b], V[b]) for b in members]
+    moves = [(W[b, lie_group.MOVE], W[b, lie_group.MOVE + 1]) for b in members]
+    to_stage = [[W[b, lie_group.INC + j] for j in range(3)] for b in members]
+    a1 = W[:, lie_group.ACC]
     chunks = _Chunks(plant, n_batch)
-    torque_rows = plant._torque_allocation
-    status, count, k0 = "", 0, 0
+    status, k0, k = "", 0, 0
+    if multibody:
+        point[:, :3], point[:, 3:] = plant._position_point((Q, V))
     while k0 <= n and not status:
         tables = chunks.at(k0)
         rho, additive, torque, arm, servo = (
             tables[name] for name in ("rho", "additive", "torque", "arm", "servo")
         )
-        for k in range(k0, min(n + 1, k0 + arm.shape[0])):
-            i = k - k0
-            if multibody:
-                position, velocity = plant._position_point((Q, V))
-                point[:, :3], point[:, 3:] = position, velocity
-            row = k // every if k % every == 0 else -1
-            start(
-                k, i, row, ints, floats, Q, V, point, sig, ref, poses, parts.obs_constants,
-                parts.obs_state, parts.law_params, parts.cascade_constants,
-                plant._allocation_t, plant._inertia, rho, additive, torque, arm, thrust,
-                wrench, extra, log.buffer, extra_log,
-            )  # fmt: skip
-            if k > 0 and (k - 1) % check_every == 0:
+        if servo is None:
+            servo = np.zeros((arm.shape[0], 3, 0))
+        k_stop = min(n + 1, k0 + arm.shape[0])
+        configs = [[q, None, None, None] for q, _ in start]
+        for event in kernels.run_chunk(
+            k0, k_stop, n, every, check_every, ints, floats, Q, V, point, sig, ref, poses,
+            parts.obs_constants, parts.obs_state, parts.law_params, parts.cascade_constants,
+            plant._allocation_t, plant._inertia, rho, additive, torque, arm, servo, thrust,
+            wrench, extra, W, raw, minv, qs, vf, af, qf, rf, total, plant._torque_allocation,
+            point_accel, arm_wrench, log.buffer, extra_log,
+        ):  # fmt: skip
+            if event < kernels.LOG or event >= kernels.RNEA:  # a stage's Pinocchio calls
+                s = event - kernels.RNEA if event >= kernels.RNEA else event
+                if s > 0 and (not exact or event >= kernels.RNEA):
+                    origin = 1 if s == 3 else 0  # Q4 moves from Q2, Q2 and Q3 from q
+                    for b in members:
+                        configs[b][s] = integrate(model, configs[b][origin], to_stage[b][s - 1])
+                stage_of(event, configs)
+            elif event == kernels.MOVE:
+                for b in members:
+                    q = integrate(model, integrate(model, start[b][0], moves[b][0]), moves[b][1])
+                    Q[b] = q
+                if multibody:
+                    point[:, :3], point[:, 3:] = plant._position_point((Q, V))
+                k += 1
+            elif event == kernels.LOG:
+                if multibody:
+                    point_accel[:] = plant._position_point_accel((Q, V), a1)
+                    arm_wrench[:] = plant._arm_wrench((Q, V), inputs, a1)
+            elif event == kernels.CHECK:
                 interrupts.raise_if_received()
-                status = check(sig[kernels.X1], sig[kernels.X2], k * dt)
+                status = check(sig[kernels.X1], sig[kernels.X2], k * timing.dt_s)
                 if status:
                     break
-            count = k // every + 1
-            inputs.k, inputs.effectiveness, inputs.arm = k, rho[i], arm[i]
-            if servo is not None:
-                inputs.servo = servo[i]
-            for b in range(n_batch):
-                a1[b] = members[b](0, Q[b], V[b])
-            if row >= 0:
-                point_accel = plant._position_point_accel((Q, V), a1)
-                finish(
-                    row, ints, floats, torque_rows, poses, V, a1, sig,
-                    no_point_accel if point_accel is None else point_accel,
-                    plant._arm_wrench((Q, V), inputs, a1), log.buffer, extra_log,
-                )  # fmt: skip
-            if k == n:
-                break
-            for b in range(n_batch):
-                Q[b] = advance(Q[b], V[b], members[b], a1[b], V[b])
-        k0 += arm.shape[0]
+        k0 = k_stop
+    count = (k - 1) // every + 1 if status else n // every + 1
     return status or "ok", count
+
+
+def _stage_calls(plant, kind, V, W, raw, minv, qs, qf, vf, af, rf, total, wrench):
+    """``calls(event, configs)``: stage s's Pinocchio calls for every member, at the stage
+    configurations ``configs[b][s]``, their results into ``raw`` (and ``minv``, ``qs``; or,
+    for ``RNEA + s``, the rigid-exact reaction's RNEA into ``rf``)."""
+    model, data = plant.model, plant.data
+    aba, world = pin.aba, pin.Convention.WORLD
+    members = range(W.shape[0])
+    stage_time = kernels.STAGE_TIME
+    velocities = [[V[b]] + [W[b, lie_group.VEL + s] for s in (1, 2, 3)] for b in members]
+    rotor = [[wrench[b, j] for j in range(3)] for b in members]
+    if kind == kernels.RIGID:
+
+        def calls(s, configs):
+            j = stage_time[s]
+            for b in members:
+                raw[b] = aba(model, data, configs[b][s], velocities[b][s], rotor[b][j], world)
+
+    elif kind == kernels.MULTIBODY:
+        minverse = pin.computeMinverse
+
+        def calls(s, configs):
+            j = stage_time[s]
+            for b in members:
+                q = configs[b][s]
+                raw[b] = aba(model, data, q, velocities[b][s], rotor[b][j], world)
+                minv[b] = minverse(model, data)
+                qs[b] = q
+
+    else:
+        reaction = plant._reaction
+        rnea = pin.rnea
+
+        def calls(event, configs):
+            if event >= kernels.RNEA:
+                s = event - kernels.RNEA
+                for b in members:
+                    qf[b, 3:7] = configs[b][s][3:7]
+                    rf[b] = rnea(reaction.model, reaction.data, qf[b], vf[b], af[b])
+            else:
+                for b in members:
+                    q, v = configs[b][event], velocities[b][event]
+                    raw[b] = aba(model, data, q, v, total[b], world)
+
+    return calls

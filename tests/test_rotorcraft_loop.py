@@ -1,0 +1,188 @@
+"""The compiled rotorcraft loop (:mod:`aero_pin.sim.rotorcraft_loop`) against the Python loop.
+
+Both loops call the same kernels and the same Pinocchio functions in the same order, so they
+must log the same bits, stop a diverging run at the same sample, and a batch must equal its
+members. The scenarios are the shipped ones with their faults, arm terms and noise moved to
+the first second, so that a short run crosses every onset.
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aero_pin import scenarios
+from aero_pin.control import NFTSMC, SMC
+from aero_pin.control.feedforward import FeedForward
+from aero_pin.exceptions import ConfigError, SimulationDiverged
+from aero_pin.observers import FiniteTimeObserver, LinearDOB, NoObserver, ReducedObserver
+from aero_pin.plants.factory import make_plant, make_study_plant
+from aero_pin.plants.multibody import MultibodyPlant
+from aero_pin.robot.loader import load_robot
+from aero_pin.scenarios import list_scenarios
+from aero_pin.scenarios.loader import parse_scenario
+from aero_pin.sim.loop import LOGGED, LoopTiming, run_closed_loop
+from aero_pin.sim.rotorcraft_loop import rotorcraft_parts
+from aero_pin.sim.runner import make_law
+
+EARLY = {"t_step_s = 8.0": "t_step_s = 0.25", "start_s = 8.0": "start_s = 0.25"}
+"""Onsets moved from 8 s to 0.25 s (faults, arm term, noise)."""
+
+
+def early(name: str, duration_s: float = 1.0):
+    """Shipped scenario ``name`` with its onsets at 0.25 s, ``duration_s`` long."""
+    text = (Path(scenarios.__file__).parent / f"{name}.toml").read_text()
+    for old, new in EARLY.items():
+        text = text.replace(old, new)
+    text = re.sub(r"(?m)^duration_s = .*$", f"duration_s = {duration_s}", text, count=1)
+    text = text.replace("end_s = 11.0", "end_s = 0.75")
+    return parse_scenario(tomllib.loads(text), name=name)
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot()
+
+
+def run(robot, scenario, plant_name, controller, observer, engine, seeds=(0,), log_every=1):
+    """(result, diverged?) of one run on ``plant_name`` (a plant or study-plant name)."""
+    if plant_name == "rigid-pitch-exact":
+        plant = make_study_plant(plant_name, scenario, seeds, robot)
+    else:
+        plant = make_plant(plant_name, scenario, seeds, robot=robot)
+    law = make_law(plant, controller, scenario.dt_s)
+    x0, v0 = scenario.initial_state(len(seeds))
+    timing = LoopTiming(scenario.duration_s, scenario.dt_s, log_every)
+    try:
+        result = run_closed_loop(
+            plant, law, observer, x0, v0, scenario.target(len(seeds)), timing, engine=engine
+        )
+        return result, False
+    except SimulationDiverged as stop:
+        return stop.partial, True
+
+
+def assert_same(a, b):
+    """Every logged array, every plant signal and the status of two results are equal."""
+    for name in LOGGED + ("t_s",):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert list(a.extra) == list(b.extra)
+    for name in a.extra:
+        assert np.array_equal(a.extra[name], b.extra[name]), name
+    assert (a.status, a.complete) == (b.status, b.complete)
+
+
+PARTS = {
+    "nftsmc + fto": (NFTSMC, {}, FiniteTimeObserver, {}),
+    "smc + dob": (SMC, {}, LinearDOB, {}),
+    "nftsmc + reduced (direct)": (NFTSMC, {}, ReducedObserver, {"form": "direct"}),
+    "nftsmc + none": (NFTSMC, {}, NoObserver, {}),
+}
+PLANTS = ("rigid-lumped", "rigid-exact", "multibody", "rigid-pitch-exact")
+
+
+@pytest.mark.parametrize("plant_name", PLANTS)
+@pytest.mark.parametrize("name", list_scenarios())
+def test_the_compiled_rotorcraft_loop_equals_the_python_loop(robot, name, plant_name):
+    scenario = early(name)
+    for ctrl, ctrl_options, obs, obs_options in PARTS.values():
+        outcomes = [
+            run(robot, scenario, plant_name, ctrl(**ctrl_options), obs(**obs_options), engine)
+            for engine in ("compiled", "python")
+        ]
+        assert_same(outcomes[0][0], outcomes[1][0])
+        assert outcomes[0][1] == outcomes[1][1]
+        assert outcomes[0][0].t_s.size > 100  # a run, not a refusal at the first sample
+
+
+@pytest.mark.parametrize("plant_name", ("rigid-lumped", "rigid-exact", "multibody"))
+def test_a_batch_with_noise_equals_the_python_loop_and_its_members(robot, plant_name):
+    scenario = early("paper-exp1", duration_s=0.6)
+    seeds = (3, 4, 5)
+    batch, _ = run(robot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "compiled", seeds)
+    python, _ = run(robot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "python", seeds)
+    assert_same(batch, python)
+    for b, seed in enumerate(seeds):
+        alone, _ = run(
+            robot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "compiled", (seed,)
+        )
+        for name in LOGGED:
+            assert np.array_equal(getattr(batch, name)[:, b], getattr(alone, name)[:, 0])
+        for name in batch.extra:
+            assert np.array_equal(batch.extra[name][:, b], alone.extra[name][:, 0])
+    assert not np.array_equal(batch.gamma_true[:, 0], batch.gamma_true[:, 1])  # noise differs
+
+
+@pytest.mark.parametrize("log_every", (3, 7))
+def test_decimated_logs_equal_the_python_loop(robot, log_every):
+    scenario = early("paper-exp2", duration_s=0.5)
+    for plant_name in ("rigid-exact", "multibody"):
+        a, _ = run(robot, scenario, plant_name, SMC(), LinearDOB(), "compiled", log_every=log_every)
+        b, _ = run(robot, scenario, plant_name, SMC(), LinearDOB(), "python", log_every=log_every)
+        assert_same(a, b)
+        assert a.t_s.size == 500 // log_every + 1
+
+
+FALL = """name = "fall"
+duration_s = 2.0
+[fault]
+reading = "multiplicative"
+[[fault.schedules]]
+kind = "constant"
+rho = 0.0
+"""
+"""Every rotor lost from t = 0: the vehicle falls and leaves the envelope."""
+
+
+@pytest.mark.parametrize("plant_name", ("rigid-lumped", "rigid-exact", "multibody"))
+def test_a_diverging_run_stops_at_the_same_sample(robot, plant_name):
+    scenario = parse_scenario(tomllib.loads(FALL), name="fall")
+    a, diverged_a = run(robot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "compiled")
+    b, diverged_b = run(robot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "python")
+    assert diverged_a and diverged_b
+    assert "fell" in a.status
+    assert_same(a, b)
+    assert 1000 < a.t_s.size < 2001  # stopped inside the run, after the 10 m fall
+
+
+def test_parts_without_a_compiled_form_run_in_the_python_loop(robot):
+    scenario = early("paper-exp1", duration_s=0.2)
+    plant = make_plant("multibody", scenario, (0,), robot=robot)
+    law = make_law(plant, NFTSMC(), scenario.dt_s)
+    x0, v0 = scenario.initial_state(1)
+    state = plant.initial_state(x0, v0)
+    x1, x2 = plant.channels(state)
+    law_state = law.start(x1, x2, scenario.target(1))
+    obs = FiniteTimeObserver()
+    obs_state = obs.init_state(x2, plant.nominal.drift(x2), plant.nominal.input_gain)
+    assert rotorcraft_parts(plant, law, obs, law_state, obs_state, 1e-3) is not None
+
+    class Servoed(MultibodyPlant):  # a subclass may override a stage
+        pass
+
+    class Halved(FiniteTimeObserver):
+        pass
+
+    class Pushed(FeedForward):
+        pass
+
+    sub = Servoed(robot, plant.params, dt_s=1e-3, duration_s=0.2)
+    assert rotorcraft_parts(sub, law, obs, law_state, obs_state, 1e-3) is None
+    assert rotorcraft_parts(plant, law, Halved(), law_state, obs_state, 1e-3) is None
+    pushed = make_law(plant, NFTSMC(), scenario.dt_s, Pushed())
+    assert rotorcraft_parts(plant, pushed, obs, law_state, obs_state, 1e-3) is None
+    with pytest.raises(ConfigError, match="no compiled form"):
+        run_closed_loop(
+            plant,
+            law,
+            Halved(),
+            x0,
+            v0,
+            scenario.target(1),
+            LoopTiming(0.2, 1e-3),
+            engine="compiled",
+        )
