@@ -17,8 +17,9 @@ runs, and the load average is recorded before and after. Measured:
   run alone, so splitting it changes no number; it logs every 100th sample: full logging
   of 1000 members would need 5.8 GB);
 * the compile time of the kernels, apart from the run time: a fresh process with an empty
-  numba cache runs a short paper run twice, and the first run's excess over the second is
-  the cold compile; the same with the project's cache is the cost of loading it;
+  numba cache runs short runs twice (a single and a batch paper run, one on each rotorcraft
+  plant), and the first runs' excess over the second is the cold compile; the same with the
+  project's cache is the cost of loading it;
 * the wall time of ``aero-pin --help`` (median of five fresh processes);
 * the sweep throughput on Dask at one and two workers (``--sweep-points``).
 
@@ -136,38 +137,47 @@ def batch_throughput(n_batch: int, workers: int, duration_s: float | None = None
 
 
 _COMPILE_PROBE = """
-import dataclasses, json, time
+import dataclasses, json, sys, time
 from aero_pin.scenarios import load_scenario
 from aero_pin.sim.runner import run_scenario
 scenario = dataclasses.replace(load_scenario("paper-exp1"), duration_s=0.5)
-times = []
-for seeds in ([0], [0], [0, 1], [0, 1]):
-    start = time.perf_counter()
-    run_scenario(scenario, seeds=seeds)
-    times.append(time.perf_counter() - start)
-print(json.dumps(times))
+excess = 0.0
+for plant in json.loads(sys.argv[1]):
+    for seeds in ([0], [0, 1]) if plant == "paper" else ([0],):
+        times = []
+        for _ in range(2):
+            start = time.perf_counter()
+            run_scenario(scenario, plant=plant, seeds=seeds)
+            times.append(time.perf_counter() - start)
+        excess += times[0] - times[1]
+print(json.dumps(excess))
 """
 
 
-def _probe_first_runs(cache_dir: str | None) -> float:
-    """Seconds the first single and batch paper runs of a fresh process take beyond the
-    second ones, with the numba cache in ``cache_dir`` (None: the project's own)."""
+def _probe_first_runs(cache_dir: str | None, plants: tuple[str, ...]) -> float:
+    """Seconds the first runs of a fresh process take beyond the second ones (a single and
+    a batch run on the paper plant, one run on each other plant of ``plants``), with the
+    numba cache in ``cache_dir`` (None: the project's own)."""
     env = dict(os.environ)
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = cache_dir
     out = subprocess.run(
-        [sys.executable, "-c", _COMPILE_PROBE], env=env, capture_output=True, text=True, check=True
+        [sys.executable, "-c", _COMPILE_PROBE, json.dumps(list(plants))],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
     )
-    single, single_again, batch, batch_again = json.loads(out.stdout)
-    return (single - single_again) + (batch - batch_again)
+    return float(json.loads(out.stdout))
 
 
-def compile_numbers() -> dict:
-    """The kernels' cold compile time and the time to load them from the cache [s]."""
+def compile_numbers(plants: tuple[str, ...] = tuple(PLANT_NAMES)) -> dict:
+    """The kernels' cold compile time and the time to load them from the cache [s], for the
+    kernels that runs on ``plants`` use."""
     with tempfile.TemporaryDirectory(prefix="aero-pin-numba-") as empty:
-        cold = _probe_first_runs(empty)
-    _probe_first_runs(None)  # fill the project's cache if it was empty
-    return {"cold": cold, "cache_load": _probe_first_runs(None)}
+        cold = _probe_first_runs(empty, plants)
+    _probe_first_runs(None, plants)  # fill the project's cache if it was empty
+    return {"cold": cold, "cache_load": _probe_first_runs(None, plants)}
 
 
 def help_seconds(repeat: int = 5) -> float:
@@ -205,12 +215,14 @@ def measure(
     workers: int,
     duration_s: float | None = None,
     sweep_points: int = 16,
+    compile_probe: bool = True,
 ) -> dict:
     """Every benchmark number, as one JSON-ready dict.
 
     ``duration_s`` shortens the runs (and the bare loop) for a quick check; the targets are
     defined for the scenario's own 20 s. ``sweep_points`` multibody runs measure the sweep
-    throughput at one and two Dask workers (0 skips it).
+    throughput at one and two Dask workers (0 skips it). ``compile_probe=False`` skips the
+    cold compile of every kernel (``compile_s`` and ``cache_load_s`` are then None).
     """
     repeat = max(MIN_REPEAT, repeat)
     scenario = _scenario(duration_s)
@@ -218,8 +230,10 @@ def measure(
     load_before = os.getloadavg()
     runs = single_runs(repeat, duration_s)
     ratio = interleaved_ratio(repeat, duration_s)
-    _progress("compile time of the kernels (cold cache and warm cache)")
-    compile_s = compile_numbers()
+    compile_s = {"cold": None, "cache_load": None}
+    if compile_probe:
+        _progress("compile time of the kernels (cold cache and warm cache)")
+        compile_s = compile_numbers()
     _progress("aero-pin --help x 5")
     help_s = help_seconds()
     _progress(f"batch of {n_batch} in 1 and {workers} processes")
@@ -285,11 +299,21 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
         default=16,
         help="multibody runs for the Dask sweep throughput at 1 and 2 workers (0 skips it)",
     )
+    parser.add_argument(
+        "--no-compile-probe",
+        action="store_true",
+        help="skip the cold compile of every kernel (about 45 s): compile_s is then null",
+    )
 
 
 def _run(args: argparse.Namespace) -> int:
     numbers = measure(
-        max(1, args.repeat), args.batch, max(1, args.workers), args.duration, args.sweep_points
+        max(1, args.repeat),
+        args.batch,
+        max(1, args.workers),
+        args.duration,
+        args.sweep_points,
+        not args.no_compile_probe,
     )
     if args.json:
         print(json.dumps(numbers, indent=2))
@@ -307,10 +331,12 @@ def _run(args: argparse.Namespace) -> int:
         f"{numbers['multibody_over_bare']:.1f} (closed {inter['closed_cpu_s']:.2f} s, bare "
         f"{inter['bare_cpu_s']:.2f} s; wall ratio {inter['wall_ratio']:.1f})"
     )
-    print(
-        f"kernels: cold compile {numbers['compile_s']:.1f} s, loaded from the cache in "
-        f"{numbers['cache_load_s']:.2f} s; aero-pin --help {numbers['help_s']:.2f} s wall"
-    )
+    if numbers["compile_s"] is not None:
+        print(
+            f"kernels: cold compile {numbers['compile_s']:.1f} s, loaded from the cache in "
+            f"{numbers['cache_load_s']:.2f} s"
+        )
+    print(f"aero-pin --help {numbers['help_s']:.2f} s wall")
     load = numbers["loadavg"]
     print(f"load average {load['before'][0]:.2f} before, {load['after'][0]:.2f} after")
     batch = numbers["batch"]

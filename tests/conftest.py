@@ -1,12 +1,40 @@
-"""Shared fixtures: the default robot, seeded random states."""
+"""Shared fixtures: the default robot, seeded random states; the kernels compiled before the
+test processes start."""
 
 from __future__ import annotations
+
+import subprocess
+import sys
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from aero_pin import load_robot
+
+WARM_KERNELS = """
+import dataclasses
+from aero_pin.scenarios import load_scenario
+from aero_pin.sim.runner import run_scenario
+scenario = dataclasses.replace(load_scenario("paper-exp1"), duration_s=0.05)
+for plant in ("paper", "rigid-lumped", "rigid-exact", "multibody"):
+    for seeds in ([0], [0, 1]):
+        run_scenario(scenario, plant=plant, seeds=seeds)
+"""
+"""Short runs on every plant, one member and two: they compile (or load) the kernels the
+suite uses most."""
+
+
+def pytest_configure(config):
+    """Fill the kernel cache once, in one process, before the xdist workers start.
+
+    Workers that compile the same kernels at the same time would each spend the compile time,
+    and numba's cache index is not safe against two processes adding entries to it at once
+    (one can end up loading another's machine code). With a warm cache this takes a few
+    seconds; in one process (``-n 0``) the tests compile as they go."""
+    if hasattr(config, "workerinput") or not config.getoption("numprocesses", None):
+        return
+    subprocess.run([sys.executable, "-c", WARM_KERNELS], check=True, timeout=900)
 
 
 @pytest.fixture(scope="session")

@@ -21,6 +21,7 @@ def test_bench_json_has_every_number_and_they_agree(tmp_path):
         "2",
         "--sweep-points",
         "0",
+        "--no-compile-probe",  # tested apart, on the paper kernels alone
         cwd=tmp_path,
         timeout=300,
     )
@@ -40,7 +41,15 @@ def test_bench_json_has_every_number_and_they_agree(tmp_path):
     assert "aero-pin bench:" in done.stderr  # progress goes to stderr, JSON alone on stdout
     assert all(0 < m < 2000 for m in numbers["peak_memory_mb"].values())
     assert numbers["batch"]["steps_per_s_2_processes"] > 0
-    # a cold numba cache compiles the kernels; a warm one only loads them
-    assert numbers["compile_s"] > numbers["cache_load_s"]  # a difference of timings: may be < 0
+    assert numbers["compile_s"] is None and numbers["cache_load_s"] is None  # skipped
     assert 0 < numbers["help_s"] < 30
     assert set(numbers["targets"]["realtime_factor"]) == plants
+
+
+def test_a_cold_cache_compiles_and_a_warm_one_loads():
+    from aero_pin.analysis.bench import compile_numbers
+
+    numbers = compile_numbers(plants=("paper",))
+    # the paper kernels take seconds to compile and a fraction of a second to load
+    assert numbers["cold"] > 2.0
+    assert numbers["cold"] > 5 * max(numbers["cache_load"], 0.01)  # differences: may be < 0
