@@ -186,3 +186,34 @@ def test_parts_without_a_compiled_form_run_in_the_python_loop(robot):
             LoopTiming(0.2, 1e-3),
             engine="compiled",
         )
+
+
+@pytest.mark.parametrize("plant_name", ("rigid-lumped", "rigid-exact", "multibody"))
+def test_another_robot_gives_the_same_bits_in_both_loops(plant_name):
+    from aero_pin import load_borinot
+
+    borinot = load_borinot()
+    scenario = early("paper-exp1", duration_s=0.5)
+    a, diverged_a = run(borinot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "compiled")
+    b, diverged_b = run(borinot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "python")
+    assert_same(a, b)
+    assert diverged_a == diverged_b
+
+
+def test_the_servo_solved_by_lapack_gives_the_same_bits_in_both_loops(robot):
+    """The multibody servo's general solve (any number of joints) inside the compiled loop."""
+    scenario = early("paper-exp2", duration_s=0.4)
+    results = []
+    for engine in ("compiled", "python"):
+        plant = make_plant("multibody", scenario, (0,), robot=robot)
+        plant._closed_form = False
+        law = make_law(plant, NFTSMC(), scenario.dt_s)
+        x0, v0 = scenario.initial_state(1)
+        timing = LoopTiming(scenario.duration_s, scenario.dt_s)
+        results.append(
+            run_closed_loop(
+                plant, law, FiniteTimeObserver(), x0, v0, scenario.target(1), timing,
+                engine=engine,
+            )
+        )  # fmt: skip
+    assert_same(*results)

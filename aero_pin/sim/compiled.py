@@ -55,18 +55,24 @@ def compiled_parts(plant, law, observer, law_state, obs_state, dt_s: float) -> C
     form = law.kernel_form(law_state)
     if form is None:
         return None
+    obs = observer_parts(observer, obs_state, dt_s, law_state[0].s0.shape[0])
+    if obs is None:
+        return None
+    return CompiledParts(form[0], np.ascontiguousarray(form[1]), *obs)
+
+
+def observer_parts(observer, obs_state, dt_s: float, n_batch: int):
+    """``(code, constants, packed state)`` of a built-in observer (exactly these classes) for
+    the compiled loops, the no-observer's stand-ins, or None for any other observer."""
     if type(observer) in COMPILED_OBSERVERS:
-        obs = (
+        return (
             observer.kernel_code,
             observer.kernel_constants(dt_s),
             observer.pack_state(obs_state),
         )
-    elif type(observer) is NoObserver:
-        n = law_state[0].s0.shape[0]
-        obs = (observer_kernels.NONE, np.zeros(1), np.zeros((n, 1, 6)))
-    else:
-        return None
-    return CompiledParts(form[0], np.ascontiguousarray(form[1]), *obs)
+    if type(observer) is NoObserver:
+        return observer_kernels.NONE, np.zeros(1), np.zeros((n_batch, 1, 6))
+    return None
 
 
 def block_ends(n_steps: int, check_every: int) -> list[tuple[int, int]]:

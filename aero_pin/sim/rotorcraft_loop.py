@@ -27,18 +27,16 @@ from aero_pin.control.cascade import KERNEL_CONTROLLERS, CascadeLaw
 from aero_pin.control.feedforward import FeedForward
 from aero_pin.exceptions import DimensionError
 from aero_pin.kernels import lie_group
-from aero_pin.kernels import observers as observer_kernels
 from aero_pin.kernels import rotorcraft_loop as kernels
 from aero_pin.kernels.pose import POSE_SIZE
 from aero_pin.kernels.rotorcraft import FOLD_EXTRA
-from aero_pin.observers import FiniteTimeObserver, LinearDOB, NoObserver, ReducedObserver
 from aero_pin.plants.multibody import MultibodyPlant
 from aero_pin.plants.rigid import RigidExactPlant, RigidLumpedPlant, RigidPitchExactPlant
 from aero_pin.plants.rotorcraft import StepInputs
+from aero_pin.sim.compiled import observer_parts
 
 ROTORCRAFT_PLANTS = (RigidLumpedPlant, RigidPitchExactPlant, RigidExactPlant, MultibodyPlant)
 """The plant classes this loop runs (exactly these)."""
-OBSERVERS = (FiniteTimeObserver, ReducedObserver, LinearDOB)
 
 
 @dataclass(frozen=True)
@@ -62,16 +60,8 @@ def rotorcraft_parts(plant, law, observer, law_state, obs_state, dt_s: float):
         return None
     if type(law.controller) not in KERNEL_CONTROLLERS or type(law.feedforward) is not FeedForward:
         return None
-    n = law_state.ref.shape[0]
-    if type(observer) in OBSERVERS:
-        obs = (
-            observer.kernel_code,
-            observer.kernel_constants(dt_s),
-            observer.pack_state(obs_state),
-        )
-    elif type(observer) is NoObserver:
-        obs = (observer_kernels.NONE, np.zeros(1), np.zeros((n, 1, 6)))
-    else:
+    obs = observer_parts(observer, obs_state, dt_s, law_state.ref.shape[0])
+    if obs is None:
         return None
     reference = np.stack((law_state.ref, law_state.ref_rate, law_state.ref_accel))
     return RotorcraftParts(
