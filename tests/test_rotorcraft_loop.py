@@ -138,7 +138,7 @@ rho = 0.0
 """Every rotor lost from t = 0: the vehicle falls and leaves the envelope."""
 
 
-@pytest.mark.parametrize("plant_name", ("rigid-lumped", "rigid-exact", "multibody"))
+@pytest.mark.parametrize("plant_name", PLANTS)
 def test_a_diverging_run_stops_at_the_same_sample(robot, plant_name):
     scenario = parse_scenario(tomllib.loads(FALL), name="fall")
     a, diverged_a = run(robot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "compiled")
@@ -200,20 +200,96 @@ def test_another_robot_gives_the_same_bits_in_both_loops(plant_name):
     assert diverged_a == diverged_b
 
 
+def both_engines(
+    build_plant, controller, observer, scenario, n_batch=1, log_every=1, duration_s=None
+):
+    """The compiled loop's and the Python loop's results, each on a fresh ``build_plant()``."""
+    results = []
+    for engine in ("compiled", "python"):
+        plant = build_plant()
+        law = make_law(plant, controller, scenario.dt_s)
+        x0, v0 = scenario.initial_state(n_batch)
+        timing = LoopTiming(duration_s or scenario.duration_s, scenario.dt_s, log_every)
+        target = scenario.target(n_batch)
+        results.append(run_closed_loop(plant, law, observer, x0, v0, target, timing, engine=engine))
+    return results
+
+
 def test_the_servo_solved_by_lapack_gives_the_same_bits_in_both_loops(robot):
     """The multibody servo's general solve (any number of joints) inside the compiled loop."""
     scenario = early("paper-exp2", duration_s=0.4)
-    results = []
-    for engine in ("compiled", "python"):
+
+    def general_solve():
         plant = make_plant("multibody", scenario, (0,), robot=robot)
         plant._closed_form = False
-        law = make_law(plant, NFTSMC(), scenario.dt_s)
-        x0, v0 = scenario.initial_state(1)
-        timing = LoopTiming(scenario.duration_s, scenario.dt_s)
-        results.append(
-            run_closed_loop(
-                plant, law, FiniteTimeObserver(), x0, v0, scenario.target(1), timing,
-                engine=engine,
-            )
-        )  # fmt: skip
+        return plant
+
+    assert_same(*both_engines(general_solve, NFTSMC(), FiniteTimeObserver(), scenario))
+
+
+def robot_with_arm(n_joints: int):
+    """The default robot with its arm cut to one joint or extended to three (a copy of the
+    second link hung from the second)."""
+    from aero_pin.robot import generate_sidecar, generate_urdf
+    from aero_pin.robot.loader import load_robot_from_text
+
+    urdf, sidecar = generate_urdf(), generate_sidecar()
+    start = urdf.index('  <link name="arm_link_1">')
+    second = urdf.index('  <link name="arm_link_2">')
+    tip = urdf.index('  <link name="arm_tip"/>')
+    first_link, second_link = urdf[start:second], urdf[second:tip]
+    links = {1: first_link, 3: first_link + second_link}[n_joints]
+    if n_joints == 3:
+        links += (
+            second_link.replace("arm_link_2", "arm_link_3")
+            .replace("arm_joint_2", "arm_joint_3")
+            .replace('<parent link="arm_link_1"/>', '<parent link="arm_link_2"/>')
+        )
+    names = ", ".join(f'"arm_joint_{j + 1}"' for j in range(n_joints))
+    sidecar = re.sub(r"arm_joints = \[.*\]", f"arm_joints = [{names}]", sidecar)
+    return load_robot_from_text(urdf[:start] + links + "</robot>\n", sidecar)
+
+
+@pytest.mark.parametrize("n_joints", (1, 3))
+@pytest.mark.parametrize("plant_cls", ("RigidExactPlant", "MultibodyPlant"))
+def test_arms_of_one_and_three_joints_give_the_same_bits(n_joints, plant_cls):
+    from aero_pin.coupling.arm_motion import CycloidMotion
+    from aero_pin.plants import multibody, rigid
+
+    robot = robot_with_arm(n_joints)
+    assert robot.n_arm == n_joints
+    cls = getattr(rigid, plant_cls, None) or getattr(multibody, plant_cls)
+    scenario = early("paper-exp1", duration_s=0.4)
+    motion = CycloidMotion(
+        tuple(-0.3 + 0.1 * j for j in range(n_joints)),
+        tuple(0.3 - 0.05 * j for j in range(n_joints)),
+        0.05,
+        0.2,
+    )
+    seeds = (0, 1)
+
+    def plant():
+        return cls(
+            robot,
+            robot.nominal_vehicle(),
+            fault=scenario.fault_model(),
+            noise=scenario.noise(seeds),
+            arm_motion=motion,
+            dt_s=scenario.dt_s,
+            duration_s=scenario.duration_s,
+        )
+
+    results = both_engines(plant, NFTSMC(), FiniteTimeObserver(), scenario, 2, log_every=2)
     assert_same(*results)
+    assert results[0].extra["q_arm_rad"].shape == (201, 2, n_joints)
+
+
+@pytest.mark.parametrize("duration_s", (0.499, 0.5, 0.501, 0.7))
+def test_a_plant_built_for_a_longer_run_gives_the_same_bits(robot, duration_s):
+    """The loop shorter than the plant's tables, ending inside, at and past a chunk edge."""
+    scenario = early("paper-exp1", duration_s=1.0)
+
+    def plant():
+        return make_plant("rigid-lumped", scenario, (0, 1), robot=robot)
+
+    assert_same(*both_engines(plant, SMC(), LinearDOB(), scenario, 2, 3, duration_s))

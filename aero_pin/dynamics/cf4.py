@@ -40,12 +40,6 @@ class CommutatorFreeRK4:
 
     def step(self, q: np.ndarray, v: np.ndarray, accel, a1: np.ndarray | None = None):
         """(q, v) one step later; ``a1`` is the first-stage acceleration if already known."""
-        v_next = np.empty_like(v)
-        return self.advance(q, v, accel, a1, v_next), v_next
-
-    def advance(self, q: np.ndarray, v: np.ndarray, accel, a1: np.ndarray | None, v_out):
-        """:meth:`step` that writes the new velocity into ``v_out`` (nv,) and returns the new
-        configuration; ``v_out`` may be ``v`` itself (it is written last)."""
         model, c, w, stage = self.model, self._c, self._w, lie_group.stage
         to_q2, to_q3, q2_to_q4, vel1, vel2, vel3 = self._rows
         integrate = pin.integrate
@@ -55,5 +49,4 @@ class CommutatorFreeRK4:
         stage(2, c, v, accel(1, integrate(model, q, to_q3), vel2), w)
         stage(3, c, v, accel(2, integrate(model, q2, q2_to_q4), vel3), w)
         move1, move2 = self._moves
-        v_out[:] = self._v_next
-        return integrate(model, integrate(model, q, move1), move2)
+        return integrate(model, integrate(model, q, move1), move2), self._v_next.copy()

@@ -1,20 +1,23 @@
-"""The rotorcraft closed loop's per-period work around the Pinocchio calls, as two kernels.
+"""The rotorcraft closed loop as a compiled generator that pauses for Pinocchio.
 
 :mod:`aero_pin.sim.rotorcraft_loop` runs the sampled-data loop of
 :func:`aero_pin.sim.loop.run_closed_loop` on a rotorcraft plant with a built-in cascade and
-observer. Per sample it makes two compiled calls and, between them and after, the Pinocchio
-calls of the plant:
+observer by iterating :func:`run_chunk`, one generator per chunk of samples. The generator
+does all the work of a sample but the Pinocchio calls: :func:`sample_start` (the measured
+channels and the drift f, the observer from the second sample on, the cascade, the period's
+applied thrusts and stage wrenches, the sample's log row up to the true uncertainty), the
+CF4 stage combinations and the multibody servo (:func:`_stage_accel`), the rigid-exact
+reaction's RNEA inputs and stage wrench (:func:`_arm_inputs`, :func:`_stage_wrench`), and
+:func:`sample_log` (the true lumped uncertainty and the arm wrench). It pauses, yielding an
+event code, wherever the plant needs Pinocchio; the driver makes the calls, writes their
+results into the arrays named below and resumes it.
 
-1. :func:`period_start`: the measured channels of the state and the drift f, the observer
-   (from the second sample), the cascade (law, inversion, filter, allocation), the period's
-   applied thrusts and stage wrenches, and the sample's log row up to the true uncertainty;
-2. (Pinocchio, in Python: the first-stage accelerations, the channel point's acceleration
-   and the arm wrench);
-3. :func:`period_log`: the true lumped uncertainty and the arm wrench into the log row.
-
-Each kernel calls the kernels the Python loop calls (:mod:`aero_pin.kernels.rotorcraft`,
-:mod:`aero_pin.kernels.cascade`, :mod:`aero_pin.kernels.observers`), in the Python loop's
-order, so the two loops log the same bits (tested).
+Each step calls the kernels the Python loop calls (:mod:`aero_pin.kernels.rotorcraft`,
+:mod:`aero_pin.kernels.cascade`, :mod:`aero_pin.kernels.observers`,
+:mod:`aero_pin.kernels.lie_group`), in the Python loop's order, so the two loops log the same
+bits (tested). One difference of order: the envelope check of sample k comes after its
+observer, cascade and log row (the Python loop checks first); a sample that fails the check
+is not counted, so the logs are the same.
 
 Arrays:
 
@@ -23,8 +26,14 @@ Arrays:
   told next), :data:`S` (sliding variables), :data:`COMMAND` (commanded thrusts [N]) and
   :data:`TARGET` (set-points);
 * ``ref`` (3, N, 2): the attitude-reference filter's value, rate and acceleration;
-* ``ic``: integers (:data:`OBS_CODE` .. :data:`N_ARM`, then the arm's q indices from
-  :data:`ARM_Q`); ``pc``: floats (:data:`GRAVITY` .. :data:`T_MAX`);
+* ``ic``: integers (:data:`OBS_CODE` .. :data:`COM_OFFSET`, then from :data:`ARM_Q` the arm's
+  q indices and its v indices); ``pc``: floats (:data:`GRAVITY` .. :data:`TO_COM`, see
+  :data:`FLOAT_CONSTANTS`);
+* ``W`` (N, rows, nv): each member's CF4 workspace (:mod:`aero_pin.kernels.lie_group`);
+* ``raw`` (N, nv), ``minv`` (N, nv, nv), ``qs`` (N, nq): what ABA and Minv returned and the
+  stage configuration (multibody), written by the driver;
+* ``vf``, ``af``, ``qf``, ``rf``, ``total``: the rigid-exact reaction's RNEA inputs, its
+  result and the stage wrench for ABA;
 * ``log`` (samples, N, 36): x, v, u, s, gamma_hat, gamma_true;
 * ``log_extra`` (samples, N, :func:`extra_width`): the plant's logged signals in the order of
   :data:`EXTRA_SIGNALS`.
@@ -54,15 +63,15 @@ X1, X2, F, GAMMA_HAT, U, S, COMMAND, TARGET = range(8)
 SIGNALS = 8
 
 (OBS_CODE, LAW_CODE, FOLD, COM_IS_ORIGIN, BASE_OFFSET, ARM_FROM_STATE, N_ARM, KIND) = range(8)
-(HAS_EXTRA, CLOSED_FORM, COM_OFFSET, LUMPED) = range(8, 12)
-ARM_Q = 12
+(HAS_EXTRA, CLOSED_FORM, COM_OFFSET) = range(8, 11)
+ARM_Q = 11
 """Integer constants: the observer's and the law's codes, the fold mode, whether the channel
 point is the base origin, whether the logged base position is ``Q - R c_airframe`` (rigid
 bodies with an offset CoM), whether the logged arm angles come from the state (else from the
 scripted motion), the number of arm joints, the plant's :data:`KIND`, whether the multibody
 servo adds base accelerations and solves in closed form, whether the rigid-exact airframe CoM
-is off its base-link origin, whether a rigid body logs its stage torque as the arm wrench;
-from :data:`ARM_Q` the arm's q indices (n_arm), then its v indices (n_arm)."""
+is off its base-link origin; from :data:`ARM_Q` the arm's q indices (n_arm), then its v
+indices (n_arm)."""
 
 RIGID, RIGID_EXACT, MULTIBODY = 0, 1, 2
 """Plant kinds: what the stage accelerations are made of. ``RIGID``: ABA with the stage
@@ -108,10 +117,26 @@ def extra_width(n_arm: int) -> int:
     return sum(n_arm if width < 0 else width for _, width in EXTRA_SIGNALS)
 
 
-_BASE = 0
-_QUAT = 3
-_Q_ARM = 7
-"""Fixed columns of ``log_extra`` (:func:`extra_columns`); the rest follow the arm angles."""
+def _column(name: str) -> int:
+    """The first column of signal ``name`` in ``log_extra`` past the arm angles (add n_arm
+    for those after them)."""
+    start = 0
+    for signal, width in EXTRA_SIGNALS:
+        if signal == name:
+            return start
+        start += 0 if width < 0 else width
+    raise KeyError(name)
+
+
+_BASE = _column("base_position_m")
+_QUAT = _column("base_quaternion_xyzw")
+_Q_ARM = _column("q_arm_rad")
+_THRUST = _column("rotor_thrust_n")
+_RHO = _column("rotor_effectiveness")
+_WRENCH = _column("arm_wrench_body")
+_AREF = _column("attitude_reference_rad")
+"""Columns of ``log_extra`` (:func:`extra_columns`); those from :data:`_THRUST` on are past
+the arm angles, so n_arm is added to them."""
 
 
 @njit(cache=True, inline="always")
@@ -143,7 +168,7 @@ def sample_start(
     log,
     log_extra,
 ):
-    """Sample ``k`` up to the Pinocchio calls (module docstring, step 1).
+    """Sample ``k`` up to the Pinocchio calls (module docstring).
 
     Args:
         k: the sample. i: its row in the time-only chunks ``rho`` (C, 3, 6), ``additive``
@@ -171,7 +196,7 @@ def sample_start(
     target = sig[TARGET]
     if row >= 0:
         n_arm = ic[N_ARM]
-        aref = _Q_ARM + n_arm + 18
+        aref = _AREF + n_arm
         for b in range(n):
             log_extra[row, b, aref] = ref[0, b, 0]
             log_extra[row, b, aref + 1] = ref[0, b, 1]
@@ -224,7 +249,7 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, thrust, log, log_extra):
         base_position_batch(Q, poses, pc[AIRFRAME_COM : AIRFRAME_COM + 3], base)
     else:
         base[:] = Q[:, :3]
-    rotor = _Q_ARM + n_arm
+    rotor, rho_at = _THRUST + n_arm, _RHO + n_arm
     for b in range(n):
         for c in range(3):
             log_extra[row, b, _BASE + c] = base[b, c]
@@ -237,7 +262,7 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, thrust, log, log_extra):
                 log_extra[row, b, _Q_ARM + j] = arm[i, 0, j]
         for c in range(6):
             log_extra[row, b, rotor + c] = thrust[b, 0, c]
-            log_extra[row, b, rotor + 6 + c] = rho[i, 0, c]
+            log_extra[row, b, rho_at + c] = rho[i, 0, c]
 
 
 @njit(cache=True, inline="always")
@@ -245,11 +270,11 @@ def sample_log(
     row, ic, pc, torque_rows, poses, V, a1, sig, point_accel, arm_wrench, log, log_extra
 ):
     """The true lumped uncertainty and the arm wrench of a logged sample into its row
-    (module docstring, step 3).
+    (module docstring).
 
     Args:
         torque_rows: the plant's thrusts -> body torques (3, 6). poses: from
-            :func:`period_start`. V: velocities (N, nv). a1: first-stage accelerations
+            :func:`sample_start`. V: velocities (N, nv). a1: first-stage accelerations
             (N, nv). point_accel: the channel point's world acceleration (N, 3) or (0, 3).
         arm_wrench: the arm's reaction on the airframe (N, 6) [N, N m].
     """
@@ -269,7 +294,7 @@ def sample_log(
         point_accel,
         gamma,
     )
-    wrench_at = _Q_ARM + ic[N_ARM] + 12
+    wrench_at = _WRENCH + ic[N_ARM]
     for b in range(n):
         for c in range(6):
             log[row, b, 30 + c] = gamma[b, c]
@@ -380,6 +405,8 @@ def run_chunk(
         )  # fmt: skip
         if k > 0 and (k - 1) % check_every == 0:
             yield CHECK
+        if k == n and row < 0:
+            return  # the last sample is only sampled, and this one is not logged
         for s in range(4):
             if exact:  # the pause numbers are the driver's protocol (module docstring)
                 _arm_inputs(s, i, ic, pc, V, W, arm, vf, af, qf)

@@ -32,7 +32,7 @@ held conversion is off by O(h |omega|) ~ 1e-3 of d inside a 1 ms period).
 from __future__ import annotations
 
 from abc import abstractmethod
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -73,13 +73,10 @@ def contiguous_index(indices: np.ndarray) -> slice | np.ndarray:
     return idx
 
 
-@dataclass(slots=True)
-class StepInputs:
+class StepInputs(NamedTuple):
     """What one control period applies, at the RK stage-table times (t, t + h/2, t + h).
 
-    The Python loop builds one per period; the compiled rotorcraft loop
-    (:mod:`aero_pin.sim.rotorcraft_loop`) keeps one whose arrays it fills in place and
-    whose time-only rows it points at each period.
+    The Python loop builds one per period (:meth:`RotorcraftPlant._prepare`).
 
     Attributes:
         k: the control step.

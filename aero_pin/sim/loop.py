@@ -306,10 +306,11 @@ def run_closed_loop(
 ) -> SimResult:
     """Simulate the loop and return the logged result.
 
-    Two engines give the same numbers bit for bit: the compiled loop
-    (:mod:`aero_pin.sim.compiled`), used when plant, law and observer all have compiled
-    forms (the paper plant with a built-in law and observer), and this module's Python loop,
-    which calls each part once per sample and runs any parts.
+    Two engines give the same numbers bit for bit: a compiled loop, used when plant, law and
+    observer all have compiled forms (the paper plant with a built-in channel law:
+    :mod:`aero_pin.sim.compiled`; a built-in rotorcraft plant with a built-in cascade:
+    :mod:`aero_pin.sim.rotorcraft_loop`; both with a built-in observer), and this module's
+    Python loop, which calls each part once per sample and runs any parts.
 
     Args:
         plant, law, observer: the three parts (law: ``aero_pin.control.law``, observer:

@@ -6,13 +6,21 @@ finds compiled forms for every part: a built-in rotorcraft plant (``rigid-lumped
 subclass may override a method), a :class:`~aero_pin.control.cascade.CascadeLaw` around the
 NFTSMC or the SMC without feed-forward, and a built-in observer.
 
-Per sample the loop makes two compiled calls (:mod:`aero_pin.kernels.rotorcraft_loop`) and
-the plant's Pinocchio calls between them, in the order of the Python loop, so that the two
-loops log the same bits and stop a diverging run at the same sample (tested). The Pinocchio
-calls are the plant's own methods (``_stage_accel``, ``_position_point``, ``_arm_wrench``);
-the CF4 step is :meth:`aero_pin.dynamics.cf4.CommutatorFreeRK4.advance`; the time-only inputs
-are read a chunk of the plant's stage tables at a time
-(:meth:`aero_pin.plants.time_table.StageTable.chunk`, the chunks its ``stages`` reads).
+The loop iterates one compiled generator per chunk of the plant's stage tables
+(:func:`aero_pin.kernels.rotorcraft_loop.run_chunk`, 500 samples; the chunks are those
+:meth:`aero_pin.plants.time_table.StageTable.stages` reads, so the time-only inputs are the
+same numbers). The generator pauses wherever the plant needs Pinocchio, and this module
+makes the calls: the CF4 stage configurations (``integrate``), each stage's dynamics
+(:func:`_stage_calls`), the configuration's final move, the multibody channel point and the
+logged sample's centre-of-mass acceleration and arm wrench (the plant's own
+``_position_point``, ``_position_point_accel`` and ``_arm_wrench``), and the envelope check.
+
+:func:`_stage_calls` makes the Pinocchio calls of each plant's ``_stage_accel`` (the rigid
+bodies' WORLD-convention ABA; the multibody ABA and Minv, whose servo correction is then
+compiled; the rigid-exact RNEA and ABA), and the CF4 sequence is that of
+:class:`aero_pin.dynamics.cf4.CommutatorFreeRK4`: the Python loop runs those, and the tests
+keep the two in step (the same bits on every shipped scenario, four plants, batches, decimated
+logs, diverging runs and other robots).
 """
 
 from __future__ import annotations
@@ -32,7 +40,6 @@ from aero_pin.kernels.pose import POSE_SIZE
 from aero_pin.kernels.rotorcraft import FOLD_EXTRA
 from aero_pin.plants.multibody import MultibodyPlant
 from aero_pin.plants.rigid import RigidExactPlant, RigidLumpedPlant, RigidPitchExactPlant
-from aero_pin.plants.rotorcraft import StepInputs
 from aero_pin.sim.compiled import observer_parts
 
 ROTORCRAFT_PLANTS = (RigidLumpedPlant, RigidPitchExactPlant, RigidExactPlant, MultibodyPlant)
@@ -195,7 +202,6 @@ def run_rotorcraft(
     point = np.empty((n_batch, 6)) if multibody else np.empty((0, 6))
     point_accel = np.zeros((n_batch, 3) if multibody else (0, 3))
     arm_wrench = np.zeros((n_batch, 6))
-    inputs = StepInputs(0, thrust.transpose(1, 0, 2), None, None, wrench, None, None)
     stage_of = _stage_calls(plant, kind, V, W, raw, minv, qs, qf, vf, af, rf, total, wrench)
     model, integrate = plant.model, pin.integrate
     members = range(n_batch)
@@ -240,7 +246,7 @@ def run_rotorcraft(
             elif event == kernels.LOG:
                 if multibody:
                     point_accel[:] = plant._position_point_accel((Q, V), a1)
-                    arm_wrench[:] = plant._arm_wrench((Q, V), inputs, a1)
+                    arm_wrench[:] = plant._arm_wrench((Q, V), None, a1)  # reads no inputs
             elif event == kernels.CHECK:
                 interrupts.raise_if_received()
                 status = check(sig[kernels.X1], sig[kernels.X2], k * timing.dt_s)
@@ -252,9 +258,12 @@ def run_rotorcraft(
 
 
 def _stage_calls(plant, kind, V, W, raw, minv, qs, qf, vf, af, rf, total, wrench):
-    """``calls(event, configs)``: stage s's Pinocchio calls for every member, at the stage
-    configurations ``configs[b][s]``, their results into ``raw`` (and ``minv``, ``qs``; or,
-    for ``RNEA + s``, the rigid-exact reaction's RNEA into ``rf``)."""
+    """``calls(event, configs)``: the Pinocchio calls of a stage for every member, at the
+    stage configurations ``configs[b][s]``.
+
+    ``event`` is the stage s (0 .. 3): ABA into ``raw`` (multibody: and Minv into ``minv``,
+    the configuration into ``qs``); for rigid-exact, ``RNEA + s`` first runs the arm
+    reaction's RNEA into ``rf``, then ``s`` the ABA on the stage wrench ``total``."""
     model, data = plant.model, plant.data
     aba, world = pin.aba, pin.Convention.WORLD
     members = range(W.shape[0])
@@ -263,20 +272,21 @@ def _stage_calls(plant, kind, V, W, raw, minv, qs, qf, vf, af, rf, total, wrench
     rotor = [[wrench[b, j] for j in range(3)] for b in members]
     if kind == kernels.RIGID:
 
-        def calls(s, configs):
-            j = stage_time[s]
+        def calls(event, configs):
+            j = stage_time[event]
             for b in members:
-                raw[b] = aba(model, data, configs[b][s], velocities[b][s], rotor[b][j], world)
+                q, v = configs[b][event], velocities[b][event]
+                raw[b] = aba(model, data, q, v, rotor[b][j], world)
 
     elif kind == kernels.MULTIBODY:
         minverse = pin.computeMinverse
 
-        def calls(s, configs):
-            j = stage_time[s]
+        def calls(event, configs):
+            j = stage_time[event]
             for b in members:
-                q = configs[b][s]
-                raw[b] = aba(model, data, q, velocities[b][s], rotor[b][j], world)
-                minv[b] = minverse(model, data)
+                q, v = configs[b][event], velocities[b][event]
+                raw[b] = aba(model, data, q, v, rotor[b][j], world)
+                minv[b] = minverse(model, data)  # reuses that ABA (WORLD: docs/design.md 5.9)
                 qs[b] = q
 
     else:
@@ -287,7 +297,7 @@ def _stage_calls(plant, kind, V, W, raw, minv, qs, qf, vf, af, rf, total, wrench
             if event >= kernels.RNEA:
                 s = event - kernels.RNEA
                 for b in members:
-                    qf[b, 3:7] = configs[b][s][3:7]
+                    qf[b, 3:7] = configs[b][s][3:7]  # the airframe attitude of the stage
                     rf[b] = rnea(reaction.model, reaction.data, qf[b], vf[b], af[b])
             else:
                 for b in members:
