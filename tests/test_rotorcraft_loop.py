@@ -293,3 +293,37 @@ def test_a_plant_built_for_a_longer_run_gives_the_same_bits(robot, duration_s):
         return make_plant("rigid-lumped", scenario, (0, 1), robot=robot)
 
     assert_same(*both_engines(plant, SMC(), LinearDOB(), scenario, 2, 3, duration_s))
+
+
+@pytest.mark.parametrize("feedforward", ("lumped", "exact"))
+@pytest.mark.parametrize("plant_name", ("rigid-lumped", "rigid-exact", "multibody"))
+def test_a_feedforward_gives_the_same_bits_in_both_loops(robot, plant_name, feedforward):
+    from aero_pin.control.feedforward import make_feedforward
+    from aero_pin.robot.loader import NominalVehicle
+
+    scenario = early("paper-exp1", duration_s=0.6)
+    seeds = (0, 1)
+    results = []
+    for engine in ("compiled", "python"):
+        plant = make_plant(plant_name, scenario, seeds, robot=robot)
+        iyy = 1.0 / float(plant.nominal.input_gain[4])
+        mass = 1.0 / float(plant.nominal.input_gain[0])
+        ff = make_feedforward(
+            feedforward,
+            robot=robot,
+            motion=scenario.arm_motion,
+            arm_term=scenario.arm_term_disturbance(NominalVehicle(mass, (1.0, iyy, 1.0))),
+            iyy_kg_m2=iyy,
+            dt_s=scenario.dt_s,
+            forces_on_airframe=plant.position_point == "airframe CoM",
+        )
+        law = make_law(plant, NFTSMC(), scenario.dt_s, ff)
+        x0, v0 = scenario.initial_state(2)
+        timing = LoopTiming(scenario.duration_s, scenario.dt_s, 2)
+        results.append(
+            run_closed_loop(
+                plant, law, FiniteTimeObserver(), x0, v0, scenario.target(2), timing,
+                engine=engine,
+            )
+        )  # fmt: skip
+    assert_same(*results)

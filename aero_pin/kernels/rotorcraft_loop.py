@@ -3,9 +3,10 @@
 :mod:`aero_pin.sim.rotorcraft_loop` runs the sampled-data loop of
 :func:`aero_pin.sim.loop.run_closed_loop` on a rotorcraft plant with a built-in cascade and
 observer by iterating :func:`run_chunk`, one generator per chunk of samples. The generator
-does all the work of a sample but the Pinocchio calls: :func:`sample_start` (the measured
-channels and the drift f, the observer from the second sample on, the cascade, the period's
-applied thrusts and stage wrenches, the sample's log row up to the true uncertainty), the
+does all the work of a sample but the Pinocchio calls and the feed-forward:
+:func:`sample_observe` (the measured channels and the drift f, the observer from the second
+sample on) and :func:`sample_command` (the cascade, the period's applied thrusts and stage
+wrenches, the sample's log row up to the true uncertainty), the
 CF4 stage combinations and the multibody servo (:func:`_stage_accel`), the rigid-exact
 reaction's RNEA inputs and stage wrench (:func:`_arm_inputs`, :func:`_stage_wrench`), and
 :func:`sample_log` (the true lumped uncertainty and the arm wrench). It pauses, yielding an
@@ -16,15 +17,15 @@ Each step calls the kernels the Python loop calls (:mod:`aero_pin.kernels.rotorc
 :mod:`aero_pin.kernels.cascade`, :mod:`aero_pin.kernels.observers`,
 :mod:`aero_pin.kernels.lie_group`), in the Python loop's order, so the two loops log the same
 bits (tested). One difference of order: the envelope check of sample k comes after its
-observer, cascade and log row (the Python loop checks first); a sample that fails the check
-is not counted, so the logs are the same.
+channels and observer (the Python loop checks first); a sample that fails the check is not
+logged, so the logs are the same.
 
 Arrays:
 
 * ``sig`` (:data:`SIGNALS`, N, 6): rows :data:`X1`, :data:`X2` (channels), :data:`F` (drift),
   :data:`GAMMA_HAT`, :data:`U` (the virtual input of the last sample, what the observer is
-  told next), :data:`S` (sliding variables), :data:`COMMAND` (commanded thrusts [N]) and
-  :data:`TARGET` (set-points);
+  told next), :data:`S` (sliding variables), :data:`COMMAND` (commanded thrusts [N]),
+  :data:`TARGET` (set-points) and :data:`W_FF` (the feed-forward of this sample);
 * ``ref`` (3, N, 2): the attitude-reference filter's value, rate and acceleration;
 * ``ic``: integers (:data:`OBS_CODE` .. :data:`COM_OFFSET`, then from :data:`ARM_Q` the arm's
   q indices and its v indices); ``pc``: floats (:data:`GRAVITY` .. :data:`TO_COM`, see
@@ -59,19 +60,19 @@ from aero_pin.kernels.rotorcraft import (
     twist_at_base,
 )
 
-X1, X2, F, GAMMA_HAT, U, S, COMMAND, TARGET = range(8)
-SIGNALS = 8
+X1, X2, F, GAMMA_HAT, U, S, COMMAND, TARGET, W_FF = range(9)
+SIGNALS = 9
 
 (OBS_CODE, LAW_CODE, FOLD, COM_IS_ORIGIN, BASE_OFFSET, ARM_FROM_STATE, N_ARM, KIND) = range(8)
-(HAS_EXTRA, CLOSED_FORM, COM_OFFSET) = range(8, 11)
-ARM_Q = 11
+(HAS_EXTRA, CLOSED_FORM, COM_OFFSET, HAS_FF) = range(8, 12)
+ARM_Q = 12
 """Integer constants: the observer's and the law's codes, the fold mode, whether the channel
 point is the base origin, whether the logged base position is ``Q - R c_airframe`` (rigid
 bodies with an offset CoM), whether the logged arm angles come from the state (else from the
 scripted motion), the number of arm joints, the plant's :data:`KIND`, whether the multibody
 servo adds base accelerations and solves in closed form, whether the rigid-exact airframe CoM
-is off its base-link origin; from :data:`ARM_Q` the arm's q indices (n_arm), then its v
-indices (n_arm)."""
+is off its base-link origin, whether the law has a feed-forward; from :data:`ARM_Q` the arm's
+q indices (n_arm), then its v indices (n_arm)."""
 
 RIGID, RIGID_EXACT, MULTIBODY = 0, 1, 2
 """Plant kinds: what the stage accelerations are made of. ``RIGID``: ABA with the stage
@@ -140,46 +141,16 @@ the arm angles, so n_arm is added to them."""
 
 
 @njit(cache=True, inline="always")
-def sample_start(
-    k,
-    i,
-    row,
-    ic,
-    pc,
-    Q,
-    V,
-    point,
-    sig,
-    ref,
-    poses,
-    obs_c,
-    obs_state,
-    law_p,
-    cascade_c,
-    allocation_t,
-    inertia,
-    rho,
-    additive,
-    torque,
-    arm,
-    thrust,
-    wrench,
-    extra,
-    log,
-    log_extra,
-):
-    """Sample ``k`` up to the Pinocchio calls (module docstring).
+def sample_observe(k, row, ic, pc, Q, V, point, sig, ref, poses, obs_c, obs_state, log_extra):
+    """Sample ``k`` up to the control law: the measured channels and the drift f into
+    ``sig``, the poses, the observer's estimate (from the second sample on) and, when the
+    sample is logged (``row >= 0``), the attitude reference the law will use.
 
     Args:
-        k: the sample. i: its row in the time-only chunks ``rho`` (C, 3, 6), ``additive``
-            (C, 3, M, 6), ``torque`` (C, 3) and ``arm`` (C, 3, 3 n_arm). row: its log row,
-            or -1 when it is not logged.
+        k: the sample. row: its log row, or -1 when it is not logged.
         Q, V: the state (N, nq), (N, nv). point: the channel point's world position and
             velocity (N, 6) when it moves on the airframe, else shape (0, 6).
         poses: out, (N, 13). obs_c, obs_state: the observer's constants and packed state.
-        law_p, cascade_c: the law's parameter block and the cascade's constants.
-        allocation_t, inertia: the plant's thrust-to-force map (6, nv) and rigid inertia.
-        thrust, wrench, extra: out, as :func:`aero_pin.kernels.rotorcraft.prepare_batch`.
     """
     n = Q.shape[0]
     x1, x2, f, gamma_hat = sig[X1], sig[X2], sig[F], sig[GAMMA_HAT]
@@ -190,20 +161,38 @@ def sample_start(
                 x1[b, j] = point[b, j]
                 x2[b, j] = point[b, 3 + j]
     drift_batch(pc[GYRO : GYRO + 6], pc[GRAVITY], x2, f)
-    gain = pc[GAIN : GAIN + 6]
     if k > 0:
+        gain = pc[GAIN : GAIN + 6]
         gamma_hat[:] = observer_batch(ic[OBS_CODE], obs_c, obs_state, x2, sig[U], f, gain)
-    target = sig[TARGET]
     if row >= 0:
-        n_arm = ic[N_ARM]
-        aref = _AREF + n_arm
+        aref = _AREF + ic[N_ARM]
         for b in range(n):
             log_extra[row, b, aref] = ref[0, b, 0]
             log_extra[row, b, aref + 1] = ref[0, b, 1]
-            log_extra[row, b, aref + 2] = target[b, 5]
+            log_extra[row, b, aref + 2] = sig[TARGET, b, 5]
+
+
+@njit(cache=True, inline="always")
+def sample_command(
+    i, row, ic, pc, Q, sig, ref, poses, law_p, cascade_c, allocation_t, inertia, rho, additive,
+    torque, arm, has_w, thrust, wrench, extra, log, log_extra,
+):  # fmt: skip
+    """The control law of a sample (after :func:`sample_observe`): the cascade (with the
+    feed-forward in ``sig[W_FF]`` when ``has_w``), the period's applied thrusts and stage
+    wrenches, and the log row up to the true uncertainty.
+
+    Args:
+        i: the sample's row in the time-only chunks ``rho`` (C, 3, 6), ``additive``
+            (C, 3, M, 6), ``torque`` (C, 3) and ``arm`` (C, 3, 3 n_arm). row: its log row,
+            or -1.
+        law_p, cascade_c: the law's parameter block and the cascade's constants.
+        allocation_t, inertia: the plant's thrust-to-force map (6, nv) and rigid inertia.
+        thrust, wrench, extra: out, as :func:`aero_pin.kernels.rotorcraft.prepare_batch`.
+    """
+    x1, x2 = sig[X1], sig[X2]
     thrusts, u, s, r, r_rate, r_accel = cascade_batch(
-        ic[LAW_CODE], law_p, cascade_c, False, x1, x1, x2, target, ref[0], ref[1], ref[2], f,
-        gain, gamma_hat,
+        ic[LAW_CODE], law_p, cascade_c, has_w, sig[W_FF] if has_w else x1, x1, x2, sig[TARGET],
+        ref[0], ref[1], ref[2], sig[F], pc[GAIN : GAIN + 6], sig[GAMMA_HAT],
     )  # fmt: skip
     sig[COMMAND] = thrusts
     sig[U] = u
@@ -274,7 +263,7 @@ def sample_log(
 
     Args:
         torque_rows: the plant's thrusts -> body torques (3, 6). poses: from
-            :func:`sample_start`. V: velocities (N, nv). a1: first-stage accelerations
+            :func:`sample_observe`. V: velocities (N, nv). a1: first-stage accelerations
             (N, nv). point_accel: the channel point's world acceleration (N, 3) or (0, 3).
         arm_wrench: the arm's reaction on the airframe (N, 6) [N, N m].
     """
@@ -301,10 +290,11 @@ def sample_log(
             log_extra[row, b, wrench_at + c] = arm_wrench[b, c]
 
 
-LOG, MOVE, CHECK, RNEA = 4, 5, 6, 7
+LOG, MOVE, CHECK, FEEDFORWARD, RNEA = 4, 5, 6, 7, 8
 """What :func:`run_chunk` pauses for (besides 0 .. 3, stage s's Pinocchio calls): the
-logged sample's calls, the configuration's final move, the envelope check, and (RNEA + s)
-stage s's RNEA."""
+logged sample's calls, the configuration's final move, the envelope check, the law's
+feed-forward (into ``sig[W_FF]``, with ``ff_on[0]`` 1, or ``ff_on[0]`` 0 for none), and
+(RNEA + s) stage s's RNEA."""
 
 STAGE_TIME = (0, 1, 1, 2)
 """The time-table index (t, t + h/2, t + h) of each CF4 stage."""
@@ -368,29 +358,33 @@ def run_chunk(
     k_first, k_stop, n, every, check_every, ic, pc, Q, V, point, sig, ref, poses, obs_c,
     obs_state, law_p,
     cascade_c, allocation_t, inertia, rho, additive, torque, arm, servo, thrust, wrench, extra,
-    W, raw, minv, qs, vf, af, qf, rf, total, torque_rows, point_accel, arm_wrench, log,
+    W, raw, minv, qs, vf, af, qf, rf, total, torque_rows, point_accel, arm_wrench, ff_on, log,
     log_extra,
 ):  # fmt: skip
     """Samples ``k_first .. k_stop - 1`` of the loop, as a generator that pauses wherever the
     plant needs Pinocchio (:mod:`aero_pin.sim.rotorcraft_loop` makes those calls and resumes
     it). Per sample it pauses after:
 
-    1. :func:`sample_start` (and, rigid-exact, the first stage's RNEA inputs): the envelope
-       check is due here, then the first stage's Pinocchio calls;
-    2. the first stage's acceleration and CF4 combination: the logged sample's Pinocchio
-       calls (multibody), then, unless ``k == n`` (where the generator logs and ends), the
-       second stage's calls;
-    3. and 4. the second and the third stage: the next stage's calls;
-    5. the fourth stage (the velocity is then ``V``): the configuration's final move.
+    1. :func:`sample_observe`: for the envelope check (:data:`CHECK`) when it is due, and for
+       the law's feed-forward (:data:`FEEDFORWARD`) when it has one;
+    2. :func:`sample_command` (and, rigid-exact, the first stage's RNEA inputs): for the
+       first stage's Pinocchio calls (0);
+    3. the first stage's acceleration and CF4 combination: for the logged sample's Pinocchio
+       calls (:data:`LOG`, multibody), then, unless ``k == n`` (where the generator logs and
+       ends), for the second stage's calls (1);
+    4. and 5. the second and the third stage: for the next stage's calls (2, 3);
+    6. the fourth stage (the velocity is then ``V``): for the configuration's final move
+       (:data:`MOVE`).
 
-    Rigid-exact pauses once more inside every stage, between the RNEA (its inputs made here
+    An unlogged last sample ``k == n`` ends after :func:`sample_command`. Rigid-exact pauses
+    once more inside every stage (:data:`RNEA` + s), between the RNEA (its inputs made here
     into ``vf``, ``af``, ``qf``; its result read from ``rf``) and the ABA on the wrench
     ``total``. Pinocchio's results come back in ``raw`` (ABA), ``minv`` (Minv) and ``qs``
     (the stage configuration, multibody).
 
-    Args: as :func:`sample_start` and :func:`sample_log`, plus the time-only chunk of the
-    servo reference ``servo`` (C, 3, n_arm), the per-member CF4 workspaces ``W`` (N, rows,
-    nv) and the arrays named above.
+    Args: as :func:`sample_observe`, :func:`sample_command` and :func:`sample_log`, plus the
+    time-only chunk of the servo reference ``servo`` (C, 3, n_arm), the per-member CF4
+    workspaces ``W`` (N, rows, nv), ``ff_on`` (1,) and the arrays named above.
     """
     exact = ic[KIND] == RIGID_EXACT
     acc = np.empty(V.shape[1])
@@ -398,13 +392,16 @@ def run_chunk(
     for k in range(k_first, k_stop):
         i = k - k_first
         row = k // every if k % every == 0 else -1
-        sample_start(
-            k, i, row, ic, pc, Q, V, point, sig, ref, poses, obs_c, obs_state, law_p, cascade_c,
-            allocation_t, inertia, rho, additive, torque, arm, thrust, wrench, extra, log,
-            log_extra,
-        )  # fmt: skip
+        sample_observe(k, row, ic, pc, Q, V, point, sig, ref, poses, obs_c, obs_state, log_extra)
         if k > 0 and (k - 1) % check_every == 0:
             yield CHECK
+        if ic[HAS_FF] != 0:
+            yield FEEDFORWARD
+        sample_command(
+            i, row, ic, pc, Q, sig, ref, poses, law_p, cascade_c, allocation_t, inertia, rho,
+            additive, torque, arm, ic[HAS_FF] != 0 and ff_on[0] != 0, thrust, wrench, extra,
+            log, log_extra,
+        )  # fmt: skip
         if k == n and row < 0:
             return  # the last sample is only sampled, and this one is not logged
         for s in range(4):

@@ -32,7 +32,7 @@ import pinocchio as pin
 
 from aero_pin import interrupts
 from aero_pin.control.cascade import KERNEL_CONTROLLERS, CascadeLaw
-from aero_pin.control.feedforward import FeedForward
+from aero_pin.control.feedforward import ExactFeedForward, FeedForward, LumpedFeedForward
 from aero_pin.exceptions import DimensionError
 from aero_pin.kernels import lie_group
 from aero_pin.kernels import rotorcraft_loop as kernels
@@ -44,13 +44,15 @@ from aero_pin.sim.compiled import observer_parts
 
 ROTORCRAFT_PLANTS = (RigidLumpedPlant, RigidPitchExactPlant, RigidExactPlant, MultibodyPlant)
 """The plant classes this loop runs (exactly these)."""
+FEEDFORWARDS = (FeedForward, LumpedFeedForward, ExactFeedForward)
+"""The feed-forwards it runs (exactly these; called from the loop at every sample)."""
 
 
 @dataclass(frozen=True)
 class RotorcraftParts:
     """What the kernels need from the law and the observer (as
-    :class:`aero_pin.sim.compiled.CompiledParts`), plus the cascade's constants and the
-    filter's initial state (3, N, 2)."""
+    :class:`aero_pin.sim.compiled.CompiledParts`), plus the cascade's constants, the
+    filter's initial state (3, N, 2) and the law's feed-forward (called between pauses)."""
 
     law_code: int
     law_params: np.ndarray
@@ -59,13 +61,14 @@ class RotorcraftParts:
     obs_code: int
     obs_constants: np.ndarray
     obs_state: np.ndarray
+    feedforward: FeedForward
 
 
 def rotorcraft_parts(plant, law, observer, law_state, obs_state, dt_s: float):
     """The kernels' inputs if plant, law and observer all have compiled forms, else None."""
     if type(plant) not in ROTORCRAFT_PLANTS or type(law) is not CascadeLaw:
         return None
-    if type(law.controller) not in KERNEL_CONTROLLERS or type(law.feedforward) is not FeedForward:
+    if type(law.controller) not in KERNEL_CONTROLLERS or type(law.feedforward) not in FEEDFORWARDS:
         return None
     obs = observer_parts(observer, obs_state, dt_s, law_state.ref.shape[0])
     if obs is None:
@@ -77,6 +80,7 @@ def rotorcraft_parts(plant, law, observer, law_state, obs_state, dt_s: float):
         law._constants,
         np.ascontiguousarray(reference, dtype=float),
         *obs,
+        law.feedforward,
     )
 
 
@@ -102,6 +106,7 @@ def _constants(plant, parts: RotorcraftParts) -> tuple[np.ndarray, np.ndarray]:
     )
     ints[k.HAS_EXTRA] = plant._additive is not None and plant._fold_mode == FOLD_EXTRA
     ints[k.CLOSED_FORM] = getattr(plant, "_closed_form", True)
+    ints[k.HAS_FF] = type(parts.feedforward) is not FeedForward
     ints[k.ARM_Q : k.ARM_Q + robot.n_arm] = robot.arm_q_idx
     ints[k.ARM_Q + robot.n_arm :] = robot.arm_v_idx
     floats = np.zeros(k.FLOAT_CONSTANTS)
@@ -202,6 +207,8 @@ def run_rotorcraft(
     point = np.empty((n_batch, 6)) if multibody else np.empty((0, 6))
     point_accel = np.zeros((n_batch, 3) if multibody else (0, 3))
     arm_wrench = np.zeros((n_batch, 6))
+    ff_on = np.zeros(1, dtype=np.int64)
+    feedforward = parts.feedforward
     stage_of = _stage_calls(plant, kind, V, W, raw, minv, qs, qf, vf, af, rf, total, wrench)
     model, integrate = plant.model, pin.integrate
     members = range(n_batch)
@@ -227,7 +234,7 @@ def run_rotorcraft(
             parts.obs_constants, parts.obs_state, parts.law_params, parts.cascade_constants,
             plant._allocation_t, plant._inertia, rho, additive, torque, arm, servo, thrust,
             wrench, extra, W, raw, minv, qs, vf, af, qf, rf, total, plant._torque_allocation,
-            point_accel, arm_wrench, log.buffer, extra_log,
+            point_accel, arm_wrench, ff_on, log.buffer, extra_log,
         ):  # fmt: skip
             if event < kernels.LOG or event >= kernels.RNEA:  # a stage's Pinocchio calls
                 s = event - kernels.RNEA if event >= kernels.RNEA else event
@@ -247,6 +254,11 @@ def run_rotorcraft(
                 if multibody:
                     point_accel[:] = plant._position_point_accel((Q, V), a1)
                     arm_wrench[:] = plant._arm_wrench((Q, V), None, a1)  # reads no inputs
+            elif event == kernels.FEEDFORWARD:  # the law's own call, at its sample k
+                w = feedforward(k, sig[kernels.X1], sig[kernels.X2])
+                ff_on[0] = w is not None
+                if w is not None:
+                    sig[kernels.W_FF] = w
             elif event == kernels.CHECK:
                 interrupts.raise_if_received()
                 status = check(sig[kernels.X1], sig[kernels.X2], k * timing.dt_s)
