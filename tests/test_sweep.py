@@ -429,6 +429,6 @@ def test_pitch_exact_plant_applies_the_coupling_studys_fixed_pitch_moment():
     plant = make_study_plant("rigid-pitch-exact", exp1, [0], robot)
     k = int(round(9.0 / exp1.dt_s))
     assert plant.name == "rigid-pitch-exact" and plant.arm_term is None
-    assert plant._lumped.stages(k)[0] == pytest.approx(
+    assert plant._torque_table.stages(k)[0] == pytest.approx(
         planned_pitch_moment(robot, exp1.arm_motion)(np.array([k * exp1.dt_s]))[0], rel=1e-15
     )

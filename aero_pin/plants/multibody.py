@@ -152,7 +152,7 @@ class MultibodyPlant(RotorcraftPlant):
             q_ref, v_ref, a_ref = motion(t)
             return a_ref + kd * v_ref + kp * q_ref
 
-        self._servo_ref = StageTable(servo_reference, self.dt_s, last)
+        self._servo_table = StageTable(servo_reference, self.dt_s, last)
 
     def _position_point(self, state: RotorcraftState):
         """The whole system's CoM (airframe and arm) and its velocity, world frame."""
@@ -177,13 +177,6 @@ class MultibodyPlant(RotorcraftPlant):
     def _arm_start(self) -> tuple[list[float], list[float]]:
         q0 = [float(x) for x in self.arm_motion.q0_rad]
         return q0, [0.0] * len(q0)
-
-    def _servo_terms(self, k: int) -> np.ndarray:
-        """The time-only part of a_cmd per stage (3, n_arm): ``a_ref + k_d v_ref + k_p q_ref``."""
-        return self._servo_ref.stages(k)
-
-    def _time_tables(self):
-        return super()._time_tables() | {"servo": self._servo_ref}
 
     def _stage_accel(self, inputs: StepInputs, b: int, j: int, q: np.ndarray, v: np.ndarray):
         """The servoed acceleration (nv,): two Pinocchio calls, ABA then the reusing Minv,

@@ -155,23 +155,16 @@ class RigidLumpedPlant(_RigidPlant):
             duration_s,
         )
         self.arm_term = arm_term
-        self._lumped = None
-        if arm_term is not None:
+        if arm_term is not None:  # the body-y torque Iyy d_tau [N m]
             last = self.timing.n_steps
             iyy = arm_term.iyy_kg_m2
-            self._lumped = StageTable(lambda t: iyy * arm_term(t)[..., 0, PITCH], self.dt_s, last)
-
-    def _stage_torque(self, k: int) -> np.ndarray:
-        """The lumped pitch torque ``Iyy d_tau`` at the three RK stages [N m]."""
-        return self._no_torque if self._lumped is None else self._lumped.stages(k)
-
-    def _time_tables(self):
-        return super()._time_tables() | {"torque": self._lumped}
+            lumped = StageTable(lambda t: iyy * arm_term(t)[..., 0, PITCH], self.dt_s, last)
+            self._torque_table = lumped
 
     def _arm_wrench(self, state, inputs, a1):
         out = np.zeros((state[0].shape[0], 6))
-        if self._lumped is not None:
-            out[:, TY] = self._lumped.stages(inputs.k)[0]
+        if self._torque_table is not None:
+            out[:, TY] = self._torque_table.stages(inputs.k)[0]
         return out
 
 
@@ -309,6 +302,6 @@ class RigidPitchExactPlant(RigidLumpedPlant):
         duration_s: float = 20.0,
     ) -> None:
         super().__init__(robot, params, fault, noise, None, arm_motion, dt_s, duration_s)
-        self._lumped = StageTable(
+        self._torque_table = StageTable(
             planned_pitch_moment(robot, self.arm_motion), self.dt_s, self.timing.n_steps
         )

@@ -103,7 +103,7 @@ class RotorcraftPlant(Plant):
 
     A subclass gives its Pinocchio model, the airframe CoM in the model's base frame, the
     allocation about the base origin, and :meth:`_stage_accel`; a rigid body sets
-    :attr:`_fold_mode` (and :meth:`_stage_torque` for a time-only body-y torque). The glue around
+    :attr:`_fold_mode` (and :attr:`_torque_table` for a time-only body-y torque). The glue around
     the Pinocchio calls is :mod:`aero_pin.kernels.rotorcraft`.
 
     Args:
@@ -127,6 +127,10 @@ class RotorcraftPlant(Plant):
     body's wrench (with :attr:`_mass` and :attr:`_inertia`)."""
     _mass = 0.0
     _inertia = np.zeros((3, 3))
+    _torque_table: StageTable | None = None
+    """A rigid body's time-only body-y torque [N m] (the lumped arm term), or None."""
+    _servo_table: StageTable | None = None
+    """The multibody servo's time-only reference, or None."""
 
     def __init__(
         self,
@@ -257,8 +261,8 @@ class RotorcraftPlant(Plant):
     # -- per-period inputs -------------------------------------------------------------------
 
     def _servo_terms(self, k: int):
-        """Hook: plant-specific time-only terms of period k (None by default)."""
-        return None
+        """The multibody servo's time-only terms of period k (:attr:`_servo_table`), or None."""
+        return None if self._servo_table is None else self._servo_table.stages(k)
 
     def _time_tables(self) -> dict[str, StageTable | None]:
         """The plant's time-only stage tables: effectiveness ``rho``, ``additive``
@@ -269,14 +273,14 @@ class RotorcraftPlant(Plant):
             "rho": self._rho,
             "additive": self._additive,
             "arm": self._arm,
-            "torque": None,
-            "servo": None,
+            "torque": self._torque_table,
+            "servo": self._servo_table,
         }
 
     def _stage_torque(self, k: int) -> np.ndarray:
-        """Hook: a time-only body-y torque per RK stage (3,) [N m] a rigid body adds to its
-        wrench (zeros by default)."""
-        return self._no_torque
+        """The time-only body-y torque per RK stage (3,) [N m] a rigid body adds to its
+        wrench (:attr:`_torque_table`; zeros without one)."""
+        return self._no_torque if self._torque_table is None else self._torque_table.stages(k)
 
     def _prepare(self, state: RotorcraftState, k: int, u: np.ndarray) -> StepInputs:
         """The applied thrusts and stage wrenches of period ``k`` for commanded thrusts ``u``:

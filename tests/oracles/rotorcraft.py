@@ -208,10 +208,10 @@ class PythonLumpedFold(PythonRigidFold):
 
     def _added_wrench(self, k, extra):
         added = super()._added_wrench(k, extra)
-        if self._lumped is None:
+        if self._torque_table is None:
             return added
         out = []
-        torques = self._lumped.stages(k).tolist()
+        torques = self._torque_table.stages(k).tolist()
         for row, torque in zip(added or [_NO_WRENCH] * 3, torques, strict=True):
             row = list(row)
             row[TY] += torque
