@@ -308,6 +308,7 @@ def _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, acc):
     n_arm = ic[N_ARM]
     arm_q = ic[ARM_Q : ARM_Q + n_arm]
     arm_v = ic[ARM_Q + n_arm : ARM_Q + 2 * n_arm]
+    c4 = pc[C4 : C4 + CF4_CONSTANTS]
     for b in range(Q.shape[0]):
         if ic[KIND] == MULTIBODY:
             q = Q[b] if s == 0 else qs[b]
@@ -316,9 +317,9 @@ def _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, acc):
                 raw[b], minv[b], q, v, servo[i, tj], arm_q, arm_v, pc[KP], pc[KD], extra[b, tj],
                 ic[HAS_EXTRA] != 0, ic[CLOSED_FORM] != 0, acc,
             )  # fmt: skip
-            stage(s, pc[C4 : C4 + CF4_CONSTANTS], V[b], acc, W[b])
+            stage(s, c4, V[b], acc, W[b])
         else:
-            stage(s, pc[C4 : C4 + CF4_CONSTANTS], V[b], raw[b], W[b])
+            stage(s, c4, V[b], raw[b], W[b])
         if s == 3:
             V[b, :] = W[b, V_NEXT]
 
@@ -329,9 +330,10 @@ def _arm_inputs(s, i, ic, pc, V, W, arm, vf, af, qf):
     base-link origin and the scripted arm ``(q, v, a)`` at the stage's time."""
     tj = STAGE_TIME[s]
     n_arm = ic[N_ARM]
+    to_base = pc[TO_BASE : TO_BASE + 36].reshape(6, 6)
     for b in range(V.shape[0]):
         v = V[b] if s == 0 else W[b, VEL + s]
-        twist_at_base(pc[TO_BASE : TO_BASE + 36].reshape(6, 6), ic[COM_OFFSET] != 0, v, vf[b])
+        twist_at_base(to_base, ic[COM_OFFSET] != 0, v, vf[b])
         for j in range(n_arm):
             qf[b, ic[ARM_Q + j]] = arm[i, tj, j]
             vf[b, ic[ARM_Q + n_arm + j]] = arm[i, tj, n_arm + j]
@@ -344,8 +346,8 @@ def _stage_wrench(s, ic, pc, wrench, rf, total, arm_wrench):
     free-flyer force ``rf``); the first stage's reaction is also the logged arm wrench."""
     tj = STAGE_TIME[s]
     reaction = np.empty(6)
+    to_com = pc[TO_COM : TO_COM + 36].reshape(6, 6)
     for b in range(wrench.shape[0]):
-        to_com = pc[TO_COM : TO_COM + 36].reshape(6, 6)
         reaction_from_rnea(to_com, ic[COM_OFFSET] != 0, rf[b], reaction)
         for c in range(6):
             total[b, c] = wrench[b, tj, c] + reaction[c]

@@ -372,6 +372,10 @@ def run_closed_loop(
                 f"engine = 'compiled': plant {plant.name!r}, law {law.name!r} and observer "
                 f"{observer.name!r} have no compiled form; use engine = 'auto' or 'python'"
             )
+
+    def check(x1, x2, t):
+        return _outside_envelope(x1, x2, z0, t)
+
     if parts is not None:
         signals = {"x1": x1.copy(), "x2": x2.copy(), "f": f}
         signals["u_prev"], signals["gamma_hat"] = np.zeros_like(x1), np.zeros_like(x1)
@@ -382,7 +386,7 @@ def run_closed_loop(
             target,
             timing,
             log,
-            lambda a, b, t: _outside_envelope(a, b, z0, t),
+            check,
             CHECK_EVERY,
         )
     elif rotorcraft is not None:
@@ -395,7 +399,7 @@ def run_closed_loop(
             target,
             timing,
             log,
-            lambda a, b, t: _outside_envelope(a, b, z0, t),
+            check,
             CHECK_EVERY,
         )
     else:

@@ -130,7 +130,7 @@ def _constants(plant, parts: RotorcraftParts) -> tuple[np.ndarray, np.ndarray]:
 
 class _Chunks:
     """The plant's time-only stage tables a chunk at a time, with stand-ins for the tables
-    it does not have (healthy rotors, no additive terms, no torque)."""
+    it does not have (healthy rotors, no additive terms, no torque, no servo)."""
 
     def __init__(self, plant, n_batch: int) -> None:
         self.tables = plant._time_tables()
@@ -141,19 +141,20 @@ class _Chunks:
         self._healthy = np.ones((self.size, 3, 6))
         self._no_additive = np.zeros((self.size, 0, 1, 6))
         self._no_torque = np.zeros((self.size, 3))
+        self._no_servo = np.zeros((self.size, 3, 0))
 
     def at(self, k_first: int) -> dict[str, np.ndarray | None]:
         """The chunks starting at step ``k_first``: rho (C, 3, 6), additive (C, 3, M, 6),
-        torque (C, 3), arm (C, 3, 3 n_arm), servo (C, 3, n_arm) or None."""
+        torque (C, 3), arm (C, 3, 3 n_arm), servo (C, 3, n_arm); a stand-in has the full
+        chunk length."""
         tables = self.tables
-        arm = tables["arm"].chunk(k_first)
-        out = {"arm": arm, "servo": None}
-        out["rho"] = self._healthy if tables["rho"] is None else tables["rho"].chunk(k_first)
-        out["torque"] = (
-            self._no_torque if tables["torque"] is None else tables["torque"].chunk(k_first)
-        )
-        if tables["servo"] is not None:
-            out["servo"] = tables["servo"].chunk(k_first)
+        out = {"arm": tables["arm"].chunk(k_first)}
+        for name, stand_in in (
+            ("rho", self._healthy),
+            ("torque", self._no_torque),
+            ("servo", self._no_servo),
+        ):
+            out[name] = stand_in if tables[name] is None else tables[name].chunk(k_first)
         if tables["additive"] is None:
             out["additive"] = self._no_additive
         else:
@@ -225,8 +226,6 @@ def run_rotorcraft(
         rho, additive, torque, arm, servo = (
             tables[name] for name in ("rho", "additive", "torque", "arm", "servo")
         )
-        if servo is None:
-            servo = np.zeros((arm.shape[0], 3, 0))
         k_stop = min(n + 1, k0 + arm.shape[0])
         configs = [[q, None, None, None] for q, _ in start]
         for event in kernels.run_chunk(

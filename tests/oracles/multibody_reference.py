@@ -87,6 +87,8 @@ class ReferenceMultibodyPlant(MultibodyPlant):
         return pos, vel
 
     def _position_point_accel(self, state, a1):
+        # the library's own body, here so that its Pinocchio calls go through this module's
+        # ``pin`` (tests/test_multibody_calls.py counts them)
         Q, V = state
         model, data = self.model, self._com_data
         out = np.empty((len(Q), 3))
