@@ -166,8 +166,8 @@ def true_gamma_batch(
         command: commanded thrusts (N, 6) [N]. torque_rows: thrusts -> body torques (3, 6).
         gain, gyro: the nominal model's g and Euler coefficients (6,); gravity [m/s^2].
         com, com_is_origin: the measured point in the base frame (used when ``point`` has
-            no rows). point: world accelerations (N, 3) of a measured point that moves on
-            the airframe, or shape (0, 3).
+            no rows). point: world accelerations (N, >= 3, the first three columns) of a
+            measured point that moves on the airframe, or no rows.
         out: (N, 6).
     """
     acc = np.empty(3)
@@ -193,7 +193,8 @@ def true_gamma_batch(
         for r in range(6):
             u_z += command[b, r]
         if point.shape[0] > 0:
-            linear[:] = point[b]
+            for i in range(3):
+                linear[i] = point[b, i]
         else:
             to_world(pose, acc, linear)
         euler_accelerations(pose, rates, omega_dot, angular)

@@ -25,16 +25,21 @@ Arrays:
 * ``sig`` (:data:`SIGNALS`, N, 6): rows :data:`X1`, :data:`X2` (channels), :data:`F` (drift),
   :data:`GAMMA_HAT`, :data:`U` (the virtual input of the last sample, what the observer is
   told next), :data:`S` (sliding variables), :data:`COMMAND` (commanded thrusts [N]),
-  :data:`TARGET` (set-points) and :data:`W_FF` (the feed-forward of this sample);
+  :data:`TARGET` (set-points), :data:`W_FF` (the feed-forward of this sample), and on the
+  multibody plant :data:`POINT` (the channel point's world position and velocity, written
+  by the driver) and :data:`POINT_ACCEL` (its acceleration at the first stage, 3 columns);
+  :data:`ARM_WRENCH` is the logged arm wrench;
 * ``ref`` (3, N, 2): the attitude-reference filter's value, rate and acceleration;
 * ``ic``: integers (:data:`OBS_CODE` .. :data:`COM_OFFSET`, then from :data:`ARM_Q` the arm's
   q indices and its v indices); ``pc``: floats (:data:`GRAVITY` .. :data:`TO_COM`, see
   :data:`FLOAT_CONSTANTS`);
-* ``W`` (N, rows, nv): each member's CF4 workspace (:mod:`aero_pin.kernels.lie_group`);
-* ``raw`` (N, nv), ``minv`` (N, nv, nv), ``qs`` (N, nq): what ABA and Minv returned and the
-  stage configuration (multibody), written by the driver;
-* ``vf``, ``af``, ``qf``, ``rf``, ``total``: the rigid-exact reaction's RNEA inputs, its
-  result and the stage wrench for ABA;
+* ``W`` (N, :data:`WORK_ROWS`, nv): each member's CF4 workspace
+  (:mod:`aero_pin.kernels.lie_group`), then the stage ABA's result (:data:`RAW`, written by
+  the driver) and the rigid-exact stage wrench (:data:`TOTAL`);
+* ``minv`` (N, nv, nv), ``qs`` (N, nq): what Minv returned and the stage configuration
+  (multibody), written by the driver;
+* ``vf``, ``af``, ``qf``, ``rf``: the rigid-exact reaction's RNEA inputs and its result (the
+  multibody plant's logged arm reaction's RNEA comes back in ``rf`` too);
 * ``log`` (samples, N, 36): x, v, u, s, gamma_hat, gamma_true;
 * ``log_extra`` (samples, N, :func:`extra_width`): the plant's logged signals in the order of
   :data:`EXTRA_SIGNALS`.
@@ -61,18 +66,20 @@ from aero_pin.kernels.rotorcraft import (
 )
 
 X1, X2, F, GAMMA_HAT, U, S, COMMAND, TARGET, W_FF = range(9)
-SIGNALS = 9
+POINT, POINT_ACCEL, ARM_WRENCH = 9, 10, 11
+SIGNALS = 12
 
 (OBS_CODE, LAW_CODE, FOLD, COM_IS_ORIGIN, BASE_OFFSET, ARM_FROM_STATE, N_ARM, KIND) = range(8)
-(HAS_EXTRA, CLOSED_FORM, COM_OFFSET, HAS_FF) = range(8, 12)
-ARM_Q = 12
+(HAS_EXTRA, CLOSED_FORM, COM_OFFSET, HAS_FF, FF_ON) = range(8, 13)
+ARM_Q = 13
 """Integer constants: the observer's and the law's codes, the fold mode, whether the channel
 point is the base origin, whether the logged base position is ``Q - R c_airframe`` (rigid
 bodies with an offset CoM), whether the logged arm angles come from the state (else from the
 scripted motion), the number of arm joints, the plant's :data:`KIND`, whether the multibody
-servo adds base accelerations and solves in closed form, whether the rigid-exact airframe CoM
-is off its base-link origin, whether the law has a feed-forward; from :data:`ARM_Q` the arm's
-q indices (n_arm), then its v indices (n_arm)."""
+servo adds base accelerations and solves in closed form, whether the arm reaction's airframe
+CoM is off its base-link origin, whether the law has a feed-forward and (written by the
+driver at each :data:`FEEDFORWARD` pause) whether it returned one; from :data:`ARM_Q` the
+arm's q indices (n_arm), then its v indices (n_arm)."""
 
 RIGID, RIGID_EXACT, MULTIBODY = 0, 1, 2
 """Plant kinds: what the stage accelerations are made of. ``RIGID``: ABA with the stage
@@ -89,6 +96,12 @@ airframe CoM in the base frame (3 each) [m], the rotor limits (6 each) [N], the 
 constants (:func:`aero_pin.kernels.lie_group.constants`), and the rigid-exact plant's twist
 and wrench maps (6 x 6 each, row-major)."""
 CF4_CONSTANTS = lie_group.CONSTANTS
+
+RAW = lie_group.ROWS
+TOTAL = lie_group.ROWS + 1
+WORK_ROWS = lie_group.ROWS + 2
+"""The loop's rows of a member's workspace ``W`` after the CF4 ones: what the stage's ABA
+returned (:data:`RAW`) and the rigid-exact stage wrench it is given (:data:`TOTAL`)."""
 
 EXTRA_SIGNALS = (
     ("base_position_m", 3),
@@ -141,25 +154,25 @@ the arm angles, so n_arm is added to them."""
 
 
 @njit(cache=True, inline="always")
-def sample_observe(k, row, ic, pc, Q, V, point, sig, ref, poses, obs_c, obs_state, log_extra):
+def sample_observe(k, row, ic, pc, Q, V, sig, ref, poses, obs_c, obs_state, log_extra):
     """Sample ``k`` up to the control law: the measured channels and the drift f into
     ``sig``, the poses, the observer's estimate (from the second sample on) and, when the
     sample is logged (``row >= 0``), the attitude reference the law will use.
 
     Args:
         k: the sample. row: its log row, or -1 when it is not logged.
-        Q, V: the state (N, nq), (N, nv). point: the channel point's world position and
-            velocity (N, 6) when it moves on the airframe, else shape (0, 6).
+        Q, V: the state (N, nq), (N, nv); on the multibody plant, ``sig[POINT]`` holds the
+            channel point's world position and velocity (the point moves on the airframe).
         poses: out, (N, 13). obs_c, obs_state: the observer's constants and packed state.
     """
     n = Q.shape[0]
     x1, x2, f, gamma_hat = sig[X1], sig[X2], sig[F], sig[GAMMA_HAT]
     channels_batch(Q, V, pc[COM : COM + 3], ic[COM_IS_ORIGIN] != 0, poses, x1, x2)
-    if point.shape[0] > 0:
+    if ic[KIND] == MULTIBODY:
         for b in range(n):
             for j in range(3):
-                x1[b, j] = point[b, j]
-                x2[b, j] = point[b, 3 + j]
+                x1[b, j] = sig[POINT, b, j]
+                x2[b, j] = sig[POINT, b, 3 + j]
     drift_batch(pc[GYRO : GYRO + 6], pc[GRAVITY], x2, f)
     if k > 0:
         gain = pc[GAIN : GAIN + 6]
@@ -255,19 +268,30 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, thrust, log, log_extra):
 
 
 @njit(cache=True, inline="always")
-def sample_log(
-    row, ic, pc, torque_rows, poses, V, a1, sig, point_accel, arm_wrench, log, log_extra
-):
+def sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, log, log_extra):
     """The true lumped uncertainty and the arm wrench of a logged sample into its row
-    (module docstring).
+    (module docstring), after the first stage.
 
     Args:
-        torque_rows: the plant's thrusts -> body torques (3, 6). poses: from
-            :func:`sample_observe`. V: velocities (N, nv). a1: first-stage accelerations
-            (N, nv). point_accel: the channel point's world acceleration (N, 3) or (0, 3).
-        arm_wrench: the arm's reaction on the airframe (N, 6) [N, N m].
+        torque_rows: the plant's thrusts -> body torques (3, 6). torque: the time-only
+            torque chunk (the lumped arm term). poses: from :func:`sample_observe`. V:
+            velocities (N, nv). W: the workspaces, with the first-stage accelerations.
+        rf: on the multibody plant, the arm reaction's RNEA at the first stage (N, nv), and
+            ``sig[POINT_ACCEL]`` the channel point's world acceleration (first 3 columns).
     """
-    n = V.shape[0]
+    n, kind = V.shape[0], ic[KIND]
+    a1 = np.empty(V.shape)
+    for b in range(n):
+        a1[b] = W[b, ACC]
+    arm_wrench = sig[ARM_WRENCH]
+    if kind == RIGID:
+        for b in range(n):
+            arm_wrench[b, :] = 0.0
+            arm_wrench[b, 4] = torque[i, 0]
+    elif kind == MULTIBODY:
+        to_com = pc[TO_COM : TO_COM + 36].reshape(6, 6)
+        for b in range(n):
+            reaction_from_rnea(to_com, ic[COM_OFFSET] != 0, rf[b], arm_wrench[b])
     gamma = np.empty((n, 6))
     true_gamma_batch(
         poses,
@@ -280,7 +304,7 @@ def sample_log(
         pc[GRAVITY],
         pc[COM : COM + 3],
         ic[COM_IS_ORIGIN] != 0,
-        point_accel,
+        sig[POINT_ACCEL] if kind == MULTIBODY else np.empty((0, 6)),
         gamma,
     )
     wrench_at = _WRENCH + ic[N_ARM]
@@ -292,18 +316,18 @@ def sample_log(
 
 LOG, MOVE, CHECK, FEEDFORWARD, RNEA = 4, 5, 6, 7, 8
 """What :func:`run_chunk` pauses for (besides 0 .. 3, stage s's Pinocchio calls): the
-logged sample's calls, the configuration's final move, the envelope check, the law's
-feed-forward (into ``sig[W_FF]``, with ``ff_on[0]`` 1, or ``ff_on[0]`` 0 for none), and
-(RNEA + s) stage s's RNEA."""
+multibody logged sample's calls, the configuration's final move, the envelope check, the
+law's feed-forward (into ``sig[W_FF]``, with ``ic[FF_ON]`` 1, or ``ic[FF_ON]`` 0 for none),
+and (RNEA + s) stage s's RNEA."""
 
 STAGE_TIME = (0, 1, 1, 2)
 """The time-table index (t, t + h/2, t + h) of each CF4 stage."""
 
 
 @njit(cache=True, inline="always")
-def _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, acc):
+def _stage_accel(s, i, ic, pc, Q, V, W, minv, qs, servo, extra):
     """The acceleration of stage ``s`` of each member from what Pinocchio returned into
-    ``raw`` (and ``minv``), stored by :func:`aero_pin.kernels.lie_group.stage`."""
+    ``W[b, RAW]`` (and ``minv``), stored by :func:`aero_pin.kernels.lie_group.stage`."""
     tj = STAGE_TIME[s]
     n_arm = ic[N_ARM]
     arm_q = ic[ARM_Q : ARM_Q + n_arm]
@@ -314,12 +338,12 @@ def _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, acc):
             q = Q[b] if s == 0 else qs[b]
             v = V[b] if s == 0 else W[b, VEL + s]
             servo_accel(
-                raw[b], minv[b], q, v, servo[i, tj], arm_q, arm_v, pc[KP], pc[KD], extra[b, tj],
-                ic[HAS_EXTRA] != 0, ic[CLOSED_FORM] != 0, acc,
+                W[b, RAW], minv[b], q, v, servo[i, tj], arm_q, arm_v, pc[KP], pc[KD],
+                extra[b, tj], ic[HAS_EXTRA] != 0, ic[CLOSED_FORM] != 0, W[b, ACC + s],
             )  # fmt: skip
-            stage(s, c4, V[b], acc, W[b])
+            stage(s, c4, V[b], W[b, ACC + s], W[b])  # the row is already in place
         else:
-            stage(s, c4, V[b], raw[b], W[b])
+            stage(s, c4, V[b], W[b, RAW], W[b])
         if s == 3:
             V[b, :] = W[b, V_NEXT]
 
@@ -341,27 +365,27 @@ def _arm_inputs(s, i, ic, pc, V, W, arm, vf, af, qf):
 
 
 @njit(cache=True, inline="always")
-def _stage_wrench(s, ic, pc, wrench, rf, total, arm_wrench):
-    """The rigid-exact stage wrench: the rotors' plus the arm's reaction (from the RNEA's
-    free-flyer force ``rf``); the first stage's reaction is also the logged arm wrench."""
+def _stage_wrench(s, ic, pc, wrench, rf, W, sig):
+    """The rigid-exact stage wrench ``W[b, TOTAL]``: the rotors' plus the arm's reaction
+    (from the RNEA's free-flyer force ``rf``); the first stage's reaction is also the logged
+    arm wrench ``sig[ARM_WRENCH]``."""
     tj = STAGE_TIME[s]
     reaction = np.empty(6)
     to_com = pc[TO_COM : TO_COM + 36].reshape(6, 6)
     for b in range(wrench.shape[0]):
         reaction_from_rnea(to_com, ic[COM_OFFSET] != 0, rf[b], reaction)
         for c in range(6):
-            total[b, c] = wrench[b, tj, c] + reaction[c]
+            W[b, TOTAL, c] = wrench[b, tj, c] + reaction[c]
         if s == 0:
-            arm_wrench[b, :] = reaction
+            for c in range(6):
+                sig[ARM_WRENCH, b, c] = reaction[c]
 
 
 @njit(cache=True)
 def run_chunk(
-    k_first, k_stop, n, every, check_every, ic, pc, Q, V, point, sig, ref, poses, obs_c,
-    obs_state, law_p,
-    cascade_c, allocation_t, inertia, rho, additive, torque, arm, servo, thrust, wrench, extra,
-    W, raw, minv, qs, vf, af, qf, rf, total, torque_rows, point_accel, arm_wrench, ff_on, log,
-    log_extra,
+    k_first, k_stop, n, every, check_every, ic, pc, Q, V, sig, ref, poses, obs_c, obs_state,
+    law_p, cascade_c, allocation_t, inertia, rho, additive, torque, arm, servo, thrust, wrench,
+    extra, W, minv, qs, vf, af, qf, rf, torque_rows, log, log_extra,
 ):  # fmt: skip
     """Samples ``k_first .. k_stop - 1`` of the loop, as a generator that pauses wherever the
     plant needs Pinocchio (:mod:`aero_pin.sim.rotorcraft_loop` makes those calls and resumes
@@ -371,9 +395,9 @@ def run_chunk(
        the law's feed-forward (:data:`FEEDFORWARD`) when it has one;
     2. :func:`sample_command` (and, rigid-exact, the first stage's RNEA inputs): for the
        first stage's Pinocchio calls (0);
-    3. the first stage's acceleration and CF4 combination: for the logged sample's Pinocchio
-       calls (:data:`LOG`, multibody), then, unless ``k == n`` (where the generator logs and
-       ends), for the second stage's calls (1);
+    3. the first stage's acceleration and CF4 combination: on the multibody plant, for the
+       logged sample's Pinocchio calls (:data:`LOG`); then, unless ``k == n`` (where the
+       generator logs and ends), for the second stage's calls (1);
     4. and 5. the second and the third stage: for the next stage's calls (2, 3);
     6. the fourth stage (the velocity is then ``V``): for the configuration's final move
        (:data:`MOVE`).
@@ -381,50 +405,47 @@ def run_chunk(
     An unlogged last sample ``k == n`` ends after :func:`sample_command`. Rigid-exact pauses
     once more inside every stage (:data:`RNEA` + s), between the RNEA (its inputs made here
     into ``vf``, ``af``, ``qf``; its result read from ``rf``) and the ABA on the wrench
-    ``total``. Pinocchio's results come back in ``raw`` (ABA), ``minv`` (Minv) and ``qs``
-    (the stage configuration, multibody).
+    ``W[b, TOTAL]``. Pinocchio's results come back in ``W[b, RAW]`` (ABA), ``minv`` (Minv),
+    ``qs`` (the stage configuration, multibody) and, at :data:`LOG`, ``rf`` (the arm
+    reaction's RNEA) and ``sig[POINT_ACCEL]``.
+
+    Every array argument stays live across every pause, and a pause costs numba a few
+    reference-count operations per live array, so the loop's per-member signals share
+    ``sig`` and its stage results share ``W`` (docs/design.md 4.11).
 
     Args: as :func:`sample_observe`, :func:`sample_command` and :func:`sample_log`, plus the
-    time-only chunk of the servo reference ``servo`` (C, 3, n_arm), the per-member CF4
-    workspaces ``W`` (N, rows, nv), ``ff_on`` (1,) and the arrays named above.
+    time-only chunk of the servo reference ``servo`` (C, 3, n_arm), the per-member
+    workspaces ``W`` (N, :data:`WORK_ROWS`, nv) and the arrays named above.
     """
-    exact = ic[KIND] == RIGID_EXACT
-    acc = np.empty(V.shape[1])
-    a1 = np.empty(V.shape)
+    kind = ic[KIND]
     for k in range(k_first, k_stop):
         i = k - k_first
         row = k // every if k % every == 0 else -1
-        sample_observe(k, row, ic, pc, Q, V, point, sig, ref, poses, obs_c, obs_state, log_extra)
+        sample_observe(k, row, ic, pc, Q, V, sig, ref, poses, obs_c, obs_state, log_extra)
         if k > 0 and (k - 1) % check_every == 0:
             yield CHECK
         if ic[HAS_FF] != 0:
             yield FEEDFORWARD
         sample_command(
             i, row, ic, pc, Q, sig, ref, poses, law_p, cascade_c, allocation_t, inertia, rho,
-            additive, torque, arm, ic[HAS_FF] != 0 and ff_on[0] != 0, thrust, wrench, extra,
+            additive, torque, arm, ic[HAS_FF] != 0 and ic[FF_ON] != 0, thrust, wrench, extra,
             log, log_extra,
         )  # fmt: skip
         if k == n and row < 0:
             return  # the last sample is only sampled, and this one is not logged
         for s in range(4):
-            if exact:  # the pause numbers are the driver's protocol (module docstring)
+            if kind == RIGID_EXACT:  # the pause numbers are the driver's protocol
                 _arm_inputs(s, i, ic, pc, V, W, arm, vf, af, qf)
                 yield RNEA + s
-                _stage_wrench(s, ic, pc, wrench, rf, total, arm_wrench)
+                _stage_wrench(s, ic, pc, wrench, rf, W, sig)
             yield s
-            _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, acc)
+            _stage_accel(s, i, ic, pc, Q, V, W, minv, qs, servo, extra)
             if s == 0:
                 if row >= 0:
-                    yield LOG
-                    for b in range(Q.shape[0]):
-                        a1[b] = W[b, ACC]
-                        if ic[KIND] == RIGID:
-                            arm_wrench[b, :] = 0.0
-                            arm_wrench[b, 4] = torque[i, 0]
-                    sample_log(
-                        row, ic, pc, torque_rows, poses, V, a1, sig, point_accel, arm_wrench,
-                        log, log_extra,
-                    )  # fmt: skip
+                    if kind == MULTIBODY:
+                        yield LOG
+                    sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, log,
+                               log_extra)  # fmt: skip
                 if k == n:
                     return
         yield MOVE

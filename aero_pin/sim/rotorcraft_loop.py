@@ -106,7 +106,7 @@ def _constants(plant, parts: RotorcraftParts) -> tuple[np.ndarray, np.ndarray]:
     )
     ints[k.HAS_EXTRA] = plant._additive is not None and plant._fold_mode == FOLD_EXTRA
     ints[k.CLOSED_FORM] = getattr(plant, "_closed_form", True)
-    ints[k.HAS_FF] = type(parts.feedforward) is not FeedForward
+    ints[k.HAS_FF] = type(parts.feedforward) is not FeedForward  # ints[FF_ON]: the loop's
     ints[k.ARM_Q : k.ARM_Q + robot.n_arm] = robot.arm_q_idx
     ints[k.ARM_Q + robot.n_arm :] = robot.arm_v_idx
     floats = np.zeros(k.FLOAT_CONSTANTS)
@@ -122,8 +122,9 @@ def _constants(plant, parts: RotorcraftParts) -> tuple[np.ndarray, np.ndarray]:
     floats[k.T_MAX : k.T_MAX + 6] = np.broadcast_to(plant._thrust_max, (6,))
     floats[k.C4 : k.C4 + k.CF4_CONSTANTS] = plant._cf4._c
     if isinstance(plant, RigidExactPlant):
-        ints[k.COM_OFFSET] = plant._com_offset
         floats[k.TO_BASE : k.TO_BASE + 36] = plant._twist_to_base.ravel()
+    if isinstance(plant, RigidExactPlant | MultibodyPlant):  # the arm reaction's RNEA
+        ints[k.COM_OFFSET] = plant._reaction.has_offset  # = the rigid-exact _com_offset
         floats[k.TO_COM : k.TO_COM + 36] = plant._reaction.to_com.ravel()
     return ints, floats
 
@@ -197,30 +198,27 @@ def run_rotorcraft(
     ref, poses = parts.reference.copy(), np.empty((n_batch, POSE_SIZE))
     thrust = np.empty((n_batch, 3, 6))
     wrench, extra = np.empty((n_batch, 3, nv)), np.zeros((n_batch, 3, 6))
-    W = np.zeros((n_batch, lie_group.ROWS, nv))
-    raw, qs, total = np.zeros((n_batch, nv)), Q.copy(), np.zeros((n_batch, nv))
-    minv = np.zeros((n_batch, nv, nv) if kind == kernels.MULTIBODY else (n_batch, 0, 0))
+    W = np.zeros((n_batch, kernels.WORK_ROWS, nv))
+    qs = Q.copy()
+    multibody = kind == kernels.MULTIBODY
+    minv = np.zeros((n_batch, nv, nv) if multibody else (n_batch, 0, 0))
     full = plant.robot.model
     exact = kind == kernels.RIGID_EXACT
     qf = np.tile(pin.neutral(full), (n_batch, 1)) if exact else np.zeros((n_batch, 0))
-    vf, af, rf = (np.zeros((n_batch, full.nv if exact else 0)) for _ in range(3))
-    multibody = kind == kernels.MULTIBODY
-    point = np.empty((n_batch, 6)) if multibody else np.empty((0, 6))
-    point_accel = np.zeros((n_batch, 3) if multibody else (0, 3))
-    arm_wrench = np.zeros((n_batch, 6))
-    ff_on = np.zeros(1, dtype=np.int64)
+    vf, af = (np.zeros((n_batch, full.nv if exact else 0)) for _ in range(2))
+    rf = np.zeros((n_batch, full.nv if exact or multibody else 0))
     feedforward = parts.feedforward
-    stage_of = _stage_calls(plant, kind, V, W, raw, minv, qs, qf, vf, af, rf, total, wrench)
+    stage_of = _stage_calls(plant, kind, V, W, minv, qs, qf, vf, af, rf, wrench)
     model, integrate = plant.model, pin.integrate
     members = range(n_batch)
     start = [(Q[b], V[b]) for b in members]
     moves = [(W[b, lie_group.MOVE], W[b, lie_group.MOVE + 1]) for b in members]
     to_stage = [[W[b, lie_group.INC + j] for j in range(3)] for b in members]
-    a1 = W[:, lie_group.ACC]
     chunks = _Chunks(plant, n_batch)
     status, k0, k = "", 0, 0
     if multibody:
-        point[:, :3], point[:, 3:] = plant._position_point((Q, V))
+        move_point, log_point = _multibody_point_calls(plant, Q, V, W, sig, rf)
+        move_point()
     while k0 <= n and not status:
         tables = chunks.at(k0)
         rho, additive, torque, arm, servo = (
@@ -229,11 +227,11 @@ def run_rotorcraft(
         k_stop = min(n + 1, k0 + arm.shape[0])
         configs = [[q, None, None, None] for q, _ in start]
         for event in kernels.run_chunk(
-            k0, k_stop, n, every, check_every, ints, floats, Q, V, point, sig, ref, poses,
+            k0, k_stop, n, every, check_every, ints, floats, Q, V, sig, ref, poses,
             parts.obs_constants, parts.obs_state, parts.law_params, parts.cascade_constants,
             plant._allocation_t, plant._inertia, rho, additive, torque, arm, servo, thrust,
-            wrench, extra, W, raw, minv, qs, vf, af, qf, rf, total, plant._torque_allocation,
-            point_accel, arm_wrench, ff_on, log.buffer, extra_log,
+            wrench, extra, W, minv, qs, vf, af, qf, rf, plant._torque_allocation, log.buffer,
+            extra_log,
         ):  # fmt: skip
             if event < kernels.LOG or event >= kernels.RNEA:  # a stage's Pinocchio calls
                 s = event - kernels.RNEA if event >= kernels.RNEA else event
@@ -247,15 +245,13 @@ def run_rotorcraft(
                     q = integrate(model, integrate(model, start[b][0], moves[b][0]), moves[b][1])
                     Q[b] = q
                 if multibody:
-                    point[:, :3], point[:, 3:] = plant._position_point((Q, V))
+                    move_point()
                 k += 1
-            elif event == kernels.LOG:
-                if multibody:
-                    point_accel[:] = plant._position_point_accel((Q, V), a1)
-                    arm_wrench[:] = plant._arm_wrench((Q, V), None, a1)  # reads no inputs
+            elif event == kernels.LOG:  # multibody only
+                log_point()
             elif event == kernels.FEEDFORWARD:  # the law's own call, at its sample k
                 w = feedforward(k, sig[kernels.X1], sig[kernels.X2])
-                ff_on[0] = w is not None
+                ints[kernels.FF_ON] = w is not None
                 if w is not None:
                     sig[kernels.W_FF] = w
             elif event == kernels.CHECK:
@@ -268,19 +264,20 @@ def run_rotorcraft(
     return status or "ok", count
 
 
-def _stage_calls(plant, kind, V, W, raw, minv, qs, qf, vf, af, rf, total, wrench):
+def _stage_calls(plant, kind, V, W, minv, qs, qf, vf, af, rf, wrench):
     """``calls(event, configs)``: the Pinocchio calls of a stage for every member, at the
     stage configurations ``configs[b][s]``.
 
-    ``event`` is the stage s (0 .. 3): ABA into ``raw`` (multibody: and Minv into ``minv``,
-    the configuration into ``qs``); for rigid-exact, ``RNEA + s`` first runs the arm
-    reaction's RNEA into ``rf``, then ``s`` the ABA on the stage wrench ``total``."""
+    ``event`` is the stage s (0 .. 3): ABA into ``W[b, RAW]`` (multibody: and Minv into
+    ``minv``, the configuration into ``qs``); for rigid-exact, ``RNEA + s`` first runs the arm
+    reaction's RNEA into ``rf``, then ``s`` the ABA on the stage wrench ``W[b, TOTAL]``."""
     model, data = plant.model, plant.data
     aba, world = pin.aba, pin.Convention.WORLD
     members = range(W.shape[0])
     stage_time = kernels.STAGE_TIME
     velocities = [[V[b]] + [W[b, lie_group.VEL + s] for s in (1, 2, 3)] for b in members]
     rotor = [[wrench[b, j] for j in range(3)] for b in members]
+    raw, total = W[:, kernels.RAW], W[:, kernels.TOTAL]  # views: raw[b] = ... writes into W
     if kind == kernels.RIGID:
 
         def calls(event, configs):
@@ -316,3 +313,29 @@ def _stage_calls(plant, kind, V, W, raw, minv, qs, qf, vf, af, rf, total, wrench
                     raw[b] = aba(model, data, q, v, total[b], world)
 
     return calls
+
+
+def _multibody_point_calls(plant, Q, V, W, sig, rf):
+    """``(move_point, log_point)``: the multibody plant's Pinocchio calls for its channel
+    point, the system CoM, after each move (its position and velocity into ``sig[POINT]``),
+    and for a logged sample after the first stage (the CoM acceleration into
+    ``sig[POINT_ACCEL]``, the arm reaction's RNEA into ``rf``): the calls of the plant's
+    ``_position_point``, ``_position_point_accel`` and ``_arm_wrench``, on the same data."""
+    model, data, reaction = plant.model, plant._com_data, plant._reaction
+    com, rnea = pin.centerOfMass, pin.rnea
+    members = range(Q.shape[0])
+    point, point_accel = sig[kernels.POINT], sig[kernels.POINT_ACCEL]
+    a1 = W[:, lie_group.ACC]
+
+    def move_point():
+        for b in members:
+            point[b, :3] = com(model, data, Q[b], V[b])  # data.com[0]
+            point[b, 3:] = data.vcom[0]
+
+    def log_point():
+        for b in members:
+            com(model, data, Q[b], V[b], a1[b])
+            point_accel[b, :3] = data.acom[0]
+            rf[b] = rnea(reaction.model, reaction.data, Q[b], V[b], a1[b])
+
+    return move_point, log_point
