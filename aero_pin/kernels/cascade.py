@@ -46,7 +46,7 @@ import numpy as np
 from numba import njit
 
 from aero_pin.exceptions import DimensionError
-from aero_pin.kernels.channel_laws import law_batch, maximum, minimum
+from aero_pin.kernels.channel_laws import law_into, maximum, minimum
 
 PINV = 0
 TORQUE = 4
@@ -166,7 +166,7 @@ def thrust_axis_at(phi, theta, psi):
 # -- one sample over a batch ---------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def check_rows(a, n, width):
     """Raise DimensionError unless ``a`` is ``(n, width)`` (the kernels index rows unchecked)."""
     if a.shape[0] != n or a.shape[1] != width:
@@ -180,13 +180,26 @@ def errors_batch(x1, x2, target, ref, ref_rate, ref_accel):
     """``(e, e_dot, xdd_ref)`` (N, 6): ``target - x1``, ``-x2`` and 0, except on roll and
     pitch: the filtered references ``ref - x1``, ``ref_rate - x2`` and ``ref_accel`` (N, 2)."""
     n = x1.shape[0]
-    for a in (x1, x2, target):
-        check_rows(a, n, 6)
-    for a in (ref, ref_rate, ref_accel):
-        check_rows(a, n, 2)
     e = np.empty((n, 6))
     e_dot = np.empty((n, 6))
     xdd_ref = np.empty((n, 6))
+    errors_into(x1, x2, target, ref, ref_rate, ref_accel, e, e_dot, xdd_ref)
+    return e, e_dot, xdd_ref
+
+
+@njit(cache=True, inline="always")
+def errors_into(x1, x2, target, ref, ref_rate, ref_accel, e, e_dot, xdd_ref):
+    """:func:`errors_batch` into the given (N, 6) arrays."""
+    n = x1.shape[0]
+    check_rows(x1, n, 6)
+    check_rows(x2, n, 6)
+    check_rows(target, n, 6)
+    check_rows(e, n, 6)
+    check_rows(e_dot, n, 6)
+    check_rows(xdd_ref, n, 6)
+    check_rows(ref, n, 2)
+    check_rows(ref_rate, n, 2)
+    check_rows(ref_accel, n, 2)
     for b in range(n):
         for i in range(6):
             e[b, i] = target[b, i] - x1[b, i]
@@ -196,7 +209,6 @@ def errors_batch(x1, x2, target, ref, ref_rate, ref_accel):
             e[b, 3 + j] = ref[b, j] - x1[b, 3 + j]
             e_dot[b, 3 + j] = ref_rate[b, j] - x2[b, 3 + j]
             xdd_ref[b, 3 + j] = ref_accel[b, j]
-    return e, e_dot, xdd_ref
 
 
 @njit(cache=True)
@@ -206,17 +218,30 @@ def finish_batch(c, has_w, w, x1, u, ref, ref_rate):
     ref, ref_rate, ref_accel)``, the rotor thrusts, the virtual inputs the observer is told,
     and the filter's next state (module docstring, step 3)."""
     n = x1.shape[0]
+    thrusts = np.empty((n, 6))
+    u_virtual = np.empty((n, 6))
+    ref_out = ref.copy()
+    rate_out = ref_rate.copy()
+    accel_out = np.empty((n, 2))
+    finish_into(c, has_w, w, x1, u, ref_out, rate_out, accel_out, thrusts, u_virtual)
+    return thrusts, u_virtual, ref_out, rate_out, accel_out
+
+
+@njit(cache=True, inline="always")
+def finish_into(c, has_w, w, x1, u, ref, ref_rate, ref_accel, thrusts, u_virtual):
+    """:func:`finish_batch` into the given arrays, the filter's state ``ref``, ``ref_rate``
+    advanced in place (each element is read before it is written) and its acceleration into
+    ``ref_accel``."""
+    n = x1.shape[0]
     check_rows(x1, n, 6)
     check_rows(u, n, 6)
+    check_rows(thrusts, n, 6)
+    check_rows(u_virtual, n, 6)
     if has_w:
         check_rows(w, n, 6)
     check_rows(ref, n, 2)
     check_rows(ref_rate, n, 2)
-    thrusts = np.empty((n, 6))
-    u_virtual = np.empty((n, 6))
-    ref_out = np.empty((n, 2))
-    rate_out = np.empty((n, 2))
-    accel_out = np.empty((n, 2))
+    check_rows(ref_accel, n, 2)
     v = np.empty(6)  # the member's commanded virtual inputs, u - w
     tilt, omega, dt = c[SCALARS, MAX_TILT], c[SCALARS, OMEGA], c[SCALARS, DT]
     has_limit = c[SCALARS, HAS_LIMIT] != 0.0
@@ -234,9 +259,9 @@ def finish_batch(c, has_w, w, x1, u, ref, ref_rate):
             command = phi_d if j == 0 else theta_d
             limit = c[SCALARS, LIMIT + j]
             r, rd = filter_step_at(omega, has_limit, limit, dt, ref[b, j], ref_rate[b, j], command)
-            accel_out[b, j] = reference_accel_at(omega, has_limit, limit, r, rd, command)
-            ref_out[b, j] = r
-            rate_out[b, j] = rd
+            ref_accel[b, j] = reference_accel_at(omega, has_limit, limit, r, rd, command)
+            ref[b, j] = r
+            ref_rate[b, j] = rd
         ax, ay, az = thrust_axis_at(x1[b, 3], x1[b, 4], x1[b, 5])
         u_z = 0.0
         for i in range(6):
@@ -252,7 +277,6 @@ def finish_batch(c, has_w, w, x1, u, ref, ref_rate):
         if has_w:
             for i in range(6):
                 u_virtual[b, i] = u_virtual[b, i] + w[b, i]
-    return thrusts, u_virtual, ref_out, rate_out, accel_out
 
 
 @njit(cache=True)
@@ -260,17 +284,40 @@ def cascade_batch(code, p, c, has_w, w, x1, x2, target, ref, ref_rate, ref_accel
     """One sample with the built-in law ``code`` (parameter blocks ``p`` (N, rows, 6), input
     gains ``g`` (6,)): :func:`errors_batch`, ``law_batch``, :func:`finish_batch`. Returns
     ``(thrusts, u_virtual, s, ref, ref_rate, ref_accel)``."""
-    e, e_dot, xdd_ref = errors_batch(x1, x2, target, ref, ref_rate, ref_accel)
     n = x1.shape[0]
+    thrusts = np.empty((n, 6))
+    u_virtual = np.empty((n, 6))
+    s = np.empty((n, 6))
+    ref_out = ref.copy()
+    rate_out = ref_rate.copy()
+    accel_out = ref_accel.copy()
+    cascade_into(
+        code, p, c, has_w, w, x1, x2, target, ref_out, rate_out, accel_out, f, g, gamma_hat,
+        thrusts, u_virtual, s,
+    )  # fmt: skip
+    return thrusts, u_virtual, s, ref_out, rate_out, accel_out
+
+
+@njit(cache=True, inline="always")
+def cascade_into(
+    code, p, c, has_w, w, x1, x2, target, ref, ref_rate, ref_accel, f, g, gamma_hat, thrusts,
+    u_virtual, s,
+):  # fmt: skip
+    """:func:`cascade_batch` into the given (N, 6) ``thrusts``, ``u_virtual`` and ``s``, the
+    filter's state ``ref``, ``ref_rate``, ``ref_accel`` (N, 2) advanced in place."""
+    n = x1.shape[0]
+    e = np.empty((n, 6))
+    e_dot = np.empty((n, 6))
+    xdd_ref = np.empty((n, 6))
+    errors_into(x1, x2, target, ref, ref_rate, ref_accel, e, e_dot, xdd_ref)
     check_rows(f, n, 6)
     check_rows(gamma_hat, n, 6)
+    check_rows(s, n, 6)
     if p.shape[0] != n or p.shape[2] != 6 or g.shape[0] != 6:
         raise DimensionError("the law's parameter blocks must be (N, rows, 6) and g (6,)")
-    u, s = law_batch(code, p, e, e_dot, xdd_ref, f, g, gamma_hat)
-    thrusts, u_virtual, ref_out, rate_out, accel_out = finish_batch(
-        c, has_w, w, x1, u, ref, ref_rate
-    )
-    return thrusts, u_virtual, s, ref_out, rate_out, accel_out
+    u = np.empty((n, 6))
+    law_into(code, p, e, e_dot, xdd_ref, f, g, gamma_hat, u, s)
+    finish_into(c, has_w, w, x1, u, ref, ref_rate, ref_accel, thrusts, u_virtual)
 
 
 # -- the cascade's pieces, for its public methods ------------------------------------------

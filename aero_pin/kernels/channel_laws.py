@@ -126,9 +126,14 @@ def law_row(code, p, e, e_dot, xdd_ref, f, g, gamma_hat, u, s):
 def law_batch(code, p, e, e_dot, xdd_ref, f, g, gamma_hat):
     """:func:`law_row` over a batch: ``p`` (N, rows, 6), the signals (N, 6), ``g`` (6,);
     returns ``(u, s)``, each (N, 6)."""
-    n = e.shape[0]
     u = np.empty_like(e)
     s = np.empty_like(e)
-    for b in range(n):
-        law_row(code, p[b], e[b], e_dot[b], xdd_ref[b], f[b], g, gamma_hat[b], u[b], s[b])
+    law_into(code, p, e, e_dot, xdd_ref, f, g, gamma_hat, u, s)
     return u, s
+
+
+@njit(cache=True, inline="always")
+def law_into(code, p, e, e_dot, xdd_ref, f, g, gamma_hat, u, s):
+    """:func:`law_batch` into the given (N, 6) ``u`` and ``s``."""
+    for b in range(e.shape[0]):
+        law_row(code, p[b], e[b], e_dot[b], xdd_ref[b], f[b], g, gamma_hat[b], u[b], s[b])

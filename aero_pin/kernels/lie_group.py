@@ -42,7 +42,7 @@ def constants(h: float) -> np.ndarray:
     return c
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def stage(j, c, v, a, w):
     """Store stage ``j``'s acceleration ``a`` (nv,) and form what the next Pinocchio calls
     need, for the step from velocity ``v`` (nv,):

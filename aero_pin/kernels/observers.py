@@ -155,9 +155,15 @@ def observer_batch(code, c, st, x2, u_prev, f, g):
     """:func:`observer_row` over a batch: ``st`` (N, rows, 6) advanced in place; returns
     gamma_hat (N, 6)."""
     gamma_hat = np.empty_like(x2)
+    observer_into(code, c, st, x2, u_prev, f, g, gamma_hat)
+    return gamma_hat
+
+
+@njit(cache=True, inline="always")
+def observer_into(code, c, st, x2, u_prev, f, g, gamma_hat):
+    """:func:`observer_batch` into the given gamma_hat (N, 6)."""
     for b in range(x2.shape[0]):
         observer_row(code, c, st[b], x2[b], u_prev[b], f[b], g, gamma_hat[b])
-    return gamma_hat
 
 
 @njit(cache=True)

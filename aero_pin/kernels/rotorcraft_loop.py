@@ -51,9 +51,9 @@ import numpy as np
 from numba import njit
 
 from aero_pin.kernels import lie_group
-from aero_pin.kernels.cascade import cascade_batch
+from aero_pin.kernels.cascade import cascade_into
 from aero_pin.kernels.lie_group import ACC, V_NEXT, VEL, stage
-from aero_pin.kernels.observers import observer_batch
+from aero_pin.kernels.observers import observer_into
 from aero_pin.kernels.paper_loop import drift_batch
 from aero_pin.kernels.rotorcraft import (
     base_position_batch,
@@ -176,7 +176,7 @@ def sample_observe(k, row, ic, pc, Q, V, sig, ref, poses, obs_c, obs_state, log_
     drift_batch(pc[GYRO : GYRO + 6], pc[GRAVITY], x2, f)
     if k > 0:
         gain = pc[GAIN : GAIN + 6]
-        gamma_hat[:] = observer_batch(ic[OBS_CODE], obs_c, obs_state, x2, sig[U], f, gain)
+        observer_into(ic[OBS_CODE], obs_c, obs_state, x2, sig[U], f, gain, gamma_hat)
     if row >= 0:
         aref = _AREF + ic[N_ARM]
         for b in range(n):
@@ -202,17 +202,12 @@ def sample_command(
         allocation_t, inertia: the plant's thrust-to-force map (6, nv) and rigid inertia.
         thrust, wrench, extra: out, as :func:`aero_pin.kernels.rotorcraft.prepare_batch`.
     """
-    x1, x2 = sig[X1], sig[X2]
-    thrusts, u, s, r, r_rate, r_accel = cascade_batch(
+    x1, x2, thrusts = sig[X1], sig[X2], sig[COMMAND]
+    cascade_into(
         ic[LAW_CODE], law_p, cascade_c, has_w, sig[W_FF] if has_w else x1, x1, x2, sig[TARGET],
-        ref[0], ref[1], ref[2], sig[F], pc[GAIN : GAIN + 6], sig[GAMMA_HAT],
+        ref[0], ref[1], ref[2], sig[F], pc[GAIN : GAIN + 6], sig[GAMMA_HAT], thrusts, sig[U],
+        sig[S],
     )  # fmt: skip
-    sig[COMMAND] = thrusts
-    sig[U] = u
-    sig[S] = s
-    ref[0] = r
-    ref[1] = r_rate
-    ref[2] = r_accel
     prepare_batch(
         thrusts,
         rho[i],
