@@ -298,7 +298,7 @@ def cascade_batch(code, p, c, has_w, w, x1, x2, target, ref, ref_rate, ref_accel
     return thrusts, u_virtual, s, ref_out, rate_out, accel_out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def cascade_into(
     code, p, c, has_w, w, x1, x2, target, ref, ref_rate, ref_accel, f, g, gamma_hat, thrusts,
     u_virtual, s,

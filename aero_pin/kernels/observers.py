@@ -159,7 +159,7 @@ def observer_batch(code, c, st, x2, u_prev, f, g):
     return gamma_hat
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def observer_into(code, c, st, x2, u_prev, f, g, gamma_hat):
     """:func:`observer_batch` into the given gamma_hat (N, 6)."""
     for b in range(x2.shape[0]):
