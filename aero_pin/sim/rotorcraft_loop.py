@@ -208,13 +208,12 @@ def run_rotorcraft(
     vf, af = (np.zeros((n_batch, full.nv if exact else 0)) for _ in range(2))
     rf = np.zeros((n_batch, full.nv if exact or multibody else 0))
     feedforward = parts.feedforward
-    stage_of = _stage_calls(plant, kind, V, W, minv, qs, qf, vf, af, rf, wrench)
+    stage_of = _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench)
     model, integrate = plant.model, pin.integrate
     members = range(n_batch)
-    start = [(Q[b], V[b]) for b in members]
-    moves = [(W[b, lie_group.MOVE], W[b, lie_group.MOVE + 1]) for b in members]
-    to_stage = [[W[b, lie_group.INC + j] for j in range(3)] for b in members]
+    moves = [(Q[b], W[b, lie_group.MOVE], W[b, lie_group.MOVE + 1]) for b in members]
     chunks = _Chunks(plant, n_batch)
+    LOG, MOVE, CHECK, RNEA = kernels.LOG, kernels.MOVE, kernels.CHECK, kernels.RNEA
     status, k0, k = "", 0, 0
     if multibody:
         move_point, log_point = _multibody_point_calls(plant, Q, V, W, sig, rf)
@@ -225,7 +224,6 @@ def run_rotorcraft(
             tables[name] for name in ("rho", "additive", "torque", "arm", "servo")
         )
         k_stop = min(n + 1, k0 + arm.shape[0])
-        configs = [[q, None, None, None] for q, _ in start]
         for event in kernels.run_chunk(
             k0, k_stop, n, every, check_every, ints, floats, Q, V, sig, ref, poses,
             parts.obs_constants, parts.obs_state, parts.law_params, parts.cascade_constants,
@@ -233,28 +231,22 @@ def run_rotorcraft(
             wrench, extra, W, minv, qs, vf, af, qf, rf, plant._torque_allocation, log.buffer,
             extra_log,
         ):  # fmt: skip
-            if event < kernels.LOG or event >= kernels.RNEA:  # a stage's Pinocchio calls
-                s = event - kernels.RNEA if event >= kernels.RNEA else event
-                if s > 0 and (not exact or event >= kernels.RNEA):
-                    origin = 1 if s == 3 else 0  # Q4 moves from Q2, Q2 and Q3 from q
-                    for b in members:
-                        configs[b][s] = integrate(model, configs[b][origin], to_stage[b][s - 1])
-                stage_of(event, configs)
-            elif event == kernels.MOVE:
-                for b in members:
-                    q = integrate(model, integrate(model, start[b][0], moves[b][0]), moves[b][1])
-                    Q[b] = q
+            if event < LOG or event >= RNEA:  # a stage's Pinocchio calls
+                stage_of(event)
+            elif event == MOVE:
+                for q, move, then in moves:
+                    q[:] = integrate(model, integrate(model, q, move), then)
                 if multibody:
                     move_point()
                 k += 1
-            elif event == kernels.LOG:  # multibody only
+            elif event == LOG:  # multibody only
                 log_point()
             elif event == kernels.FEEDFORWARD:  # the law's own call, at its sample k
                 w = feedforward(k, sig[kernels.X1], sig[kernels.X2])
                 ints[kernels.FF_ON] = w is not None
                 if w is not None:
                     sig[kernels.W_FF] = w
-            elif event == kernels.CHECK:
+            elif event == CHECK:
                 interrupts.raise_if_received()
                 status = check(sig[kernels.X1], sig[kernels.X2], k * timing.dt_s)
                 if status:
@@ -264,36 +256,48 @@ def run_rotorcraft(
     return status or "ok", count
 
 
-def _stage_calls(plant, kind, V, W, minv, qs, qf, vf, af, rf, wrench):
-    """``calls(event, configs)``: the Pinocchio calls of a stage for every member, at the
-    stage configurations ``configs[b][s]``.
+def _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench):
+    """``calls(event)``: the Pinocchio calls of a stage for every member.
 
-    ``event`` is the stage s (0 .. 3): ABA into ``W[b, RAW]`` (multibody: and Minv into
-    ``minv``, the configuration into ``qs``); for rigid-exact, ``RNEA + s`` first runs the arm
-    reaction's RNEA into ``rf``, then ``s`` the ABA on the stage wrench ``W[b, TOTAL]``."""
+    ``event`` is the stage s (0 .. 3): the stage configuration (``integrate``: Q2 and Q3
+    from q, Q4 from Q2, as :class:`aero_pin.dynamics.cf4.CommutatorFreeRK4`), then ABA into
+    ``W[b, RAW]`` (multibody: and Minv into ``minv``, the configuration into ``qs``). For
+    rigid-exact, ``RNEA + s`` first makes the configuration and runs the arm reaction's RNEA
+    into ``rf``, then ``s`` the ABA on the stage wrench ``W[b, TOTAL]``."""
     model, data = plant.model, plant.data
-    aba, world = pin.aba, pin.Convention.WORLD
+    aba, integrate, world = pin.aba, pin.integrate, pin.Convention.WORLD
     members = range(W.shape[0])
     stage_time = kernels.STAGE_TIME
+    origin = (0, 0, 0, 1)  # Q4 moves from Q2, Q2 and Q3 from q
+    configs = [[Q[b], None, None, None] for b in members]  # configs[b][0] is the live Q[b]
+    to_stage = [[None] + [W[b, lie_group.INC + j] for j in range(3)] for b in members]
     velocities = [[V[b]] + [W[b, lie_group.VEL + s] for s in (1, 2, 3)] for b in members]
     rotor = [[wrench[b, j] for j in range(3)] for b in members]
     raw, total = W[:, kernels.RAW], W[:, kernels.TOTAL]  # views: raw[b] = ... writes into W
+
+    def configure(s):
+        if s:
+            for b in members:
+                c = configs[b]
+                c[s] = integrate(model, c[origin[s]], to_stage[b][s])
+
     if kind == kernels.RIGID:
 
-        def calls(event, configs):
-            j = stage_time[event]
+        def calls(s):
+            configure(s)
+            j = stage_time[s]
             for b in members:
-                q, v = configs[b][event], velocities[b][event]
-                raw[b] = aba(model, data, q, v, rotor[b][j], world)
+                raw[b] = aba(model, data, configs[b][s], velocities[b][s], rotor[b][j], world)
 
     elif kind == kernels.MULTIBODY:
         minverse = pin.computeMinverse
 
-        def calls(event, configs):
-            j = stage_time[event]
+        def calls(s):
+            configure(s)
+            j = stage_time[s]
             for b in members:
-                q, v = configs[b][event], velocities[b][event]
-                raw[b] = aba(model, data, q, v, rotor[b][j], world)
+                q = configs[b][s]
+                raw[b] = aba(model, data, q, velocities[b][s], rotor[b][j], world)
                 minv[b] = minverse(model, data)  # reuses that ABA (WORLD: docs/design.md 5.9)
                 qs[b] = q
 
@@ -301,9 +305,10 @@ def _stage_calls(plant, kind, V, W, minv, qs, qf, vf, af, rf, wrench):
         reaction = plant._reaction
         rnea = pin.rnea
 
-        def calls(event, configs):
+        def calls(event):
             if event >= kernels.RNEA:
                 s = event - kernels.RNEA
+                configure(s)
                 for b in members:
                     qf[b, 3:7] = configs[b][s][3:7]  # the airframe attitude of the stage
                     rf[b] = rnea(reaction.model, reaction.data, qf[b], vf[b], af[b])
