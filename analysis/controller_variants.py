@@ -81,14 +81,22 @@ def _variant_metrics(result, limits, start_s: float) -> dict:
     }
 
 
+def variant_specs(robot: AerialRobot, scenario: Scenario | None = None) -> tuple[list, list]:
+    """``(cases, specs)``: every (controller, variant name, observer, feed-forward) and its
+    run on the :data:`PLANT` plant, in order."""
+    scenario = scenario or arm_only_scenario()
+    cases = [(c, name, obs, ff) for c in CONTROLLERS for name, obs, ff in VARIANTS]
+    specs = [run_spec(scenario, PLANT, c, obs, robot, feedforward=ff) for c, _, obs, ff in cases]
+    return cases, specs
+
+
 def run_variants(
     robot: AerialRobot, progress=print, scenario: Scenario | None = None, client=None
 ) -> dict:
     """Every (controller, variant) on the multibody plant: ``{controller: {variant: metrics}}``
     (on ``client``'s Dask workers when given)."""
     scenario = scenario or arm_only_scenario()
-    cases = [(c, name, obs, ff) for c in CONTROLLERS for name, obs, ff in VARIANTS]
-    specs = [run_spec(scenario, PLANT, c, obs, robot, feedforward=ff) for c, _, obs, ff in cases]
+    cases, specs = variant_specs(robot, scenario)
     out: dict = {controller: {} for controller in CONTROLLERS}
     done = run_specs(specs, robot, client, progress)
     for (controller, name, observer, feedforward), (result, _) in zip(cases, done, strict=True):

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from aero_pin import __version__
-from aero_pin.analysis.controller_variants import write_variants
+from aero_pin.analysis.controller_variants import variant_specs, write_variants
 from aero_pin.analysis.plotting import channel_axis_label, plt, save_figure
 from aero_pin.analysis.progress import Progress
 from aero_pin.cli import Command
@@ -178,6 +178,38 @@ def study_key(scenario: str, controller: str, observer: str) -> str:
     return str(RunKey(scenario, controller, observer))
 
 
+def _study(robot: AerialRobot, scenarios: tuple[str, ...], duration_s: float | None):
+    """``(scenarios by name, cases, specs)``: the study's (scenario, controller, observer)
+    cases and their runs, one per plant of :data:`PLANTS`, in order; checked first."""
+    require_flyable(robot, "the fidelity study")
+    loaded = {}
+    for name in scenarios:
+        scenario = load_scenario(name)
+        if duration_s is not None:
+            scenario = dataclasses.replace(scenario, duration_s=duration_s)
+        require_arm_motion_fits(robot, scenario, "the fidelity study")
+        loaded[name] = scenario
+    cases = [
+        (name, controller, observer)
+        for name in loaded
+        for controller, observer in PAIRS + EXTRA_PAIRS.get(name, ())
+    ]
+    specs = [
+        run_spec(loaded[name], plant, controller, observer, robot)
+        for name, controller, observer in cases
+        for plant in PLANTS
+    ]
+    return loaded, cases, specs
+
+
+def fidelity_specs(
+    robot: AerialRobot, scenarios: tuple[str, ...] = SCENARIOS, duration_s: float | None = None
+) -> list:
+    """The runs :func:`write_fidelity` makes (with ``variants``, the controller variants'
+    too), for starting them early (:func:`aero_pin.sim.parallel.submit_specs`)."""
+    return _study(robot, scenarios, duration_s)[2] + variant_specs(robot)[1]
+
+
 def write_fidelity(
     out_dir: Path,
     progress=print,
@@ -197,25 +229,8 @@ def write_fidelity(
     once; the numbers are the same as run here).
     """
     robot = robot or load_robot()
-    require_flyable(robot, "the fidelity study")
-    loaded = {}
-    for name in scenarios:
-        scenario = load_scenario(name)
-        if duration_s is not None:
-            scenario = dataclasses.replace(scenario, duration_s=duration_s)
-        require_arm_motion_fits(robot, scenario, "the fidelity study")
-        loaded[name] = scenario
+    loaded, cases, specs = _study(robot, scenarios, duration_s)
     study, figures = {}, []
-    cases = [
-        (name, controller, observer)
-        for name in loaded
-        for controller, observer in PAIRS + EXTRA_PAIRS.get(name, ())
-    ]
-    specs = [
-        run_spec(loaded[name], plant, controller, observer, robot)
-        for name, controller, observer in cases
-        for plant in PLANTS
-    ]
     done = iter(run_specs(specs, robot, client, progress))
     for name, controller, observer in cases:
         by_plant = {plant: _plant_entry(plant, *next(done), robot) for plant in PLANTS}

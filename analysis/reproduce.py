@@ -26,7 +26,7 @@ from aero_pin.analysis.claims import DEPENDS, claims_markdown
 from aero_pin.analysis.coupling_report import write_coupling
 from aero_pin.analysis.describe import arm_text, fault_text, lumped_text, noise_text
 from aero_pin.analysis.fidelity import SCENARIOS as FIDELITY_SCENARIOS
-from aero_pin.analysis.fidelity import study_key, write_fidelity
+from aero_pin.analysis.fidelity import fidelity_specs, study_key, write_fidelity
 from aero_pin.analysis.paper_report import write_paper
 from aero_pin.analysis.progress import Progress
 from aero_pin.analysis.sweep import coarse_sweeps_section
@@ -35,6 +35,7 @@ from aero_pin.io import atomic_write_json, atomic_write_text
 from aero_pin.robot.options import add_robot_arguments, robot_from_args
 from aero_pin.scenarios import load_scenario
 from aero_pin.sim.loop import check_scenario_memory
+from aero_pin.sim.parallel import submit_specs
 from aero_pin.sim.spec import run_label
 from aero_pin.studies import require_arm_motion_fits, require_flyable
 from aero_pin.sweep.runner import local_client
@@ -442,20 +443,30 @@ def _run(args: argparse.Namespace) -> int:
     require_flyable(robot, "aero-pin reproduce (the fidelity study)")
     for name in FIDELITY_SCENARIOS:  # --duration: valid, and the logs fit, before any run
         check_scenario_memory(load_scenario(name), args.duration)
-    progress(f"loaded {robot.name} ({robot.source}); coupling study ...")
-    coupling = write_coupling(robot, args.out / "coupling", coupling_scenario)
-    progress("coupling study done; paper reproduction (the paper's own model) ...")
-    paper = write_paper(args.out / "paper", progress.nested())
-    summary = {
-        "aero_pin_version": __version__,
-        "robot": robot.name,
-        "robot_origin": robot.source,
-        "coupling": coupling["headline"],
-        "paper_claims": paper["summary"]["claims"],
-        "claims": {c.id: {"verdict": c.verdict, "measured": c.measured} for c in paper["claims"]},
-    }
     with local_client(args.workers) as client:
+        # the fidelity study's runs start on the workers while the coupling study and the
+        # paper reproduction run here; the study gathers them (submit_specs)
+        started = (
+            []
+            if client is None
+            else submit_specs(fidelity_specs(robot, duration_s=args.duration), client)
+        )
+        progress(f"loaded {robot.name} ({robot.source}); coupling study ...")
+        coupling = write_coupling(robot, args.out / "coupling", coupling_scenario)
+        progress("coupling study done; paper reproduction (the paper's own model) ...")
+        paper = write_paper(args.out / "paper", progress.nested())
+        summary = {
+            "aero_pin_version": __version__,
+            "robot": robot.name,
+            "robot_origin": robot.source,
+            "coupling": coupling["headline"],
+            "paper_claims": paper["summary"]["claims"],
+            "claims": {
+                c.id: {"verdict": c.verdict, "measured": c.measured} for c in paper["claims"]
+            },
+        }
         later = _fidelity_and_sweeps(args, robot, coupling, progress, client, summary)
+        del started  # held until the study gathered them
     sections = [coupling_section(coupling), paper_section(paper), *later]
     write_report(args.out, sections, summary)
     progress(f"wrote {args.out / 'report.md'} and {args.out / 'summary.json'}")

@@ -9,7 +9,7 @@ import numpy as np
 from aero_pin import load_robot
 from aero_pin.scenarios import load_scenario
 from aero_pin.sim.loop import LOGGED
-from aero_pin.sim.parallel import run_specs
+from aero_pin.sim.parallel import run_specs, submit_specs
 from aero_pin.sim.spec import run_spec
 from aero_pin.sweep.runner import local_client
 
@@ -24,7 +24,12 @@ def test_runs_on_dask_workers_equal_runs_here_bit_for_bit():
     ]
     here = run_specs(specs, robot)
     with local_client(2) as client:
+        started = submit_specs(specs, client)  # started early, as aero-pin reproduce does
         there = run_specs(specs, robot, client)
+        early = client.gather(started)
+    # run_specs gathered the started runs rather than running them again: the same tasks,
+    # so the same measured wall times (a second run would measure its own)
+    assert [wall for _, wall in early] == [wall for _, wall in there]
     assert len(here) == len(there) == len(specs)
     for (a, wall_a), (b, wall_b), spec in zip(here, there, specs, strict=True):
         assert wall_a > 0 and wall_b > 0

@@ -4,7 +4,8 @@
 client each spec travels as its TOML text (robot included) and the worker rebuilds
 everything from it, so a result is the same bits wherever it ran (the runs are
 deterministic; tested). A run that diverges returns its partial result (``complete`` False),
-as the studies want it.
+as the studies want it. :func:`submit_specs` starts runs on the workers ahead of the
+:func:`run_specs` that wants them, so that a job can compute something else meanwhile.
 """
 
 from __future__ import annotations
@@ -64,5 +65,14 @@ def run_specs(
         return out
     workers = len(client.scheduler_info().get("workers", {}))
     say(f"{len(specs)} runs on {workers} Dask worker{'s' if workers != 1 else ''} ...")
-    futures = client.map(run_spec_text, [spec.to_toml() for spec in specs], pure=False)
-    return client.gather(futures)
+    return client.gather(submit_specs(specs, client))
+
+
+def submit_specs(specs: Sequence[RunSpec], client) -> list:
+    """Start every spec on ``client``'s workers now; returns their futures.
+
+    A task's key is its spec's TOML text (``pure``: a run is deterministic), so while these
+    futures are held, a :func:`run_specs` of the same specs on this client gathers these runs
+    rather than starting them again; a spec given twice runs once.
+    """
+    return client.map(run_spec_text, [spec.to_toml() for spec in specs], pure=True)
