@@ -142,27 +142,37 @@ from aero_pin.scenarios import load_scenario
 from aero_pin.sim.runner import run_scenario
 scenario = dataclasses.replace(load_scenario("paper-exp1"), duration_s=0.5)
 excess = 0.0
-for plant in json.loads(sys.argv[1]):
-    for seeds in ([0], [0, 1]) if plant == "paper" else ([0],):
-        times = []
-        for _ in range(2):
-            start = time.perf_counter()
-            run_scenario(scenario, plant=plant, seeds=seeds)
-            times.append(time.perf_counter() - start)
-        excess += times[0] - times[1]
+for plant, seeds in json.loads(sys.argv[1]):
+    times = []
+    for _ in range(2):
+        start = time.perf_counter()
+        run_scenario(scenario, plant=plant, seeds=seeds)
+        times.append(time.perf_counter() - start)
+    excess += times[0] - times[1]
 print(json.dumps(excess))
 """
 
 
-def _probe_first_runs(cache_dir: str | None, plants: tuple[str, ...]) -> float:
-    """Seconds the first runs of a fresh process take beyond the second ones (a single and
-    a batch run on the paper plant, one run on each other plant of ``plants``), with the
-    numba cache in ``cache_dir`` (None: the project's own)."""
+def _probe_runs(plants: tuple[str, ...], batch: bool) -> list[tuple[str, list[int]]]:
+    """The probe's runs as ``(plant, seeds)``: one single run per plant, and on the paper
+    plant a batch of two as well when ``batch`` (the parallel kernel)."""
+    runs = []
+    for plant in plants:
+        runs.append((plant, [0]))
+        if batch and plant == "paper":
+            runs.append((plant, [0, 1]))
+    return runs
+
+
+def _probe_first_runs(cache_dir: str | None, runs: list[tuple[str, list[int]]]) -> float:
+    """Seconds the first of each of ``runs`` (``(plant, seeds)``, see :func:`_probe_runs`)
+    takes in a fresh process beyond the second, summed, with the numba cache in
+    ``cache_dir`` (None: the project's own)."""
     env = dict(os.environ)
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = cache_dir
     out = subprocess.run(
-        [sys.executable, "-c", _COMPILE_PROBE, json.dumps(list(plants))],
+        [sys.executable, "-c", _COMPILE_PROBE, json.dumps(runs)],
         env=env,
         capture_output=True,
         text=True,
@@ -171,13 +181,16 @@ def _probe_first_runs(cache_dir: str | None, plants: tuple[str, ...]) -> float:
     return float(json.loads(out.stdout))
 
 
-def compile_numbers(plants: tuple[str, ...] = tuple(PLANT_NAMES)) -> dict:
+def compile_numbers(plants: tuple[str, ...] = tuple(PLANT_NAMES), batch: bool = True) -> dict:
     """The kernels' cold compile time and the time to load them from the cache [s], for the
-    kernels that runs on ``plants`` use."""
+    kernels that runs on ``plants`` use (with ``batch=False`` the paper plant's single run
+    alone, without the parallel batch kernel, which takes longer to compile than the rest
+    of the paper kernels)."""
+    runs = _probe_runs(plants, batch)
     with tempfile.TemporaryDirectory(prefix="aero-pin-numba-") as empty:
-        cold = _probe_first_runs(empty, plants)
-    _probe_first_runs(None, plants)  # fill the project's cache if it was empty
-    return {"cold": cold, "cache_load": _probe_first_runs(None, plants)}
+        cold = _probe_first_runs(empty, runs)
+    _probe_first_runs(None, runs)  # fill the project's cache if it was empty
+    return {"cold": cold, "cache_load": _probe_first_runs(None, runs)}
 
 
 def help_seconds(repeat: int = 5) -> float:

@@ -49,7 +49,10 @@ def test_bench_json_has_every_number_and_they_agree(tmp_path):
 def test_a_cold_cache_compiles_and_a_warm_one_loads():
     from aero_pin.analysis.bench import compile_numbers
 
-    numbers = compile_numbers(plants=("paper",))
+    # the paper plant's single run only: its kernels (the serial loop, the laws, the
+    # observers) are enough to tell a compile from a load, and the parallel batch kernel
+    # would more than double the cold compile this test waits for
+    numbers = compile_numbers(plants=("paper",), batch=False)
     # the paper kernels take seconds to compile and a fraction of a second to load
     assert numbers["cold"] > 2.0
     assert numbers["cold"] > 5 * max(numbers["cache_load"], 0.01)  # differences: may be < 0
