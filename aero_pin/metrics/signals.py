@@ -9,7 +9,6 @@ variation, it does not grow with the sample rate (docs/design.md 4.4).
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import butter, sosfiltfilt
 
 CHATTER_CUTOFF_HZ = 20.0
 """High-pass cutoff separating chattering from the commanded motion [Hz]."""
@@ -54,6 +53,8 @@ def chattering_rms(
 ) -> float | None:
     """High-frequency RMS of a sampled input (n,) [same unit as u]; None when the run is too
     short for the filter or ends before ``CHATTER_SKIP_S``."""
+    from scipy.signal import butter, sosfiltfilt  # here: it takes ~0.4 s to import
+
     if t.size <= 15 or t[-1] < t[0] + CHATTER_SKIP_S:
         return None
     dt = float(t[1] - t[0])

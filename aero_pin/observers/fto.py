@@ -53,7 +53,6 @@ from dataclasses import dataclass, field, fields
 from typing import Any, NamedTuple
 
 import numpy as np
-from scipy.integrate import quad
 
 from aero_pin.exceptions import ConfigError, InvalidGain
 from aero_pin.kernels import observers as kernels
@@ -169,6 +168,8 @@ def error_convergence_time_s(gains: FTOGains, x0: float) -> float:
     which removes the integrable singularity at 0; above 1 with ``x = e^s``, whose integrand
     decays exponentially.
     """
+    from scipy.integrate import quad  # here: it takes ~0.3 s to import, and few runs need it
+
     x0 = abs(float(x0))
     if x0 == 0.0:
         return 0.0
