@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import os
 import socket
-import time
 
 import pytest
 from test_viewer import fault_flight, pid_alive
@@ -95,19 +94,38 @@ def test_live_animation_moves(live_page):
     assert changed_pixels(early, live_page.screenshot()) > 1500
 
 
+_PLAY_FOR_JS = """async (wait_ms) => {
+    const animator = viewer.animator;
+    animator.reset();
+    animator.play();
+    const start = performance.now();
+    await new Promise((resolve) => setTimeout(resolve, wait_ms));
+    const frame_start = await new Promise((resolve) => requestAnimationFrame(resolve));
+    const played = animator.time;
+    const now = performance.now();
+    animator.pause();
+    return [played, (frame_start - start) / 1000, (now - start) / 1000];
+}"""
+"""Play from 0 for ``wait_ms`` and read the animator's time in the next frame, with the
+page's own clock (``performance.now``, the clock meshcat's animator reads) at the start of
+that frame and after it: [played, after_s_low, after_s_high]. The animator advanced in that
+frame's first callback (the viewer's render loop, queued before this one), between the two
+readings; no round trip to Python is timed."""
+
+
 def test_live_animation_has_its_controls_and_plays_in_real_time(live_page):
     controls = live_page.page.evaluate(
         "() => viewer.animator.folder.__folders['default'].__controllers.map((c) => c.property)"
     )
     assert {"play", "pause", "reset", "time", "timeScale"} <= set(controls)
     assert live_page.page.evaluate("() => viewer.animator.mixer.timeScale") == 1
-    live_page.page.evaluate("() => { viewer.animator.reset(); viewer.animator.play(); }")
-    start = time.monotonic()
-    live_page.page.wait_for_timeout(1000)
-    played = live_page.page.evaluate("() => viewer.animator.time")
-    elapsed = time.monotonic() - start
-    live_page.page.evaluate("() => viewer.animator.pause()")
-    assert abs(played - elapsed) < 0.35, (played, elapsed)
+    # meshcat's animator adds the wall-clock time between frames (THREE.Clock.getDelta, on
+    # performance.now, not clamped) times timeScale: at real-time speed its time lies
+    # between the two readings, however slowly a loaded machine renders the frames
+    played, low, high = live_page.page.evaluate(_PLAY_FOR_JS, 1000)
+    assert 1.0 <= high < FAULT_S + 1.0  # played 1 s, and not to the end of the clip (2 s)
+    tick = 0.002  # the clock's start is taken just before ``start``; timer rounding
+    assert low - tick <= played <= high + tick, (played, low, high)
 
 
 def test_live_failed_rotor_arrow_turns_fault_coloured(live_page):
