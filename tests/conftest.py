@@ -43,6 +43,21 @@ def robot():
     return load_robot()
 
 
+COUPLING_STUDY = "coupling-study"
+"""The xdist group of the tests that read :func:`default_coupling_study` (one worker computes
+it once)."""
+
+
+@pytest.fixture(scope="session")
+def default_coupling_study(robot):
+    """The coupling study of the default robot with its defaults (Section 5.1's cycloid, 1 ms
+    steps, eq. 40's lumped term: ``paper-exp1``'s), computed once for the tests that check
+    it (mark them ``xdist_group(COUPLING_STUDY)``); it takes seconds."""
+    from aero_pin.coupling.study import run_coupling_study
+
+    return run_coupling_study(robot)
+
+
 @pytest.fixture
 def rng():
     """A seeded generator (each test gets the same stream)."""

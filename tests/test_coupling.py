@@ -11,7 +11,6 @@ import pytest
 from aero_pin.coupling import CycloidMotion, arm_terms, lumped_d_tau, reaction_wrench
 from aero_pin.coupling.study import (
     free_floating_accel,
-    run_coupling_study,
     summarize,
     without_gravity,
 )
@@ -23,7 +22,7 @@ from aero_pin.testing import (
     assert_mdot_2c_skew,
     assert_momentum_conservation,
 )
-from tests.conftest import random_state, rotation_of
+from tests.conftest import COUPLING_STUDY, random_state, rotation_of
 
 M1 = M2 = 0.16  # elbow and tip point masses [kg]
 L1 = L2 = 0.20  # link lengths [m]
@@ -158,10 +157,10 @@ def test_lie_rk4_is_fourth_order(robot):
     assert all(12 < r < 20 for r in ratios), ratios
 
 
-def test_coupling_study_static_pitch_moment_matches_hand_statics(robot):
+@pytest.mark.xdist_group(COUPLING_STUDY)
+def test_coupling_study_static_pitch_moment_matches_hand_statics(default_coupling_study):
     """Before and after the motion the pitch moment is the arm's weight times its lever arm."""
-    study = run_coupling_study(robot)
-    summary = summarize(study)
+    summary = summarize(default_coupling_study)
 
     def static_moment(q1, q2):
         x_elbow = -L1 * math.sin(q1)

@@ -30,6 +30,7 @@ from aero_pin.sweep.points import (
     toolkit_versions,
 )
 from aero_pin.testing import check_single_rotor_loss
+from tests.conftest import COUPLING_STUDY
 
 TINY = """
 name = "tiny"
@@ -222,7 +223,8 @@ values = [0.2, -1.0]
     assert again.computed == 0 and len(again.failed) == 4
 
 
-def test_validity_open_loop_at_the_paper_point_equals_the_coupling_study():
+@pytest.mark.xdist_group(COUPLING_STUDY)
+def test_validity_open_loop_at_the_paper_point_equals_the_coupling_study(default_coupling_study):
     sweep = load_sweep("validity-map")
     paper = next(
         p
@@ -254,9 +256,13 @@ def test_validity_open_loop_at_the_paper_point_equals_the_coupling_study():
     )
     ours = open_loop_errors(robot, spec.scenario, True, 1.0)
     exp1 = load_scenario("paper-exp1")
-    study = summarize(
-        run_coupling_study(default, exp1.arm_motion, dt_s=exp1.dt_s, lumped=lumped_term_of(exp1))
+    # the shared study (tests/conftest.py) is the one of paper-exp1's motion, step and term
+    assert default_coupling_study.motion == exp1.arm_motion
+    assert default_coupling_study.lumped == lumped_term_of(exp1)
+    assert default_coupling_study.t_s[1] - default_coupling_study.t_s[0] == pytest.approx(
+        exp1.dt_s, rel=1e-12
     )
+    study = summarize(default_coupling_study)
     fixed = study["fixed_airframe"]
     expected = {
         "pitch_moment_peak_n_m": fixed["axes"]["ty"]["unmodelled_peak"],
