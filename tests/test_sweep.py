@@ -66,6 +66,22 @@ def _wait_for_file(path: Path, process: subprocess.Popen, timeout_s: float = 30.
         time.sleep(0.1)
 
 
+def _stop(processes: list[subprocess.Popen], timeout_s: float = 20.0) -> None:
+    """SIGTERM ``processes``, wait for them, SIGKILL any still running after ``timeout_s``.
+
+    Dask workers are stopped before their scheduler: a worker whose scheduler goes away while
+    it closes can hang in its shutdown (seen: SIGTERMed with the scheduler, a worker outlived
+    the 20 s wait and was killed, a 20 s idle test)."""
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        try:
+            process.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+
+
 def test_same_table_on_a_dask_cluster_a_local_cluster_and_in_process(tmp_path):
     """Scheduler and two workers as separate processes on 127.0.0.1, a LocalCluster of one
     worker, and the in-process loop: the same sweep.csv and sweep.json, byte for byte."""
@@ -118,13 +134,8 @@ def test_same_table_on_a_dask_cluster_a_local_cluster_and_in_process(tmp_path):
             assert len(client.scheduler_info()["workers"]) == 2
         remote = run_sweep(sweep, tmp_path / "remote", scheduler=address, progress=False)
     finally:
-        for process in [*workers, scheduler]:
-            process.terminate()
-        for process in [*workers, scheduler]:
-            try:
-                process.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                process.kill()
+        _stop(workers)  # first, while the scheduler runs: see _stop
+        _stop([scheduler])
     local = run_sweep(sweep, tmp_path / "local", workers=1, progress=False)
     inline = run_sweep(sweep, tmp_path / "inline", workers=0, progress=False)
     assert remote.computed == local.computed == inline.computed == 4
