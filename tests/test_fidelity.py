@@ -11,6 +11,9 @@ from aero_pin.analysis.fidelity import PLANTS, write_fidelity
 from aero_pin.sim import SimResult
 from tests.conftest import run_cli
 
+ON_ONE_WORKER = pytest.mark.xdist_group("fidelity")
+"""The tests of the :func:`fidelity` fixture run on one xdist worker, so the study runs once."""
+
 
 @pytest.fixture(scope="module")
 def fidelity(tmp_path_factory):
@@ -21,6 +24,7 @@ def fidelity(tmp_path_factory):
     return out, study
 
 
+@ON_ONE_WORKER
 def test_every_plant_ran_and_the_gaps_are_differences_of_their_metrics(fidelity):
     out, _ = fidelity
     doc = json.loads((out / "fidelity.json").read_text())
@@ -34,6 +38,7 @@ def test_every_plant_ran_and_the_gaps_are_differences_of_their_metrics(fidelity)
         assert (out / name).read_bytes()[:4] == b"\x89PNG"
 
 
+@ON_ONE_WORKER
 def test_rotorcraft_results_log_what_the_viewer_needs(fidelity):
     _, study = fidelity
     result = study["study"]["paper-exp2/nftsmc + fto"]["multibody"]["result"]
@@ -107,6 +112,7 @@ def test_the_report_conclusion_follows_the_numbers():
     assert "a 1.5 s transient of at most 0.3" in fidelity_conclusion(_runs(0.2, 0.001), other)
 
 
+@ON_ONE_WORKER
 def test_attitude_metrics_on_rotorcraft_plants_are_against_the_commanded_attitude(fidelity):
     out, study = fidelity
     doc = json.loads((out / "fidelity.json").read_text())

@@ -59,6 +59,10 @@ from aero_pin.sim.runner import run, run_scenario
 from aero_pin.sim.spec import run_spec
 from tests.conftest import run_cli
 
+# The module's fixtures (the subprocess cases started at once, a saved result, the warm
+# kernels of the signal tests) are computed once: the module runs on one xdist worker.
+pytestmark = pytest.mark.xdist_group("hardening")
+
 SHORT = "duration_s = 0.2\n"
 FALL = """duration_s = 2.0
 [fault]

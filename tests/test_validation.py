@@ -50,6 +50,10 @@ EXACT = {  # checks whose maths is exact: measured residuals are 1e-15 .. 2e-13
 }
 
 
+ON_ONE_WORKER = pytest.mark.xdist_group("validation")
+"""The tests of the :func:`results` fixture run on one xdist worker, so the checks run once."""
+
+
 @pytest.fixture(scope="module")
 def results():
     """Every check on both robots, by robot then check name."""
@@ -59,6 +63,7 @@ def results():
     }
 
 
+@ON_ONE_WORKER
 @pytest.mark.parametrize("which", ["default", "borinot"])
 def test_every_check_passes_with_small_residuals(results, which):
     by_name = results[which]
@@ -82,6 +87,7 @@ def test_every_check_passes_with_small_residuals(results, which):
     assert by_name["thrust_axes_up"].residual == pytest.approx(0.0, abs=1e-12)  # level rotors
 
 
+@ON_ONE_WORKER
 def test_hover_margin_numbers(results):
     """Default: six equal thrusts m_T g / 6 = 6.811 N of 15 N. Borinot: 28.52 N over six
     20.70 N rotors; its offset arm needs unequal thrusts, so the load exceeds the mean share."""
@@ -96,6 +102,7 @@ def test_hover_margin_numbers(results):
     assert not strict.passed and "too little margin" in strict.message
 
 
+@ON_ONE_WORKER
 def test_single_rotor_loss_findings(results):
     """Alternating spins: with any rotor gone, hover forces the opposite rotor to thrust 0 (the
     known result). Borinot's offset arm needs a small hover torque, which leaves hover with

@@ -28,6 +28,10 @@ from aero_pin.viewer.scene import ROBOT, draw_replay, rotor_node
 from aero_pin.viewer.server import MeshcatServer
 from aero_pin.viewer.trajectory import trajectory_from_result
 
+# Every test shares the module's Chromium and the live tests its meshcat server: they run on
+# one xdist worker, so each starts once.
+pytestmark = pytest.mark.xdist_group("browser")
+
 FAILED_ROTOR = 2
 FAULT_S = 1.0
 MIN_ROBOT_PIXELS = 3000
