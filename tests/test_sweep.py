@@ -30,6 +30,7 @@ from aero_pin.sweep.points import (
     toolkit_versions,
 )
 from aero_pin.testing import check_single_rotor_loss
+from tests.conftest import COUPLING_STUDY
 
 TINY = """
 name = "tiny"
@@ -63,6 +64,22 @@ def _wait_for_file(path: Path, process: subprocess.Popen, timeout_s: float = 30.
         if process.poll() is not None or time.monotonic() > deadline:
             raise RuntimeError(f"the Dask scheduler did not start ({process.returncode})")
         time.sleep(0.1)
+
+
+def _stop(processes: list[subprocess.Popen], timeout_s: float = 20.0) -> None:
+    """SIGTERM ``processes``, wait for them, SIGKILL any still running after ``timeout_s``.
+
+    Dask workers are stopped before their scheduler: a worker whose scheduler goes away while
+    it closes can hang in its shutdown (seen: SIGTERMed with the scheduler, a worker outlived
+    the 20 s wait and was killed, a 20 s idle test)."""
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        try:
+            process.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
 
 
 def test_same_table_on_a_dask_cluster_a_local_cluster_and_in_process(tmp_path):
@@ -117,13 +134,8 @@ def test_same_table_on_a_dask_cluster_a_local_cluster_and_in_process(tmp_path):
             assert len(client.scheduler_info()["workers"]) == 2
         remote = run_sweep(sweep, tmp_path / "remote", scheduler=address, progress=False)
     finally:
-        for process in [*workers, scheduler]:
-            process.terminate()
-        for process in [*workers, scheduler]:
-            try:
-                process.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                process.kill()
+        _stop(workers)  # first, while the scheduler runs: see _stop
+        _stop([scheduler])
     local = run_sweep(sweep, tmp_path / "local", workers=1, progress=False)
     inline = run_sweep(sweep, tmp_path / "inline", workers=0, progress=False)
     assert remote.computed == local.computed == inline.computed == 4
@@ -222,7 +234,8 @@ values = [0.2, -1.0]
     assert again.computed == 0 and len(again.failed) == 4
 
 
-def test_validity_open_loop_at_the_paper_point_equals_the_coupling_study():
+@pytest.mark.xdist_group(COUPLING_STUDY)
+def test_validity_open_loop_at_the_paper_point_equals_the_coupling_study(default_coupling_study):
     sweep = load_sweep("validity-map")
     paper = next(
         p
@@ -254,9 +267,13 @@ def test_validity_open_loop_at_the_paper_point_equals_the_coupling_study():
     )
     ours = open_loop_errors(robot, spec.scenario, True, 1.0)
     exp1 = load_scenario("paper-exp1")
-    study = summarize(
-        run_coupling_study(default, exp1.arm_motion, dt_s=exp1.dt_s, lumped=lumped_term_of(exp1))
+    # the shared study (tests/conftest.py) is the one of paper-exp1's motion, step and term
+    assert default_coupling_study.motion == exp1.arm_motion
+    assert default_coupling_study.lumped == lumped_term_of(exp1)
+    assert default_coupling_study.t_s[1] - default_coupling_study.t_s[0] == pytest.approx(
+        exp1.dt_s, rel=1e-12
     )
+    study = summarize(default_coupling_study)
     fixed = study["fixed_airframe"]
     expected = {
         "pitch_moment_peak_n_m": fixed["axes"]["ty"]["unmodelled_peak"],
