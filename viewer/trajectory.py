@@ -306,9 +306,7 @@ def trajectory_from_result(
         thrust = extra["rotor_thrust_n"]
         sources["thrust"] = "logged"
     else:
-        thrust = thrusts_from_virtual_inputs(
-            u * rho_channels, x[:, 3], x[:, 4], robot.allocation
-        )
+        thrust = thrusts_from_virtual_inputs(u * rho_channels, x[:, 3], x[:, 4], robot.allocation)
         sources["thrust"] = "least-norm allocation of the virtual inputs (after the fault)"
 
     if "arm_wrench_body" in extra:
