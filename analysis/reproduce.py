@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import argparse
 import math
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 from aero_pin import __version__
@@ -29,7 +31,7 @@ from aero_pin.analysis.fidelity import SCENARIOS as FIDELITY_SCENARIOS
 from aero_pin.analysis.fidelity import fidelity_specs, study_key, write_fidelity
 from aero_pin.analysis.paper_report import write_paper
 from aero_pin.analysis.progress import Progress
-from aero_pin.analysis.sweep import coarse_sweeps_section
+from aero_pin.analysis.sweep import coarse_sweeps_section, run_coarse_sweeps
 from aero_pin.cli import Command
 from aero_pin.io import atomic_write_json, atomic_write_text
 from aero_pin.robot.options import add_robot_arguments, robot_from_args
@@ -443,14 +445,18 @@ def _run(args: argparse.Namespace) -> int:
     require_flyable(robot, "aero-pin reproduce (the fidelity study)")
     for name in FIDELITY_SCENARIOS:  # --duration: valid, and the logs fit, before any run
         check_scenario_memory(load_scenario(name), args.duration)
-    with local_client(args.workers) as client:
-        # the fidelity study's runs start on the workers while the coupling study and the
-        # paper reproduction run here; the study gathers them (submit_specs)
-        started = (
-            []
-            if client is None
-            else submit_specs(fidelity_specs(robot, duration_s=args.duration), client)
-        )
+    with ExitStack() as stack:
+        client = stack.enter_context(local_client(args.workers))
+        # With workers, the fidelity study's runs start on them at once (the study gathers
+        # them: submit_specs), and the coarse sweeps' points after them from a thread, while
+        # this process runs the coupling study, the paper reproduction and draws the figures.
+        started, sweeps = [], None
+        if client is not None:
+            started = submit_specs(fidelity_specs(robot, duration_s=args.duration), client)
+            if not args.no_sweeps:
+                sweeps = stack.enter_context(_in_background(run_coarse_sweeps, client))(
+                    args.out, robot, client=client
+                )
         progress(f"loaded {robot.name} ({robot.source}); coupling study ...")
         coupling = write_coupling(robot, args.out / "coupling", coupling_scenario)
         progress("coupling study done; paper reproduction (the paper's own model) ...")
@@ -465,7 +471,7 @@ def _run(args: argparse.Namespace) -> int:
                 c.id: {"verdict": c.verdict, "measured": c.measured} for c in paper["claims"]
             },
         }
-        later = _fidelity_and_sweeps(args, robot, coupling, progress, client, summary)
+        later = _fidelity_and_sweeps(args, robot, coupling, progress, client, summary, sweeps)
         del started  # held until the study gathered them
     sections = [coupling_section(coupling), paper_section(paper), *later]
     write_report(args.out, sections, summary)
@@ -473,9 +479,10 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _fidelity_and_sweeps(args, robot, coupling, progress, client, summary):
+def _fidelity_and_sweeps(args, robot, coupling, progress, client, summary, sweeps=None):
     """The fidelity study, its meshcat pages, the controller variants and the coarse sweeps
-    (their runs on ``client``'s workers, here when None); returns the report sections and
+    (their runs on ``client``'s workers, here when None; the sweeps' from the future
+    ``sweeps`` when they were started in the background); returns the report sections and
     fills ``summary``."""
     progress("fidelity study ...")
     fidelity = write_fidelity(
@@ -502,12 +509,31 @@ def _fidelity_and_sweeps(args, robot, coupling, progress, client, summary):
         summary["controller_variants"] = fidelity["document"]["controller_variants"]["variants"]
     if not args.no_sweeps:
         progress("coarse sweeps: validity map and fault envelope ...")
-        text, sweeps = coarse_sweeps_section(
-            args.out, robot, progress.nested(), workers=args.workers, client=client
+        text, summary["sweeps"] = coarse_sweeps_section(
+            args.out,
+            robot,
+            progress.nested(),
+            workers=args.workers,
+            client=client,
+            computed=None if sweeps is None else sweeps.result(),
         )
         sections.append(text)
-        summary["sweeps"] = sweeps
     return sections
+
+
+@contextmanager
+def _in_background(fn, client):
+    """``start(*args, **kwargs)`` -> a future of ``fn(*args, **kwargs)`` run in a thread.
+
+    ``fn`` waits on ``client``'s futures; if this block raises (an error, an interrupt), the
+    client is closed first, which cancels them, so that the thread ends at once rather than
+    when its runs would have finished."""
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        try:
+            yield lambda *args, **kwargs: pool.submit(fn, *args, **kwargs)
+        except BaseException:
+            client.close()
+            raise
 
 
 COMMAND = Command(

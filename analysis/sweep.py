@@ -45,7 +45,7 @@ from aero_pin.robot import AerialRobot
 from aero_pin.robot.source import RobotSource, robot_from_source
 from aero_pin.sweep import SweepSpec, load_sweep, parse_sweep, run_sweep
 from aero_pin.sweep.points import LUMPED_LABELS, pair_label
-from aero_pin.sweep.runner import EXIT_MISSING, local_client
+from aero_pin.sweep.runner import EXIT_MISSING, SweepOutcome, local_client
 from aero_pin.sweep.spec import pair_text
 
 MASS = "robot.arm.mass_fraction"
@@ -731,43 +731,73 @@ COMMAND = _command()
 # -- for the main job and the benchmark -------------------------------------------------------
 
 
+COARSE_SWEEPS = ("validity-map-coarse", "fault-envelope-coarse")
+"""The coarse sweeps of the main job, in the report's order."""
+
+
+def run_coarse_sweeps(
+    out_dir: str | Path,
+    robot: AerialRobot | None = None,
+    workers: int | None = None,
+    client=None,
+) -> list[tuple[SweepSpec, SweepOutcome]]:
+    """Compute :data:`COARSE_SWEEPS` into ``out_dir/sweeps/<name>/`` (points and tables, no
+    figures): ``(sweep, outcome)`` each; raises RuntimeError if a point is missing.
+
+    The validity map generates the toolkit's arm for every point, so it always maps the
+    default hexarotor; the fault envelope flies ``robot`` (default: the toolkit's hexarotor).
+    ``workers``: local worker processes (default one per core; 0: in this process);
+    ``client``: an existing ``distributed.Client`` to run on instead (left open). Nothing
+    here draws, so it may run in a thread beside the figures of other studies.
+    """
+    studies = [load_sweep(name) for name in COARSE_SWEEPS]
+    if robot is not None:
+        studies[1] = dataclasses.replace(studies[1], robot=RobotSource.of(robot))
+    done = []
+    with ExitStack() as stack:
+        if client is None:  # a local cluster of its own (None again for workers = 0)
+            client = stack.enter_context(local_client(workers))
+        for sweep in studies:
+            outcome = run_sweep(
+                sweep,
+                Path(out_dir) / "sweeps" / sweep.name,
+                workers=0 if client is None else None,
+                client=client,
+                progress=False,
+            )
+            if not outcome.complete:
+                raise RuntimeError(f"sweep {sweep.name}: points missing: {outcome.missing}")
+            done.append((sweep, outcome))
+    return done
+
+
 def coarse_sweeps_section(
     out_dir: str | Path,
     robot: AerialRobot | None = None,
     progress: Callable[[str], None] = print,
     workers: int | None = None,
     client=None,
+    computed: list[tuple[SweepSpec, SweepOutcome]] | None = None,
 ) -> tuple[str, dict]:
-    """Run ``validity-map-coarse`` and ``fault-envelope-coarse`` into ``out_dir/sweeps/`` and
-    return the report section (Markdown; figure paths relative to ``out_dir``) and the summary.
-
-    The validity map generates the toolkit's arm for every point, so it always maps the
-    default hexarotor; the fault envelope flies ``robot`` (default: the toolkit's hexarotor).
-    ``workers``: local worker processes (default one per core; 0: in this process);
-    ``client``: an existing ``distributed.Client`` to run on instead (left open).
-    """
+    """The coarse sweeps' figures, report section (Markdown; figure paths relative to
+    ``out_dir``) and summary, from :func:`run_coarse_sweeps` (its arguments), or from what
+    it returned (``computed``)."""
     out_dir = Path(out_dir)
-    studies = [load_sweep("validity-map-coarse"), load_sweep("fault-envelope-coarse")]
-    if robot is not None:
-        studies[1] = dataclasses.replace(studies[1], robot=RobotSource.of(robot))
+    if computed is None:
+        progress(f"sweeps {', '.join(COARSE_SWEEPS)} ...")
+        computed = run_coarse_sweeps(out_dir, robot, workers, client)
     parts, summary = [], {}
-    with ExitStack() as stack:
-        if client is None:  # a local cluster of its own (None again for workers = 0)
-            client = stack.enter_context(local_client(workers))
-        for sweep in studies:
-            folder = out_dir / "sweeps" / sweep.name
-            progress(f"sweep {sweep.name}: {len(sweep.points())} points ...")
-            outcome = run_sweep(
-                sweep, folder, workers=0 if client is None else None, client=client, progress=False
-            )
-            if not outcome.complete:
-                raise RuntimeError(f"sweep {sweep.name}: points missing: {outcome.missing}")
-            headline, numbers, figures = write_study_outputs(sweep, outcome, folder)
-            summary[sweep.name] = numbers | {"wall_time_s": outcome.wall_time_s}
-            rel = folder.relative_to(out_dir)
-            images = "\n".join(f"![{n}]({rel.as_posix()}/{n})" for n in figures)
-            parts.append((sweep, outcome, headline, images, rel))
-            progress(f"sweep {sweep.name} done in {outcome.wall_time_s:.1f} s")
+    for sweep, outcome in computed:
+        folder = out_dir / "sweeps" / sweep.name
+        headline, numbers, figures = write_study_outputs(sweep, outcome, folder)
+        summary[sweep.name] = numbers | {"wall_time_s": outcome.wall_time_s}
+        rel = folder.relative_to(out_dir)
+        images = "\n".join(f"![{n}]({rel.as_posix()}/{n})" for n in figures)
+        parts.append((sweep, outcome, headline, images, rel))
+        progress(
+            f"sweep {sweep.name}: {outcome.n_points} points, done "
+            f"{outcome.wall_time_s:.1f} s after it started"
+        )
     (vm, vm_out, vm_text, vm_images, vm_rel), (fe, fe_out, fe_text, fe_images, fe_rel) = parts
     robot_note = (
         ""
@@ -840,4 +870,11 @@ def _toml(doc: dict) -> str:
     return tomli_w.dumps(doc)
 
 
-__all__ = ["COMMAND", "coarse_sweeps_section", "pair_text", "sweep_throughput"]
+__all__ = [
+    "COARSE_SWEEPS",
+    "COMMAND",
+    "coarse_sweeps_section",
+    "pair_text",
+    "run_coarse_sweeps",
+    "sweep_throughput",
+]

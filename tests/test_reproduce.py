@@ -61,3 +61,39 @@ def test_a_borinot_result_replays_with_its_own_robot(tmp_path):
     view = run_cli("view", "run/result.npz", "--html", "v.html", cwd=tmp_path)
     assert view.returncode == 0, view.stderr
     assert "robot borinot_flynig_arm_2" in (tmp_path / "v.html").read_text()[:4000]
+
+
+def test_an_error_beside_the_background_sweeps_stops_them_at_once():
+    """The main job computes the coarse sweeps in a thread that waits on the Dask client's
+    futures; an error in the job closes the client, which ends that wait, so the job stops
+    at once instead of when the sweeps would have finished."""
+    import threading
+    import time
+
+    from aero_pin.analysis.reproduce import _in_background
+
+    class Client:  # what the thread waits on: its futures end when the client closes
+        def __init__(self):
+            self.closed = threading.Event()
+
+        def close(self):
+            self.closed.set()
+
+    def sweeps(client):
+        if not client.closed.wait(timeout=30):
+            return "finished"
+        raise RuntimeError("cancelled")
+
+    client = Client()
+    started = time.monotonic()
+    with pytest.raises(KeyboardInterrupt), _in_background(sweeps, client) as start:
+        future = start(client)
+        raise KeyboardInterrupt
+    assert time.monotonic() - started < 5
+    assert client.closed.is_set()
+    assert isinstance(future.exception(), RuntimeError)
+
+    client = Client()  # without an error the thread's result comes back
+    with _in_background(lambda: "done", client) as start:
+        assert start().result() == "done"
+    assert not client.closed.is_set()
