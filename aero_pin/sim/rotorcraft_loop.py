@@ -235,7 +235,7 @@ def run_rotorcraft(
                 stage_of(event)
             elif event == MOVE:
                 for q, move, then in moves:
-                    q[:] = integrate(model, integrate(model, q, move), then)
+                    q[...] = integrate(model, integrate(model, q, move), then)
                 if multibody:
                     move_point()
                 k += 1
@@ -273,7 +273,10 @@ def _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench):
     to_stage = [[None] + [W[b, lie_group.INC + j] for j in range(3)] for b in members]
     velocities = [[V[b]] + [W[b, lie_group.VEL + s] for s in (1, 2, 3)] for b in members]
     rotor = [[wrench[b, j] for j in range(3)] for b in members]
-    raw, total = W[:, kernels.RAW], W[:, kernels.TOTAL]  # views: raw[b] = ... writes into W
+    # row views, written with [...] = (a third of the time of raw[b] = ..., measured)
+    raw = [W[b, kernels.RAW] for b in members]
+    total = [W[b, kernels.TOTAL] for b in members]
+    minv_rows, qs_rows, rf_rows = list(minv), list(qs), list(rf)
 
     def configure(s):
         if s:
@@ -287,7 +290,7 @@ def _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench):
             configure(s)
             j = stage_time[s]
             for b in members:
-                raw[b] = aba(model, data, configs[b][s], velocities[b][s], rotor[b][j], world)
+                raw[b][...] = aba(model, data, configs[b][s], velocities[b][s], rotor[b][j], world)
 
     elif kind == kernels.MULTIBODY:
         minverse = pin.computeMinverse
@@ -297,9 +300,10 @@ def _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench):
             j = stage_time[s]
             for b in members:
                 q = configs[b][s]
-                raw[b] = aba(model, data, q, velocities[b][s], rotor[b][j], world)
-                minv[b] = minverse(model, data)  # reuses that ABA (WORLD: docs/design.md 5.9)
-                qs[b] = q
+                raw[b][...] = aba(model, data, q, velocities[b][s], rotor[b][j], world)
+                # Minv reuses that ABA (WORLD: docs/design.md 5.9)
+                minv_rows[b][...] = minverse(model, data)
+                qs_rows[b][...] = q
 
     else:
         reaction = plant._reaction
@@ -311,11 +315,11 @@ def _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench):
                 configure(s)
                 for b in members:
                     qf[b, 3:7] = configs[b][s][3:7]  # the airframe attitude of the stage
-                    rf[b] = rnea(reaction.model, reaction.data, qf[b], vf[b], af[b])
+                    rf_rows[b][...] = rnea(reaction.model, reaction.data, qf[b], vf[b], af[b])
             else:
                 for b in members:
                     q, v = configs[b][event], velocities[b][event]
-                    raw[b] = aba(model, data, q, v, total[b], world)
+                    raw[b][...] = aba(model, data, q, v, total[b], world)
 
     return calls
 
@@ -329,18 +333,21 @@ def _multibody_point_calls(plant, Q, V, W, sig, rf):
     model, data, reaction = plant.model, plant._com_data, plant._reaction
     com, rnea = pin.centerOfMass, pin.rnea
     members = range(Q.shape[0])
-    point, point_accel = sig[kernels.POINT], sig[kernels.POINT_ACCEL]
-    a1 = W[:, lie_group.ACC]
+    position = [sig[kernels.POINT, b, :3] for b in members]
+    velocity = [sig[kernels.POINT, b, 3:] for b in members]
+    accel = [sig[kernels.POINT_ACCEL, b, :3] for b in members]
+    a1, rows = W[:, lie_group.ACC], list(zip(Q, V, strict=True))
 
     def move_point():
         for b in members:
-            point[b, :3] = com(model, data, Q[b], V[b])  # data.com[0]
-            point[b, 3:] = data.vcom[0]
+            position[b][...] = com(model, data, *rows[b])  # data.com[0]
+            velocity[b][...] = data.vcom[0]
 
     def log_point():
         for b in members:
-            com(model, data, Q[b], V[b], a1[b])
-            point_accel[b, :3] = data.acom[0]
-            rf[b] = rnea(reaction.model, reaction.data, Q[b], V[b], a1[b])
+            q, v = rows[b]
+            com(model, data, q, v, a1[b])
+            accel[b][...] = data.acom[0]
+            rf[b][...] = rnea(reaction.model, reaction.data, q, v, a1[b])
 
     return move_point, log_point
