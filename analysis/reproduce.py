@@ -471,19 +471,23 @@ def _run(args: argparse.Namespace) -> int:
                 c.id: {"verdict": c.verdict, "measured": c.measured} for c in paper["claims"]
             },
         }
-        later = _fidelity_and_sweeps(args, robot, coupling, progress, client, summary, sweeps)
-        del started  # held until the study gathered them
+        later = _fidelity_and_sweeps(
+            args, robot, coupling, progress, client, summary, sweeps, started
+        )
     sections = [coupling_section(coupling), paper_section(paper), *later]
     write_report(args.out, sections, summary)
     progress(f"wrote {args.out / 'report.md'} and {args.out / 'summary.json'}")
     return 0
 
 
-def _fidelity_and_sweeps(args, robot, coupling, progress, client, summary, sweeps=None):
+def _fidelity_and_sweeps(
+    args, robot, coupling, progress, client, summary, sweeps=None, started=None
+):
     """The fidelity study, its meshcat pages, the controller variants and the coarse sweeps
     (their runs on ``client``'s workers, here when None; the sweeps' from the future
     ``sweeps`` when they were started in the background); returns the report sections and
-    fills ``summary``."""
+    fills ``summary``. ``started``: the futures of the study's runs started early, held
+    until the study has gathered them, then released (their results leave the workers)."""
     progress("fidelity study ...")
     fidelity = write_fidelity(
         args.out / "fidelity",
@@ -492,6 +496,8 @@ def _fidelity_and_sweeps(args, robot, coupling, progress, client, summary, sweep
         robot=robot,
         client=client,
     )
+    if started is not None:
+        started.clear()
     pages = []
     for scenario in fidelity["document"]["scenarios"]:
         for controller, observer, _ in PAIRS:

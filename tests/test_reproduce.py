@@ -97,3 +97,32 @@ def test_an_error_beside_the_background_sweeps_stops_them_at_once():
     with _in_background(lambda: "done", client) as start:
         assert start().result() == "done"
     assert not client.closed.is_set()
+
+
+def test_the_runs_started_early_are_the_ones_the_fidelity_study_gathers(tmp_path, monkeypatch):
+    """The main job starts ``fidelity_specs(robot, duration_s)`` on its workers before the
+    fidelity study; the study (and its controller variants) must ask for exactly those
+    runs, in order, or every run would be made twice."""
+    from aero_pin import load_robot
+    from aero_pin.analysis import controller_variants, fidelity
+
+    class Asked(Exception):
+        pass
+
+    asked = []
+
+    def spy(specs, robot=None, client=None, progress=None):
+        asked.extend(spec.to_toml() for spec in specs)
+        raise Asked
+
+    monkeypatch.setattr(fidelity, "run_specs", spy)
+    monkeypatch.setattr(controller_variants, "run_specs", spy)
+    robot = load_robot()
+    with pytest.raises(Asked):
+        fidelity.write_fidelity(tmp_path, duration_s=1.5, robot=robot, variants=False)
+    with pytest.raises(Asked):
+        controller_variants.write_variants(tmp_path, robot)
+    early = [spec.to_toml() for spec in fidelity.fidelity_specs(robot, duration_s=1.5)]
+    assert asked == early
+    assert len(set(early)) == len(early) > len(fidelity.PLANTS)
+    assert all("duration_s = 1.5" in text for text in early[: len(fidelity.PLANTS)])

@@ -198,6 +198,14 @@ def test_another_robot_gives_the_same_bits_in_both_loops(plant_name):
     b, diverged_b = run(borinot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "python")
     assert_same(a, b)
     assert diverged_a == diverged_b
+    # a batch with noise on a robot whose airframe CoM is off its base-link origin (the arm
+    # reaction is moved to the CoM), across a chunk edge (500 samples)
+    scenario = early("paper-exp1", duration_s=0.6)
+    seeds = (3, 4, 5)
+    a, _ = run(borinot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "compiled", seeds)
+    b, _ = run(borinot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "python", seeds)
+    assert_same(a, b)
+    assert np.any(borinot.airframe_com_m != 0.0)
 
 
 def both_engines(

@@ -30,7 +30,7 @@ Arrays:
   by the driver) and :data:`POINT_ACCEL` (its acceleration at the first stage, 3 columns);
   :data:`ARM_WRENCH` is the logged arm wrench;
 * ``ref`` (3, N, 2): the attitude-reference filter's value, rate and acceleration;
-* ``ic``: integers (:data:`OBS_CODE` .. :data:`COM_OFFSET`, then from :data:`ARM_Q` the arm's
+* ``ic``: integers (:data:`OBS_CODE` .. :data:`FF_ON`, then from :data:`ARM_Q` the arm's
   q indices and its v indices); ``pc``: floats (:data:`GRAVITY` .. :data:`TO_COM`, see
   :data:`FLOAT_CONSTANTS`);
 * ``W`` (N, :data:`WORK_ROWS`, nv): each member's CF4 workspace

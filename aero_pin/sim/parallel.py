@@ -73,6 +73,7 @@ def submit_specs(specs: Sequence[RunSpec], client) -> list:
 
     A task's key is its spec's TOML text (``pure``: a run is deterministic), so while these
     futures are held, a :func:`run_specs` of the same specs on this client gathers these runs
-    rather than starting them again; a spec given twice runs once.
+    rather than starting them again; a spec given twice runs once (and :func:`run_specs`
+    returns that one result, the same object, at both places).
     """
     return client.map(run_spec_text, [spec.to_toml() for spec in specs], pure=True)
