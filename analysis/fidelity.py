@@ -28,7 +28,7 @@ from aero_pin.robot import AerialRobot, load_robot
 from aero_pin.robot.options import add_robot_arguments, robot_from_args
 from aero_pin.scenarios import load_scenario
 from aero_pin.scenarios.document import scenario_document
-from aero_pin.sim.parallel import run_specs
+from aero_pin.sim.parallel import iter_runs
 from aero_pin.sim.spec import PAPER_MODEL_NOTE, RunKey, run_label, run_spec
 from aero_pin.studies import require_arm_motion_fits, require_flyable
 
@@ -231,7 +231,7 @@ def write_fidelity(
     robot = robot or load_robot()
     loaded, cases, specs = _study(robot, scenarios, duration_s)
     study, figures = {}, []
-    done = iter(run_specs(specs, robot, client, progress))
+    done = iter_runs(specs, robot, client, progress)  # a case's figures while the next run
     for name, controller, observer in cases:
         by_plant = {plant: _plant_entry(plant, *next(done), robot) for plant in PLANTS}
         stem = f"{name}_{controller}"

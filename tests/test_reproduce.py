@@ -115,7 +115,7 @@ def test_the_runs_started_early_are_the_ones_the_fidelity_study_gathers(tmp_path
         asked.extend(spec.to_toml() for spec in specs)
         raise Asked
 
-    monkeypatch.setattr(fidelity, "run_specs", spy)
+    monkeypatch.setattr(fidelity, "iter_runs", spy)
     monkeypatch.setattr(controller_variants, "run_specs", spy)
     robot = load_robot()
     with pytest.raises(Asked):

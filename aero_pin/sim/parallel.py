@@ -11,7 +11,7 @@ as the studies want it. :func:`submit_specs` starts runs on the workers ahead of
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 
 from aero_pin.exceptions import SimulationDiverged
 from aero_pin.robot.loader import AerialRobot
@@ -56,16 +56,28 @@ def run_specs(
         client: a ``distributed.Client``: the runs go to its workers; None runs them here.
         progress: one line per run (here) or one for the batch (on Dask).
     """
+    return list(iter_runs(specs, robot, client, progress))
+
+
+def iter_runs(
+    specs: Sequence[RunSpec],
+    robot: AerialRobot | None = None,
+    client=None,
+    progress: Callable[[str], None] | None = None,
+) -> Iterator[tuple[SimResult, float]]:
+    """:func:`run_specs`'s results one at a time, in order, each as soon as it is done (on a
+    client every run is started at once), so that a caller can use the first ones while the
+    others run."""
     say = progress or (lambda message: None)
     if client is None:
-        out = []
         for spec in specs:
             say(spec.title)
-            out.append(run_one(spec, robot))
-        return out
+            yield run_one(spec, robot)
+        return
     workers = len(client.scheduler_info().get("workers", {}))
     say(f"{len(specs)} runs on {workers} Dask worker{'s' if workers != 1 else ''} ...")
-    return client.gather(submit_specs(specs, client))
+    for future in submit_specs(specs, client):
+        yield future.result()
 
 
 def submit_specs(specs: Sequence[RunSpec], client) -> list:
