@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aero_pin.arrays import batch_arrays
 from aero_pin.exceptions import DimensionError
 from aero_pin.params import CHANNELS
 
@@ -43,6 +44,21 @@ def as_batch(name: str, array: np.ndarray) -> np.ndarray:
             f"channels {', '.join(CHANNELS)}"
         )
     return out
+
+
+def compiled_law(law_code: int, packed: np.ndarray, e, e_dot, xdd_ref, f, g, gamma_hat):
+    """``(u, s)`` of the built-in law ``law_code``
+    (:func:`aero_pin.kernels.channel_laws.law_batch`) with the parameter blocks ``packed``
+    (N, rows, 6), after checking that the signals are ``(N, 6)`` and ``g`` is ``(6,)`` (the
+    kernel indexes rows unchecked): the ``compute`` of the NFTSMC and the SMC."""
+    from aero_pin.kernels import channel_laws  # numba: loaded with the built-in laws only
+
+    signals = batch_arrays(
+        "controller",
+        packed.shape[0],
+        {"e": e, "e_dot": e_dot, "xdd_ref": xdd_ref, "f": f, "g": g, "gamma_hat": gamma_hat},
+    )
+    return channel_laws.law_batch(law_code, packed, *signals)
 
 
 def tile(values: np.ndarray, n: int) -> np.ndarray:

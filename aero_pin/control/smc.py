@@ -19,11 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aero_pin.arrays import batch_arrays
 from aero_pin.control.base import (
     ControllerState,
     SlidingModeController,
     as_batch,
+    compiled_law,
     tile,
 )
 from aero_pin.control.gains import SMCGains
@@ -95,12 +95,7 @@ class SMC(SlidingModeController):
 
         See :meth:`SlidingModeController.compute` for the arguments.
         """
-        signals = batch_arrays(
-            "controller",
-            state.packed.shape[0],
-            {"e": e, "e_dot": e_dot, "xdd_ref": xdd_ref, "f": f, "g": g, "gamma_hat": gamma_hat},
-        )
-        return channel_laws.law_batch(self.law_code, state.packed, *signals)
+        return compiled_law(self.law_code, state.packed, e, e_dot, xdd_ref, f, g, gamma_hat)
 
     def reaching_time_formula(self, state: ControllerState) -> np.ndarray:
         """Time for ``s_dot = -eps_sw sign(s) - k_p s`` to reach 0 from s0 [s], ``(N, 6)``.
