@@ -157,22 +157,29 @@ class MultibodyPlant(RotorcraftPlant):
     def _position_point(self, state: RotorcraftState):
         """The whole system's CoM (airframe and arm) and its velocity, world frame."""
         Q, V = state
-        model, data = self.model, self._com_data
         pos, vel = np.empty((len(Q), 3)), np.empty((len(Q), 3))
         for b in range(len(Q)):
-            pos[b] = pin.centerOfMass(model, data, Q[b], V[b])  # data.com[0]
-            vel[b] = data.vcom[0]
+            self._point_into(Q[b], V[b], pos[b], vel[b])
         return pos, vel
 
     def _position_point_accel(self, state: RotorcraftState, a1: list[np.ndarray]) -> np.ndarray:
         """World acceleration of the system CoM at the first-stage accelerations."""
         Q, V = state
-        model, data = self.model, self._com_data
         out = np.empty((len(Q), 3))
         for b in range(len(Q)):
-            pin.centerOfMass(model, data, Q[b], V[b], a1[b])
-            out[b] = data.acom[0]
+            self._point_accel_into(Q[b], V[b], a1[b], out[b])
         return out
+
+    def _point_into(self, q, v, position, velocity) -> None:
+        """One member's system CoM and its velocity at (q, v) into ``position``,
+        ``velocity`` (3,) [m, m/s] (the compiled loop's driver calls it too)."""
+        position[...] = pin.centerOfMass(self.model, self._com_data, q, v)  # data.com[0]
+        velocity[...] = self._com_data.vcom[0]
+
+    def _point_accel_into(self, q, v, a, out) -> None:
+        """One member's system CoM acceleration at (q, v, a) into ``out`` (3,) [m/s^2]."""
+        pin.centerOfMass(self.model, self._com_data, q, v, a)
+        out[...] = self._com_data.acom[0]
 
     def _arm_start(self) -> tuple[list[float], list[float]]:
         q0 = [float(x) for x in self.arm_motion.q0_rad]

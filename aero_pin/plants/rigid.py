@@ -213,8 +213,8 @@ class RigidExactPlant(_RigidPlant):
         self._v_full = np.zeros(full.nv)
         self._a_full = np.zeros(full.nv)
         com = robot.airframe_com_m
-        # twist at the CoM -> twist at the base-link origin (same axes)
-        self._com_offset = bool(np.any(com))
+        # twist at the CoM -> twist at the base-link origin (same axes), used when the CoM is
+        # off that origin (self._reaction.has_offset)
         self._twist_to_base = np.ascontiguousarray(pin.SE3(np.eye(3), com).toActionMatrix())
         n = robot.n_arm
         self._arm_slices = (slice(0, n), slice(n, 2 * n), slice(2 * n, 3 * n))
@@ -232,7 +232,7 @@ class RigidExactPlant(_RigidPlant):
         q_full, v_full, a_full = self._q_full, self._v_full, self._a_full
         q_full[3:7] = q[3:7]
         q_full[self._aq] = j_arm[sq]
-        twist_at_base(self._twist_to_base, self._com_offset, v, v_full)
+        twist_at_base(self._twist_to_base, self._reaction.has_offset, v, v_full)
         v_full[self._av] = j_arm[sv]
         a_full[self._av] = j_arm[sa]
         return self._reaction(q_full, v_full, a_full)

@@ -4,7 +4,7 @@
 finds compiled forms for every part: a built-in rotorcraft plant (``rigid-lumped``,
 ``rigid-pitch-exact``, ``rigid-exact``, ``multibody``; exactly these classes, since a
 subclass may override a method), a :class:`~aero_pin.control.cascade.CascadeLaw` around the
-NFTSMC or the SMC without feed-forward, and a built-in observer.
+NFTSMC or the SMC with no feed-forward or a built-in one, and a built-in observer.
 
 The loop iterates one compiled generator per chunk of the plant's stage tables
 (:func:`aero_pin.kernels.rotorcraft_loop.run_chunk`, 500 samples; the chunks are those
@@ -12,8 +12,9 @@ The loop iterates one compiled generator per chunk of the plant's stage tables
 same numbers). The generator pauses wherever the plant needs Pinocchio, and this module
 makes the calls: the CF4 stage configurations (``integrate``), each stage's dynamics
 (:func:`_stage_calls`), the configuration's final move, the multibody channel point and the
-logged sample's centre-of-mass acceleration and arm wrench (the plant's own
-``_position_point``, ``_position_point_accel`` and ``_arm_wrench``), and the envelope check.
+logged sample's centre-of-mass acceleration (the plant's own ``_point_into`` and
+``_point_accel_into``) and arm reaction's RNEA (:func:`_multibody_point_calls`), the law's
+feed-forward, and the envelope check.
 
 :func:`_stage_calls` makes the Pinocchio calls of each plant's ``_stage_accel`` (the rigid
 bodies' WORLD-convention ABA; the multibody ABA and Minv, whose servo correction is then
@@ -124,7 +125,7 @@ def _constants(plant, parts: RotorcraftParts) -> tuple[np.ndarray, np.ndarray]:
     if isinstance(plant, RigidExactPlant):
         floats[k.TO_BASE : k.TO_BASE + 36] = plant._twist_to_base.ravel()
     if isinstance(plant, RigidExactPlant | MultibodyPlant):  # the arm reaction's RNEA
-        ints[k.COM_OFFSET] = plant._reaction.has_offset  # = the rigid-exact _com_offset
+        ints[k.COM_OFFSET] = plant._reaction.has_offset
         floats[k.TO_COM : k.TO_COM + 36] = plant._reaction.to_com.ravel()
     return ints, floats
 
@@ -328,10 +329,11 @@ def _multibody_point_calls(plant, Q, V, W, sig, rf):
     """``(move_point, log_point)``: the multibody plant's Pinocchio calls for its channel
     point, the system CoM, after each move (its position and velocity into ``sig[POINT]``),
     and for a logged sample after the first stage (the CoM acceleration into
-    ``sig[POINT_ACCEL]``, the arm reaction's RNEA into ``rf``): the calls of the plant's
-    ``_position_point``, ``_position_point_accel`` and ``_arm_wrench``, on the same data."""
-    model, data, reaction = plant.model, plant._com_data, plant._reaction
-    com, rnea = pin.centerOfMass, pin.rnea
+    ``sig[POINT_ACCEL]``, the arm reaction's RNEA into ``rf``): the plant's own
+    ``_point_into`` and ``_point_accel_into``, and the RNEA of ``_arm_wrench`` (whose
+    reaction the generator computes)."""
+    point_into, accel_into, reaction = plant._point_into, plant._point_accel_into, plant._reaction
+    rnea = pin.rnea
     members = range(Q.shape[0])
     position = [sig[kernels.POINT, b, :3] for b in members]
     velocity = [sig[kernels.POINT, b, 3:] for b in members]
@@ -340,14 +342,12 @@ def _multibody_point_calls(plant, Q, V, W, sig, rf):
 
     def move_point():
         for b in members:
-            position[b][...] = com(model, data, *rows[b])  # data.com[0]
-            velocity[b][...] = data.vcom[0]
+            point_into(*rows[b], position[b], velocity[b])
 
     def log_point():
         for b in members:
             q, v = rows[b]
-            com(model, data, q, v, a1[b])
-            accel[b][...] = data.acom[0]
+            accel_into(q, v, a1[b], accel[b])
             rf[b][...] = rnea(reaction.model, reaction.data, q, v, a1[b])
 
     return move_point, log_point
