@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from aero_pin.kernels.borrowed import borrowed
 from aero_pin.kernels.channel_laws import law_row
 from aero_pin.kernels.observers import observer_row
 
@@ -141,6 +142,15 @@ def member_block(
             sample (count, M, 6), for the true gamma.
         log: (rows, N, 36), written at the kept samples.
     """
+    # views with no reference count: the members' threads share these arrays, and counting
+    # references to them from both cores makes the cores contend for each array's count
+    (
+        g, gyro, law_params, obs_constants, obs_state, target, x1, x2, f, u_prev, gamma_hat,
+        forcing, rho, additive, log,
+    ) = borrowed((
+        g, gyro, law_params, obs_constants, obs_state, target, x1, x2, f, u_prev, gamma_hat,
+        forcing, rho, additive, log,
+    ))  # fmt: skip
     e = x1[b].copy()
     e_dot = x1[b].copy()
     zeros = x1[b].copy()

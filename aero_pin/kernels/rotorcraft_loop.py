@@ -51,6 +51,7 @@ import numpy as np
 from numba import njit
 
 from aero_pin.kernels import lie_group
+from aero_pin.kernels.borrowed import borrowed
 from aero_pin.kernels.cascade import cascade_into
 from aero_pin.kernels.lie_group import ACC, V_NEXT, VEL, stage
 from aero_pin.kernels.observers import observer_into
@@ -412,6 +413,15 @@ def run_chunk(
     time-only chunk of the servo reference ``servo`` (C, 3, n_arm), the per-member
     workspaces ``W`` (N, :data:`WORK_ROWS`, nv) and the arrays named above.
     """
+    (
+        ic, pc, Q, V, sig, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t, inertia,
+        rho, additive, torque, arm, servo, thrust, wrench, extra, W, minv, qs, vf, af, qf, rf,
+        torque_rows, log, log_extra,
+    ) = borrowed((
+        ic, pc, Q, V, sig, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t, inertia,
+        rho, additive, torque, arm, servo, thrust, wrench, extra, W, minv, qs, vf, af, qf, rf,
+        torque_rows, log, log_extra,
+    ))  # fmt: skip
     kind = ic[KIND]
     for k in range(k_first, k_stop):
         i = k - k_first

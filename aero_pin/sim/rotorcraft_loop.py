@@ -209,7 +209,7 @@ def run_rotorcraft(
     vf, af = (np.zeros((n_batch, full.nv if exact else 0)) for _ in range(2))
     rf = np.zeros((n_batch, full.nv if exact or multibody else 0))
     feedforward = parts.feedforward
-    stage_of = _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench)
+    stage_calls = _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench)
     model, integrate = plant.model, pin.integrate
     members = range(n_batch)
     moves = [(Q[b], W[b, lie_group.MOVE], W[b, lie_group.MOVE + 1]) for b in members]
@@ -233,7 +233,7 @@ def run_rotorcraft(
             extra_log,
         ):  # fmt: skip
             if event < LOG or event >= RNEA:  # a stage's Pinocchio calls
-                stage_of(event)
+                stage_calls[event]()
             elif event == MOVE:
                 for q, move, then in moves:
                     q[...] = integrate(model, integrate(model, q, move), then)
@@ -258,70 +258,93 @@ def run_rotorcraft(
 
 
 def _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench):
-    """``calls(event)``: the Pinocchio calls of a stage for every member.
+    """``calls[event]()``: the Pinocchio calls of a stage's pause for every member.
 
-    ``event`` is the stage s (0 .. 3): the stage configuration (``integrate``: Q2 and Q3
-    from q, Q4 from Q2, as :class:`aero_pin.dynamics.cf4.CommutatorFreeRK4`), then ABA into
+    Event s (0 .. 3), stage s: the stage configuration (``integrate``: Q2 and Q3 from q, Q4
+    from Q2, as :class:`aero_pin.dynamics.cf4.CommutatorFreeRK4`), then ABA into
     ``W[b, RAW]`` (multibody: and Minv into ``minv``, the configuration into ``qs``). For
-    rigid-exact, ``RNEA + s`` first makes the configuration and runs the arm reaction's RNEA
-    into ``rf``, then ``s`` the ABA on the stage wrench ``W[b, TOTAL]``."""
+    rigid-exact, event ``RNEA + s`` makes the configuration and runs the arm reaction's RNEA
+    into ``rf``, then event s the ABA on the stage wrench ``W[b, TOTAL]``. Each pause has its
+    own closure over its members' row views, so a pause costs one call and no lookups."""
     model, data = plant.model, plant.data
     aba, integrate, world = pin.aba, pin.integrate, pin.Convention.WORLD
     members = range(W.shape[0])
-    stage_time = kernels.STAGE_TIME
     origin = (0, 0, 0, 1)  # Q4 moves from Q2, Q2 and Q3 from q
     configs = [[Q[b], None, None, None] for b in members]  # configs[b][0] is the live Q[b]
-    to_stage = [[None] + [W[b, lie_group.INC + j] for j in range(3)] for b in members]
-    velocities = [[V[b]] + [W[b, lie_group.VEL + s] for s in (1, 2, 3)] for b in members]
-    rotor = [[wrench[b, j] for j in range(3)] for b in members]
+    moves = [[None] + [W[b, lie_group.INC + j] for j in range(3)] for b in members]
     # row views, written with [...] = (a third of the time of raw[b] = ..., measured)
     raw = [W[b, kernels.RAW] for b in members]
-    total = [W[b, kernels.TOTAL] for b in members]
-    minv_rows, qs_rows, rf_rows = list(minv), list(qs), list(rf)
 
-    def configure(s):
-        if s:
-            for b in members:
-                c = configs[b]
-                c[s] = integrate(model, c[origin[s]], to_stage[b][s])
+    def rows(s):
+        """Per member at stage s: its configurations, the move to stage s (None at s = 0),
+        the stage velocity, the rotor wrench, the ABA's output row, the member."""
+        j = kernels.STAGE_TIME[s]
+        return [
+            (configs[b], moves[b][s], W[b, lie_group.VEL + s] if s else V[b], wrench[b, j],
+             raw[b], b)
+            for b in members
+        ]  # fmt: skip
 
-    if kind == kernels.RIGID:
+    def rigid(s):
+        o, at = origin[s], rows(s)
 
-        def calls(s):
-            configure(s)
-            j = stage_time[s]
-            for b in members:
-                raw[b][...] = aba(model, data, configs[b][s], velocities[b][s], rotor[b][j], world)
+        def call():
+            for c, move, v, w, out, _ in at:
+                if move is not None:
+                    c[s] = integrate(model, c[o], move)
+                out[...] = aba(model, data, c[s], v, w, world)
 
-    elif kind == kernels.MULTIBODY:
-        minverse = pin.computeMinverse
+        return call
 
-        def calls(s):
-            configure(s)
-            j = stage_time[s]
-            for b in members:
-                q = configs[b][s]
-                raw[b][...] = aba(model, data, q, velocities[b][s], rotor[b][j], world)
+    def multibody(s):
+        o, minverse = origin[s], pin.computeMinverse
+        at = [(c, move, v, w, out, minv[b], qs[b]) for c, move, v, w, out, b in rows(s)]
+
+        def call():
+            for c, move, v, w, out, minv_out, q_out in at:
+                if move is not None:
+                    c[s] = integrate(model, c[o], move)
+                q = c[s]
+                out[...] = aba(model, data, q, v, w, world)
                 # Minv reuses that ABA (WORLD: docs/design.md 5.9)
-                minv_rows[b][...] = minverse(model, data)
-                qs_rows[b][...] = q
+                minv_out[...] = minverse(model, data)
+                q_out[...] = q
 
-    else:
-        reaction = plant._reaction
-        rnea = pin.rnea
+        return call
 
-        def calls(event):
-            if event >= kernels.RNEA:
-                s = event - kernels.RNEA
-                configure(s)
-                for b in members:
-                    qf[b, 3:7] = configs[b][s][3:7]  # the airframe attitude of the stage
-                    rf_rows[b][...] = rnea(reaction.model, reaction.data, qf[b], vf[b], af[b])
-            else:
-                for b in members:
-                    q, v = configs[b][event], velocities[b][event]
-                    raw[b][...] = aba(model, data, q, v, total[b], world)
+    def exact_rnea(s):
+        o, rnea = origin[s], pin.rnea
+        reaction_model, reaction_data = plant._reaction.model, plant._reaction.data
+        at = [
+            (c, move, qf[b, 3:7], rf[b], (qf[b], vf[b], af[b])) for c, move, _, _, _, b in rows(s)
+        ]
 
+        def call():
+            for c, move, attitude, out, inputs in at:
+                if move is not None:
+                    c[s] = integrate(model, c[o], move)
+                attitude[...] = c[s][3:7]  # the airframe attitude of the stage
+                out[...] = rnea(reaction_model, reaction_data, *inputs)
+
+        return call
+
+    def exact_aba(s):
+        at = [(c, v, W[b, kernels.TOTAL], out) for c, _, v, _, out, b in rows(s)]
+
+        def call():
+            for c, v, w, out in at:
+                out[...] = aba(model, data, c[s], v, w, world)
+
+        return call
+
+    calls = [None] * (kernels.RNEA + 4)
+    for s in range(4):
+        if kind == kernels.RIGID:
+            calls[s] = rigid(s)
+        elif kind == kernels.MULTIBODY:
+            calls[s] = multibody(s)
+        else:
+            calls[s], calls[kernels.RNEA + s] = exact_aba(s), exact_rnea(s)
     return calls
 
 
