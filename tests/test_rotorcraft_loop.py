@@ -13,6 +13,7 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from aero_pin import scenarios
@@ -26,7 +27,7 @@ from aero_pin.robot.loader import load_robot
 from aero_pin.scenarios import list_scenarios
 from aero_pin.scenarios.loader import parse_scenario
 from aero_pin.sim.loop import LOGGED, LoopTiming, run_closed_loop
-from aero_pin.sim.rotorcraft_loop import rotorcraft_parts
+from aero_pin.sim.rotorcraft_loop import _result_rows, rotorcraft_parts
 from aero_pin.sim.runner import make_law
 
 EARLY = {"t_step_s = 8.0": "t_step_s = 0.25", "start_s = 8.0": "start_s = 0.25"}
@@ -335,3 +336,26 @@ def test_a_feedforward_gives_the_same_bits_in_both_loops(robot, plant_name, feed
             )
         )  # fmt: skip
     assert_same(*results)
+
+
+def test_one_member_reads_pinocchios_output_in_place_and_a_batch_copies(robot):
+    # a single run reads ABA's result where Pinocchio wrote it: data.ddq is a view of the
+    # buffer every call writes (checked by _result_rows); a batch, or an output that is a
+    # fresh copy at each read, gets rows of its own for the driver to copy into
+    model, data = robot.model, robot.model.createData()
+    array, rows = _result_rows(data, "ddq", 1)
+    assert rows == [None] and array.shape == (1, model.nv)
+    tau = np.arange(1.0, model.nv + 1)
+    returned = pin.aba(model, data, robot.configuration(), np.zeros(model.nv), tau)
+    assert np.array_equal(array[0], returned) and np.any(returned != 0.0)
+
+    array, rows = _result_rows(data, "ddq", 3)
+    assert array.shape == (3, model.nv) and [r.base is array for r in rows] == [True] * 3
+
+    class Copies:  # an output that is a new array at every read
+        @property
+        def ddq(self):
+            return np.zeros(model.nv)
+
+    array, rows = _result_rows(Copies(), "ddq", 1)
+    assert array.shape == (1, model.nv) and rows[0].base is array

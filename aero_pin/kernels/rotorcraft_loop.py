@@ -34,12 +34,14 @@ Arrays:
   q indices and its v indices); ``pc``: floats (:data:`GRAVITY` .. :data:`TO_COM`, see
   :data:`FLOAT_CONSTANTS`);
 * ``W`` (N, :data:`WORK_ROWS`, nv): each member's CF4 workspace
-  (:mod:`aero_pin.kernels.lie_group`), then the stage ABA's result (:data:`RAW`, written by
-  the driver) and the rigid-exact stage wrench (:data:`TOTAL`);
+  (:mod:`aero_pin.kernels.lie_group`), then the rigid-exact stage wrench (:data:`TOTAL`);
+* ``raw`` (N, nv): what the stage's ABA returned (for one member, Pinocchio's own output
+  ``data.ddq``, read in place);
 * ``minv`` (N, nv, nv), ``qs`` (N, nq): what Minv returned and the stage configuration
   (multibody), written by the driver;
 * ``vf``, ``af``, ``qf``, ``rf``: the rigid-exact reaction's RNEA inputs and its result (the
-  multibody plant's logged arm reaction's RNEA comes back in ``rf`` too);
+  multibody plant's logged arm reaction's RNEA comes back in ``rf`` too; for one member, the
+  RNEA's own output ``data.tau``);
 * ``log`` (samples, N, 36): x, v, u, s, gamma_hat, gamma_true;
 * ``log_extra`` (samples, N, :func:`extra_width`): the plant's logged signals in the order of
   :data:`EXTRA_SIGNALS`.
@@ -98,11 +100,10 @@ constants (:func:`aero_pin.kernels.lie_group.constants`), and the rigid-exact pl
 and wrench maps (6 x 6 each, row-major)."""
 CF4_CONSTANTS = lie_group.CONSTANTS
 
-RAW = lie_group.ROWS
-TOTAL = lie_group.ROWS + 1
-WORK_ROWS = lie_group.ROWS + 2
-"""The loop's rows of a member's workspace ``W`` after the CF4 ones: what the stage's ABA
-returned (:data:`RAW`) and the rigid-exact stage wrench it is given (:data:`TOTAL`)."""
+TOTAL = lie_group.ROWS
+WORK_ROWS = lie_group.ROWS + 1
+"""The loop's row of a member's workspace ``W`` after the CF4 ones: the rigid-exact stage
+wrench the stage's ABA is given (:data:`TOTAL`)."""
 
 EXTRA_SIGNALS = (
     ("base_position_m", 3),
@@ -321,9 +322,9 @@ STAGE_TIME = (0, 1, 1, 2)
 
 
 @njit(cache=True, inline="always")
-def _stage_accel(s, i, ic, pc, Q, V, W, minv, qs, servo, extra):
+def _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra):
     """The acceleration of stage ``s`` of each member from what Pinocchio returned into
-    ``W[b, RAW]`` (and ``minv``), stored by :func:`aero_pin.kernels.lie_group.stage`."""
+    ``raw`` (and ``minv``), stored by :func:`aero_pin.kernels.lie_group.stage`."""
     tj = STAGE_TIME[s]
     n_arm = ic[N_ARM]
     arm_q = ic[ARM_Q : ARM_Q + n_arm]
@@ -334,12 +335,12 @@ def _stage_accel(s, i, ic, pc, Q, V, W, minv, qs, servo, extra):
             q = Q[b] if s == 0 else qs[b]
             v = V[b] if s == 0 else W[b, VEL + s]
             servo_accel(
-                W[b, RAW], minv[b], q, v, servo[i, tj], arm_q, arm_v, pc[KP], pc[KD],
+                raw[b], minv[b], q, v, servo[i, tj], arm_q, arm_v, pc[KP], pc[KD],
                 extra[b, tj], ic[HAS_EXTRA] != 0, ic[CLOSED_FORM] != 0, W[b, ACC + s],
             )  # fmt: skip
             stage(s, c4, V[b], W[b, ACC + s], W[b])  # the row is already in place
         else:
-            stage(s, c4, V[b], W[b, RAW], W[b])
+            stage(s, c4, V[b], raw[b], W[b])
         if s == 3:
             V[b, :] = W[b, V_NEXT]
 
@@ -381,7 +382,7 @@ def _stage_wrench(s, ic, pc, wrench, rf, W, sig):
 def run_chunk(
     k_first, k_stop, n, every, check_every, ic, pc, Q, V, sig, ref, poses, obs_c, obs_state,
     law_p, cascade_c, allocation_t, inertia, rho, additive, torque, arm, servo, thrust, wrench,
-    extra, W, minv, qs, vf, af, qf, rf, torque_rows, log, log_extra,
+    extra, W, raw, minv, qs, vf, af, qf, rf, torque_rows, log, log_extra,
 ):  # fmt: skip
     """Samples ``k_first .. k_stop - 1`` of the loop, as a generator that pauses wherever the
     plant needs Pinocchio (:mod:`aero_pin.sim.rotorcraft_loop` makes those calls and resumes
@@ -401,13 +402,13 @@ def run_chunk(
     An unlogged last sample ``k == n`` ends after :func:`sample_command`. Rigid-exact pauses
     once more inside every stage (:data:`RNEA` + s), between the RNEA (its inputs made here
     into ``vf``, ``af``, ``qf``; its result read from ``rf``) and the ABA on the wrench
-    ``W[b, TOTAL]``. Pinocchio's results come back in ``W[b, RAW]`` (ABA), ``minv`` (Minv),
+    ``W[b, TOTAL]``. Pinocchio's results come back in ``raw`` (ABA), ``minv`` (Minv),
     ``qs`` (the stage configuration, multibody) and, at :data:`LOG`, ``rf`` (the arm
     reaction's RNEA) and ``sig[POINT_ACCEL]``.
 
-    Every array argument stays live across every pause, and a pause costs numba a few
-    reference-count operations per live array, so the loop's per-member signals share
-    ``sig`` and its stage results share ``W`` (docs/design.md 4.11).
+    Every array argument stays live across every pause; the generator works on borrowed
+    views of them (:mod:`aero_pin.kernels.borrowed`), so a pause counts no references
+    (docs/design.md 4.11).
 
     Args: as :func:`sample_observe`, :func:`sample_command` and :func:`sample_log`, plus the
     time-only chunk of the servo reference ``servo`` (C, 3, n_arm), the per-member
@@ -415,12 +416,12 @@ def run_chunk(
     """
     (
         ic, pc, Q, V, sig, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t, inertia,
-        rho, additive, torque, arm, servo, thrust, wrench, extra, W, minv, qs, vf, af, qf, rf,
-        torque_rows, log, log_extra,
+        rho, additive, torque, arm, servo, thrust, wrench, extra, W, raw, minv, qs, vf, af, qf,
+        rf, torque_rows, log, log_extra,
     ) = borrowed((
         ic, pc, Q, V, sig, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t, inertia,
-        rho, additive, torque, arm, servo, thrust, wrench, extra, W, minv, qs, vf, af, qf, rf,
-        torque_rows, log, log_extra,
+        rho, additive, torque, arm, servo, thrust, wrench, extra, W, raw, minv, qs, vf, af, qf,
+        rf, torque_rows, log, log_extra,
     ))  # fmt: skip
     kind = ic[KIND]
     for k in range(k_first, k_stop):
@@ -444,7 +445,7 @@ def run_chunk(
                 yield RNEA + s
                 _stage_wrench(s, ic, pc, wrench, rf, W, sig)
             yield s
-            _stage_accel(s, i, ic, pc, Q, V, W, minv, qs, servo, extra)
+            _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra)
             if s == 0:
                 if row >= 0:
                     if kind == MULTIBODY:

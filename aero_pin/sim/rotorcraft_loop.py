@@ -207,9 +207,15 @@ def run_rotorcraft(
     exact = kind == kernels.RIGID_EXACT
     qf = np.tile(pin.neutral(full), (n_batch, 1)) if exact else np.zeros((n_batch, 0))
     vf, af = (np.zeros((n_batch, full.nv if exact else 0)) for _ in range(2))
-    rf = np.zeros((n_batch, full.nv if exact or multibody else 0))
+    raw, raw_rows = _result_rows(plant.data, "ddq", n_batch)
+    if exact or multibody:
+        rf, rf_rows = _result_rows(plant._reaction.data, "tau", n_batch)
+    else:
+        rf, rf_rows = np.zeros((n_batch, 0)), [None] * n_batch
     feedforward = parts.feedforward
-    stage_calls = _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench)
+    stage_calls = _stage_calls(
+        plant, kind, Q, V, W, (raw, raw_rows), minv, qs, qf, vf, af, rf_rows, wrench
+    )
     model, integrate = plant.model, pin.integrate
     members = range(n_batch)
     moves = [(Q[b], W[b, lie_group.MOVE], W[b, lie_group.MOVE + 1]) for b in members]
@@ -217,7 +223,7 @@ def run_rotorcraft(
     LOG, MOVE, CHECK, RNEA = kernels.LOG, kernels.MOVE, kernels.CHECK, kernels.RNEA
     status, k0, k = "", 0, 0
     if multibody:
-        move_point, log_point = _multibody_point_calls(plant, Q, V, W, sig, rf)
+        move_point, log_point = _multibody_point_calls(plant, Q, V, W, sig, rf_rows)
         move_point()
     while k0 <= n and not status:
         tables = chunks.at(k0)
@@ -229,8 +235,8 @@ def run_rotorcraft(
             k0, k_stop, n, every, check_every, ints, floats, Q, V, sig, ref, poses,
             parts.obs_constants, parts.obs_state, parts.law_params, parts.cascade_constants,
             plant._allocation_t, plant._inertia, rho, additive, torque, arm, servo, thrust,
-            wrench, extra, W, minv, qs, vf, af, qf, rf, plant._torque_allocation, log.buffer,
-            extra_log,
+            wrench, extra, W, raw, minv, qs, vf, af, qf, rf, plant._torque_allocation,
+            log.buffer, extra_log,
         ):  # fmt: skip
             if event < LOG or event >= RNEA:  # a stage's Pinocchio calls
                 stage_calls[event]()
@@ -257,15 +263,31 @@ def run_rotorcraft(
     return status or "ok", count
 
 
-def _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench):
+def _result_rows(data, name: str, n_batch: int) -> tuple[np.ndarray, list]:
+    """``(array, rows)``: where the generator reads a Pinocchio result (N, width), and the
+    rows the driver copies each member's result into (None: nothing to copy).
+
+    One member reads Pinocchio's own output in place: ``data.<name>`` (``ddq``, ``tau``) is
+    a view of the buffer each call writes (and returns a copy of), checked here: two reads
+    must see one address. A batch has rows of its own, since every member's call writes
+    that one buffer."""
+    output = getattr(data, name)
+    if n_batch == 1 and output.ctypes.data == getattr(data, name).ctypes.data:
+        return output[None], [None]
+    rows = np.zeros((n_batch, output.shape[0]))
+    return rows, list(rows)
+
+
+def _stage_calls(plant, kind, Q, V, W, raw, minv, qs, qf, vf, af, rf_rows, wrench):
     """``calls[event]()``: the Pinocchio calls of a stage's pause for every member.
 
     Event s (0 .. 3), stage s: the stage configuration (``integrate``: Q2 and Q3 from q, Q4
     from Q2, as :class:`aero_pin.dynamics.cf4.CommutatorFreeRK4`), then ABA into
-    ``W[b, RAW]`` (multibody: and Minv into ``minv``, the configuration into ``qs``). For
-    rigid-exact, event ``RNEA + s`` makes the configuration and runs the arm reaction's RNEA
-    into ``rf``, then event s the ABA on the stage wrench ``W[b, TOTAL]``. Each pause has its
-    own closure over its members' row views, so a pause costs one call and no lookups."""
+    ``raw = (array, rows)`` (:func:`_result_rows`; multibody: and Minv into ``minv``, the
+    configuration into ``qs``). For rigid-exact, event ``RNEA + s`` makes the configuration
+    and runs the arm reaction's RNEA (into ``rf_rows``), then event s the ABA on the stage
+    wrench ``W[b, TOTAL]``. Each pause has its own closure over its members' row views, so a
+    pause costs one call and no lookups."""
     model, data = plant.model, plant.data
     aba, integrate, world = pin.aba, pin.integrate, pin.Convention.WORLD
     members = range(W.shape[0])
@@ -273,7 +295,7 @@ def _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench):
     configs = [[Q[b], None, None, None] for b in members]  # configs[b][0] is the live Q[b]
     moves = [[None] + [W[b, lie_group.INC + j] for j in range(3)] for b in members]
     # row views, written with [...] = (a third of the time of raw[b] = ..., measured)
-    raw = [W[b, kernels.RAW] for b in members]
+    raw = raw[1]
 
     def rows(s):
         """Per member at stage s: its configurations, the move to stage s (None at s = 0),
@@ -292,7 +314,9 @@ def _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench):
             for c, move, v, w, out, _ in at:
                 if move is not None:
                     c[s] = integrate(model, c[o], move)
-                out[...] = aba(model, data, c[s], v, w, world)
+                a = aba(model, data, c[s], v, w, world)
+                if out is not None:
+                    out[...] = a
 
         return call
 
@@ -305,7 +329,9 @@ def _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench):
                 if move is not None:
                     c[s] = integrate(model, c[o], move)
                 q = c[s]
-                out[...] = aba(model, data, q, v, w, world)
+                a = aba(model, data, q, v, w, world)
+                if out is not None:
+                    out[...] = a
                 # Minv reuses that ABA (WORLD: docs/design.md 5.9)
                 minv_out[...] = minverse(model, data)
                 q_out[...] = q
@@ -316,7 +342,8 @@ def _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench):
         o, rnea = origin[s], pin.rnea
         reaction_model, reaction_data = plant._reaction.model, plant._reaction.data
         at = [
-            (c, move, qf[b, 3:7], rf[b], (qf[b], vf[b], af[b])) for c, move, _, _, _, b in rows(s)
+            (c, move, qf[b, 3:7], rf_rows[b], (qf[b], vf[b], af[b]))
+            for c, move, _, _, _, b in rows(s)
         ]
 
         def call():
@@ -324,7 +351,9 @@ def _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench):
                 if move is not None:
                     c[s] = integrate(model, c[o], move)
                 attitude[...] = c[s][3:7]  # the airframe attitude of the stage
-                out[...] = rnea(reaction_model, reaction_data, *inputs)
+                tau = rnea(reaction_model, reaction_data, *inputs)
+                if out is not None:
+                    out[...] = tau
 
         return call
 
@@ -333,7 +362,9 @@ def _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench):
 
         def call():
             for c, v, w, out in at:
-                out[...] = aba(model, data, c[s], v, w, world)
+                a = aba(model, data, c[s], v, w, world)
+                if out is not None:
+                    out[...] = a
 
         return call
 
@@ -348,13 +379,13 @@ def _stage_calls(plant, kind, Q, V, W, minv, qs, qf, vf, af, rf, wrench):
     return calls
 
 
-def _multibody_point_calls(plant, Q, V, W, sig, rf):
+def _multibody_point_calls(plant, Q, V, W, sig, rf_rows):
     """``(move_point, log_point)``: the multibody plant's Pinocchio calls for its channel
     point, the system CoM, after each move (its position and velocity into ``sig[POINT]``),
     and for a logged sample after the first stage (the CoM acceleration into
-    ``sig[POINT_ACCEL]``, the arm reaction's RNEA into ``rf``): the plant's own
-    ``_point_into`` and ``_point_accel_into``, and the RNEA of ``_arm_wrench`` (whose
-    reaction the generator computes)."""
+    ``sig[POINT_ACCEL]``, the arm reaction's RNEA into ``rf_rows``, :func:`_result_rows`):
+    the plant's own ``_point_into`` and ``_point_accel_into``, and the RNEA of
+    ``_arm_wrench`` (whose reaction the generator computes)."""
     point_into, accel_into, reaction = plant._point_into, plant._point_accel_into, plant._reaction
     rnea = pin.rnea
     members = range(Q.shape[0])
@@ -371,6 +402,8 @@ def _multibody_point_calls(plant, Q, V, W, sig, rf):
         for b in members:
             q, v = rows[b]
             accel_into(q, v, a1[b], accel[b])
-            rf[b][...] = rnea(reaction.model, reaction.data, q, v, a1[b])
+            tau = rnea(reaction.model, reaction.data, q, v, a1[b])
+            if rf_rows[b] is not None:
+                rf_rows[b][...] = tau
 
     return move_point, log_point
