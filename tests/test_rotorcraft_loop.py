@@ -27,7 +27,7 @@ from aero_pin.robot.loader import load_robot
 from aero_pin.scenarios import list_scenarios
 from aero_pin.scenarios.loader import parse_scenario
 from aero_pin.sim.loop import LOGGED, LoopTiming, run_closed_loop
-from aero_pin.sim.rotorcraft_loop import _result_rows, rotorcraft_parts
+from aero_pin.sim.rotorcraft_loop import _minv_in_place, _result_rows, rotorcraft_parts
 from aero_pin.sim.runner import make_law
 
 EARLY = {"t_step_s = 8.0": "t_step_s = 0.25", "start_s = 8.0": "start_s = 0.25"}
@@ -343,19 +343,32 @@ def test_one_member_reads_pinocchios_output_in_place_and_a_batch_copies(robot):
     # buffer every call writes (checked by _result_rows); a batch, or an output that is a
     # fresh copy at each read, gets rows of its own for the driver to copy into
     model, data = robot.model, robot.model.createData()
-    array, rows = _result_rows(data, "ddq", 1)
+    array, rows = _result_rows(lambda: data.ddq, 1)
     assert rows == [None] and array.shape == (1, model.nv)
     tau = np.arange(1.0, model.nv + 1)
     returned = pin.aba(model, data, robot.configuration(), np.zeros(model.nv), tau)
     assert np.array_equal(array[0], returned) and np.any(returned != 0.0)
 
-    array, rows = _result_rows(data, "ddq", 3)
+    array, rows = _result_rows(lambda: data.ddq, 3)
     assert array.shape == (3, model.nv) and [r.base is array for r in rows] == [True] * 3
 
-    class Copies:  # an output that is a new array at every read
-        @property
-        def ddq(self):
-            return np.zeros(model.nv)
+    # the channel point's CoM is an element of a vector of vectors: in place too
+    com_data = model.createData()
+    array, rows = _result_rows(lambda: com_data.vcom[0], 1)
+    v = np.linspace(-1.0, 1.0, model.nv)
+    pin.centerOfMass(model, com_data, robot.configuration(), v)
+    assert rows == [None] and np.array_equal(array[0], com_data.vcom[0])
+    assert np.any(array[0] != 0.0)
 
-    array, rows = _result_rows(Copies(), "ddq", 1)
+    array, rows = _result_rows(lambda: np.zeros(model.nv), 1)  # a new array at every read
     assert array.shape == (1, model.nv) and rows[0].base is array
+
+    # Minv is read in place only where data.Minv holds the whole symmetric matrix
+    plant = make_plant("multibody", scenarios.load_scenario("paper-exp1"), [0], robot=robot)
+    assert _minv_in_place(plant)
+    minv = pin.computeMinverse(plant.model, plant.data)
+    assert np.array_equal(plant.data.Minv, minv) and np.array_equal(minv, minv.T)
+    array, rows = _result_rows(lambda: plant.data.Minv, 2, True)
+    assert array.shape == (2, model.nv, model.nv)
+    array, rows = _result_rows(lambda: plant.data.Minv, 1, False)
+    assert rows[0] is not None and rows[0].base is array

@@ -25,10 +25,12 @@ Arrays:
 * ``sig`` (:data:`SIGNALS`, N, 6): rows :data:`X1`, :data:`X2` (channels), :data:`F` (drift),
   :data:`GAMMA_HAT`, :data:`U` (the virtual input of the last sample, what the observer is
   told next), :data:`S` (sliding variables), :data:`COMMAND` (commanded thrusts [N]),
-  :data:`TARGET` (set-points), :data:`W_FF` (the feed-forward of this sample), and on the
-  multibody plant :data:`POINT` (the channel point's world position and velocity, written
-  by the driver) and :data:`POINT_ACCEL` (its acceleration at the first stage, 3 columns);
-  :data:`ARM_WRENCH` is the logged arm wrench;
+  :data:`TARGET` (set-points), :data:`W_FF` (the feed-forward of this sample) and
+  :data:`ARM_WRENCH` (the logged arm wrench);
+* ``com``, ``vcom``, ``acom`` (N, 3), on the multibody plant (else no rows): the channel
+  point's world position and velocity after each move, and its acceleration at the first
+  stage of a logged sample, from the driver (for one member, Pinocchio's own ``com[0]``,
+  ``vcom[0]``, ``acom[0]``, read in place);
 * ``ref`` (3, N, 2): the attitude-reference filter's value, rate and acceleration;
 * ``ic``: integers (:data:`OBS_CODE` .. :data:`FF_ON`, then from :data:`ARM_Q` the arm's
   q indices and its v indices); ``pc``: floats (:data:`GRAVITY` .. :data:`TO_COM`, see
@@ -69,8 +71,8 @@ from aero_pin.kernels.rotorcraft import (
 )
 
 X1, X2, F, GAMMA_HAT, U, S, COMMAND, TARGET, W_FF = range(9)
-POINT, POINT_ACCEL, ARM_WRENCH = 9, 10, 11
-SIGNALS = 12
+ARM_WRENCH = 9
+SIGNALS = 10
 
 (OBS_CODE, LAW_CODE, FOLD, COM_IS_ORIGIN, BASE_OFFSET, ARM_FROM_STATE, N_ARM, KIND) = range(8)
 (HAS_EXTRA, CLOSED_FORM, COM_OFFSET, HAS_FF, FF_ON) = range(8, 13)
@@ -156,15 +158,16 @@ the arm angles, so n_arm is added to them."""
 
 
 @njit(cache=True, inline="always")
-def sample_observe(k, row, ic, pc, Q, V, sig, ref, poses, obs_c, obs_state, log_extra):
+def sample_observe(k, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_state, log_extra):
     """Sample ``k`` up to the control law: the measured channels and the drift f into
     ``sig``, the poses, the observer's estimate (from the second sample on) and, when the
     sample is logged (``row >= 0``), the attitude reference the law will use.
 
     Args:
         k: the sample. row: its log row, or -1 when it is not logged.
-        Q, V: the state (N, nq), (N, nv); on the multibody plant, ``sig[POINT]`` holds the
-            channel point's world position and velocity (the point moves on the airframe).
+        Q, V: the state (N, nq), (N, nv); on the multibody plant, ``com`` and ``vcom`` hold
+            the channel point's world position and velocity (the point moves on the
+            airframe).
         poses: out, (N, 13). obs_c, obs_state: the observer's constants and packed state.
     """
     n = Q.shape[0]
@@ -173,8 +176,8 @@ def sample_observe(k, row, ic, pc, Q, V, sig, ref, poses, obs_c, obs_state, log_
     if ic[KIND] == MULTIBODY:
         for b in range(n):
             for j in range(3):
-                x1[b, j] = sig[POINT, b, j]
-                x2[b, j] = sig[POINT, b, 3 + j]
+                x1[b, j] = com[b, j]
+                x2[b, j] = vcom[b, j]
     drift_batch(pc[GYRO : GYRO + 6], pc[GRAVITY], x2, f)
     if k > 0:
         gain = pc[GAIN : GAIN + 6]
@@ -265,7 +268,7 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, thrust, log, log_extra):
 
 
 @njit(cache=True, inline="always")
-def sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, log, log_extra):
+def sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, acom, log, log_extra):
     """The true lumped uncertainty and the arm wrench of a logged sample into its row
     (module docstring), after the first stage.
 
@@ -274,7 +277,7 @@ def sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, log, l
             torque chunk (the lumped arm term). poses: from :func:`sample_observe`. V:
             velocities (N, nv). W: the workspaces, with the first-stage accelerations.
         rf: on the multibody plant, the arm reaction's RNEA at the first stage (N, nv), and
-            ``sig[POINT_ACCEL]`` the channel point's world acceleration (first 3 columns).
+            ``acom`` the channel point's world acceleration (else ``acom`` has no rows).
     """
     n, kind = V.shape[0], ic[KIND]
     a1 = np.empty(V.shape)
@@ -301,7 +304,7 @@ def sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, log, l
         pc[GRAVITY],
         pc[COM : COM + 3],
         ic[COM_IS_ORIGIN] != 0,
-        sig[POINT_ACCEL] if kind == MULTIBODY else np.empty((0, 6)),
+        acom,
         gamma,
     )
     wrench_at = _WRENCH + ic[N_ARM]
@@ -382,7 +385,7 @@ def _stage_wrench(s, ic, pc, wrench, rf, W, sig):
 def run_chunk(
     k_first, k_stop, n, every, check_every, ic, pc, Q, V, sig, ref, poses, obs_c, obs_state,
     law_p, cascade_c, allocation_t, inertia, rho, additive, torque, arm, servo, thrust, wrench,
-    extra, W, raw, minv, qs, vf, af, qf, rf, torque_rows, log, log_extra,
+    extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, torque_rows, log, log_extra,
 ):  # fmt: skip
     """Samples ``k_first .. k_stop - 1`` of the loop, as a generator that pauses wherever the
     plant needs Pinocchio (:mod:`aero_pin.sim.rotorcraft_loop` makes those calls and resumes
@@ -404,7 +407,7 @@ def run_chunk(
     into ``vf``, ``af``, ``qf``; its result read from ``rf``) and the ABA on the wrench
     ``W[b, TOTAL]``. Pinocchio's results come back in ``raw`` (ABA), ``minv`` (Minv),
     ``qs`` (the stage configuration, multibody) and, at :data:`LOG`, ``rf`` (the arm
-    reaction's RNEA) and ``sig[POINT_ACCEL]``.
+    reaction's RNEA) and ``acom``; after :data:`MOVE`, the point in ``com``, ``vcom``.
 
     Every array argument stays live across every pause; the generator works on borrowed
     views of them (:mod:`aero_pin.kernels.borrowed`), so a pause counts no references
@@ -417,17 +420,19 @@ def run_chunk(
     (
         ic, pc, Q, V, sig, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t, inertia,
         rho, additive, torque, arm, servo, thrust, wrench, extra, W, raw, minv, qs, vf, af, qf,
-        rf, torque_rows, log, log_extra,
+        rf, com, vcom, acom, torque_rows, log, log_extra,
     ) = borrowed((
         ic, pc, Q, V, sig, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t, inertia,
         rho, additive, torque, arm, servo, thrust, wrench, extra, W, raw, minv, qs, vf, af, qf,
-        rf, torque_rows, log, log_extra,
+        rf, com, vcom, acom, torque_rows, log, log_extra,
     ))  # fmt: skip
     kind = ic[KIND]
     for k in range(k_first, k_stop):
         i = k - k_first
         row = k // every if k % every == 0 else -1
-        sample_observe(k, row, ic, pc, Q, V, sig, ref, poses, obs_c, obs_state, log_extra)
+        sample_observe(
+            k, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_state, log_extra
+        )
         if k > 0 and (k - 1) % check_every == 0:
             yield CHECK
         if ic[HAS_FF] != 0:
@@ -450,8 +455,8 @@ def run_chunk(
                 if row >= 0:
                     if kind == MULTIBODY:
                         yield LOG
-                    sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, log,
-                               log_extra)  # fmt: skip
+                    sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, acom,
+                               log, log_extra)  # fmt: skip
                 if k == n:
                     return
         yield MOVE

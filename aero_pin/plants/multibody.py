@@ -170,16 +170,26 @@ class MultibodyPlant(RotorcraftPlant):
             self._point_accel_into(Q[b], V[b], a1[b], out[b])
         return out
 
+    def _point_at(self, q, v, a=None) -> pin.Data:
+        """Pinocchio's centre-of-mass call for one member at (q, v) (and a): the data whose
+        ``com[0]``, ``vcom[0]`` (and ``acom[0]``) are then the system CoM, its velocity
+        (and acceleration) [m, m/s, m/s^2] (the compiled loop's driver reads them there)."""
+        if a is None:
+            pin.centerOfMass(self.model, self._com_data, q, v)
+        else:
+            pin.centerOfMass(self.model, self._com_data, q, v, a)
+        return self._com_data
+
     def _point_into(self, q, v, position, velocity) -> None:
         """One member's system CoM and its velocity at (q, v) into ``position``,
-        ``velocity`` (3,) [m, m/s] (the compiled loop's driver calls it too)."""
-        position[...] = pin.centerOfMass(self.model, self._com_data, q, v)  # data.com[0]
-        velocity[...] = self._com_data.vcom[0]
+        ``velocity`` (3,) [m, m/s]."""
+        data = self._point_at(q, v)
+        position[...] = data.com[0]
+        velocity[...] = data.vcom[0]
 
     def _point_accel_into(self, q, v, a, out) -> None:
         """One member's system CoM acceleration at (q, v, a) into ``out`` (3,) [m/s^2]."""
-        pin.centerOfMass(self.model, self._com_data, q, v, a)
-        out[...] = self._com_data.acom[0]
+        out[...] = self._point_at(q, v, a).acom[0]
 
     def _arm_start(self) -> tuple[list[float], list[float]]:
         q0 = [float(x) for x in self.arm_motion.q0_rad]

@@ -202,19 +202,30 @@ def run_rotorcraft(
     W = np.zeros((n_batch, kernels.WORK_ROWS, nv))
     qs = Q.copy()
     multibody = kind == kernels.MULTIBODY
-    minv = np.zeros((n_batch, nv, nv) if multibody else (n_batch, 0, 0))
+    if multibody:
+        minv, minv_rows = _result_rows(lambda: plant.data.Minv, n_batch, _minv_in_place(plant))
+    else:
+        minv, minv_rows = np.zeros((n_batch, 0, 0)), None
     full = plant.robot.model
     exact = kind == kernels.RIGID_EXACT
     qf = np.tile(pin.neutral(full), (n_batch, 1)) if exact else np.zeros((n_batch, 0))
     vf, af = (np.zeros((n_batch, full.nv if exact else 0)) for _ in range(2))
-    raw, raw_rows = _result_rows(plant.data, "ddq", n_batch)
+    raw, raw_rows = _result_rows(lambda: plant.data.ddq, n_batch)
     if exact or multibody:
-        rf, rf_rows = _result_rows(plant._reaction.data, "tau", n_batch)
+        rf, rf_rows = _result_rows(lambda: plant._reaction.data.tau, n_batch)
     else:
         rf, rf_rows = np.zeros((n_batch, 0)), [None] * n_batch
+    if multibody:  # the channel point: the CoM data's com[0], vcom[0], acom[0]
+        point = plant._com_data
+        points = [
+            _result_rows(lambda name=name: getattr(point, name)[0], n_batch)
+            for name in ("com", "vcom", "acom")
+        ]
+    else:  # no rows (true_gamma_batch then uses the airframe point)
+        points = [(np.zeros((0, 3)), None)] * 3
     feedforward = parts.feedforward
     stage_calls = _stage_calls(
-        plant, kind, Q, V, W, (raw, raw_rows), minv, qs, qf, vf, af, rf_rows, wrench
+        plant, kind, Q, V, W, raw_rows, minv_rows, qs, qf, vf, af, rf_rows, wrench
     )
     model, integrate = plant.model, pin.integrate
     members = range(n_batch)
@@ -223,7 +234,7 @@ def run_rotorcraft(
     LOG, MOVE, CHECK, RNEA = kernels.LOG, kernels.MOVE, kernels.CHECK, kernels.RNEA
     status, k0, k = "", 0, 0
     if multibody:
-        move_point, log_point = _multibody_point_calls(plant, Q, V, W, sig, rf_rows)
+        move_point, log_point = _multibody_point_calls(plant, Q, V, W, points, rf_rows)
         move_point()
     while k0 <= n and not status:
         tables = chunks.at(k0)
@@ -235,8 +246,8 @@ def run_rotorcraft(
             k0, k_stop, n, every, check_every, ints, floats, Q, V, sig, ref, poses,
             parts.obs_constants, parts.obs_state, parts.law_params, parts.cascade_constants,
             plant._allocation_t, plant._inertia, rho, additive, torque, arm, servo, thrust,
-            wrench, extra, W, raw, minv, qs, vf, af, qf, rf, plant._torque_allocation,
-            log.buffer, extra_log,
+            wrench, extra, W, raw, minv, qs, vf, af, qf, rf, *(p[0] for p in points),
+            plant._torque_allocation, log.buffer, extra_log,
         ):  # fmt: skip
             if event < LOG or event >= RNEA:  # a stage's Pinocchio calls
                 stage_calls[event]()
@@ -263,19 +274,31 @@ def run_rotorcraft(
     return status or "ok", count
 
 
-def _result_rows(data, name: str, n_batch: int) -> tuple[np.ndarray, list]:
+def _result_rows(read, n_batch: int, in_place: bool = True) -> tuple[np.ndarray, list]:
     """``(array, rows)``: where the generator reads a Pinocchio result (N, width), and the
     rows the driver copies each member's result into (None: nothing to copy).
 
-    One member reads Pinocchio's own output in place: ``data.<name>`` (``ddq``, ``tau``) is
-    a view of the buffer each call writes (and returns a copy of), checked here: two reads
-    must see one address. A batch has rows of its own, since every member's call writes
-    that one buffer."""
-    output = getattr(data, name)
-    if n_batch == 1 and output.ctypes.data == getattr(data, name).ctypes.data:
+    One member reads Pinocchio's own output in place: ``read()`` returns it (``data.ddq``,
+    ``data.tau``, ``data.com[0]``), a view of the buffer each call writes (and returns a
+    copy of), checked here: two reads must see one address (and ``in_place``: the buffer
+    holds what the call returns). A batch has rows of its own, since every member's call
+    writes that one buffer."""
+    output = read()
+    if n_batch == 1 and in_place and output.ctypes.data == read().ctypes.data:
         return output[None], [None]
-    rows = np.zeros((n_batch, output.shape[0]))
+    rows = np.zeros((n_batch, *output.shape))
     return rows, list(rows)
+
+
+def _minv_in_place(plant) -> bool:
+    """Whether ``data.Minv`` holds the whole matrix ``computeMinverse`` returns. Pinocchio's
+    algorithm fills its upper triangle, and the Python binding returns the symmetric matrix;
+    the binding this was written against completes the buffer itself, which this checks
+    once, at the robot's neutral configuration."""
+    model, data = plant.model, plant.data
+    q, zero = plant.robot.configuration(), np.zeros(model.nv)
+    pin.aba(model, data, q, zero, zero, pin.Convention.WORLD)
+    return bool(np.array_equal(pin.computeMinverse(model, data), data.Minv))
 
 
 def _stage_calls(plant, kind, Q, V, W, raw, minv, qs, qf, vf, af, rf_rows, wrench):
@@ -283,7 +306,7 @@ def _stage_calls(plant, kind, Q, V, W, raw, minv, qs, qf, vf, af, rf_rows, wrenc
 
     Event s (0 .. 3), stage s: the stage configuration (``integrate``: Q2 and Q3 from q, Q4
     from Q2, as :class:`aero_pin.dynamics.cf4.CommutatorFreeRK4`), then ABA into
-    ``raw = (array, rows)`` (:func:`_result_rows`; multibody: and Minv into ``minv``, the
+    ``raw`` (the rows of :func:`_result_rows`; multibody: and Minv into ``minv``, the
     configuration into ``qs``). For rigid-exact, event ``RNEA + s`` makes the configuration
     and runs the arm reaction's RNEA (into ``rf_rows``), then event s the ABA on the stage
     wrench ``W[b, TOTAL]``. Each pause has its own closure over its members' row views, so a
@@ -295,7 +318,6 @@ def _stage_calls(plant, kind, Q, V, W, raw, minv, qs, qf, vf, af, rf_rows, wrenc
     configs = [[Q[b], None, None, None] for b in members]  # configs[b][0] is the live Q[b]
     moves = [[None] + [W[b, lie_group.INC + j] for j in range(3)] for b in members]
     # row views, written with [...] = (a third of the time of raw[b] = ..., measured)
-    raw = raw[1]
 
     def rows(s):
         """Per member at stage s: its configurations, the move to stage s (None at s = 0),
@@ -333,7 +355,9 @@ def _stage_calls(plant, kind, Q, V, W, raw, minv, qs, qf, vf, af, rf_rows, wrenc
                 if out is not None:
                     out[...] = a
                 # Minv reuses that ABA (WORLD: docs/design.md 5.9)
-                minv_out[...] = minverse(model, data)
+                m = minverse(model, data)
+                if minv_out is not None:
+                    minv_out[...] = m
                 q_out[...] = q
 
         return call
@@ -379,29 +403,31 @@ def _stage_calls(plant, kind, Q, V, W, raw, minv, qs, qf, vf, af, rf_rows, wrenc
     return calls
 
 
-def _multibody_point_calls(plant, Q, V, W, sig, rf_rows):
+def _multibody_point_calls(plant, Q, V, W, points, rf_rows):
     """``(move_point, log_point)``: the multibody plant's Pinocchio calls for its channel
-    point, the system CoM, after each move (its position and velocity into ``sig[POINT]``),
-    and for a logged sample after the first stage (the CoM acceleration into
-    ``sig[POINT_ACCEL]``, the arm reaction's RNEA into ``rf_rows``, :func:`_result_rows`):
-    the plant's own ``_point_into`` and ``_point_accel_into``, and the RNEA of
-    ``_arm_wrench`` (whose reaction the generator computes)."""
-    point_into, accel_into, reaction = plant._point_into, plant._point_accel_into, plant._reaction
-    rnea = pin.rnea
+    point, the system CoM (the plant's own ``_point_at``), after each move (its position and
+    velocity) and for a logged sample after the first stage (its acceleration, and the RNEA
+    of ``_arm_wrench``, whose reaction the generator computes). ``points`` are the
+    :func:`_result_rows` of the CoM's position, velocity and acceleration, ``rf_rows`` the
+    RNEA's."""
+    point_at, reaction, rnea = plant._point_at, plant._reaction, pin.rnea
     members = range(Q.shape[0])
-    position = [sig[kernels.POINT, b, :3] for b in members]
-    velocity = [sig[kernels.POINT, b, 3:] for b in members]
-    accel = [sig[kernels.POINT_ACCEL, b, :3] for b in members]
+    (_, position), (_, velocity), (_, accel) = points
     a1, rows = W[:, lie_group.ACC], list(zip(Q, V, strict=True))
 
     def move_point():
         for b in members:
-            point_into(*rows[b], position[b], velocity[b])
+            data = point_at(*rows[b])
+            if position[b] is not None:
+                position[b][...] = data.com[0]
+                velocity[b][...] = data.vcom[0]
 
     def log_point():
         for b in members:
             q, v = rows[b]
-            accel_into(q, v, a1[b], accel[b])
+            data = point_at(q, v, a1[b])
+            if accel[b] is not None:
+                accel[b][...] = data.acom[0]
             tau = rnea(reaction.model, reaction.data, q, v, a1[b])
             if rf_rows[b] is not None:
                 rf_rows[b][...] = tau
