@@ -8,7 +8,11 @@ the first second, so that a short run crosses every onset.
 
 from __future__ import annotations
 
+import json
+import os
 import re
+import subprocess
+import sys
 import tomllib
 from pathlib import Path
 
@@ -20,6 +24,7 @@ from aero_pin import scenarios
 from aero_pin.control import NFTSMC, SMC
 from aero_pin.control.feedforward import FeedForward
 from aero_pin.exceptions import ConfigError, SimulationDiverged
+from aero_pin.kernels.rotorcraft_loop import MULTIBODY, RIGID
 from aero_pin.observers import FiniteTimeObserver, LinearDOB, NoObserver, ReducedObserver
 from aero_pin.plants.factory import make_plant, make_study_plant
 from aero_pin.plants.multibody import MultibodyPlant
@@ -27,7 +32,7 @@ from aero_pin.robot.loader import load_robot
 from aero_pin.scenarios import list_scenarios
 from aero_pin.scenarios.loader import parse_scenario
 from aero_pin.sim.loop import LOGGED, LoopTiming, run_closed_loop
-from aero_pin.sim.rotorcraft_loop import _minv_in_place, _result_rows, rotorcraft_parts
+from aero_pin.sim.rotorcraft_loop import _outputs, _sees_writes, rotorcraft_parts
 from aero_pin.sim.runner import make_law
 
 EARLY = {"t_step_s = 8.0": "t_step_s = 0.25", "start_s = 8.0": "start_s = 0.25"}
@@ -150,6 +155,60 @@ def test_a_diverging_run_stops_at_the_same_sample(robot, plant_name):
     assert 1000 < a.t_s.size < 2001  # stopped inside the run, after the 10 m fall
 
 
+_LEAK_PROBE = """
+import gc, json, sys, tomllib
+from numba.core.runtime import rtsys
+from aero_pin.control import NFTSMC
+from aero_pin.exceptions import SimulationDiverged
+from aero_pin.observers import FiniteTimeObserver
+from aero_pin.plants.factory import make_plant
+from aero_pin.robot.loader import load_robot
+from aero_pin.scenarios.loader import parse_scenario
+from aero_pin.sim.loop import LoopTiming, run_closed_loop
+from aero_pin.sim.runner import make_law
+robot, scenario = load_robot(), parse_scenario(tomllib.loads(sys.argv[1]), name="fall")
+def fall(name):
+    plant = make_plant(name, scenario, (0,), robot=robot)
+    x0, v0 = scenario.initial_state(1)
+    try:
+        run_closed_loop(
+            plant, make_law(plant, NFTSMC(), scenario.dt_s), FiniteTimeObserver(), x0, v0,
+            scenario.target(1), LoopTiming(scenario.duration_s, scenario.dt_s, 1),
+            engine="compiled",
+        )
+    except SimulationDiverged:
+        return
+    raise AssertionError("the run did not diverge")
+def alive():
+    gc.collect()
+    stats = rtsys.get_allocation_stats()
+    return stats.mi_alloc - stats.mi_free
+leaked = {}
+for name in ("rigid-lumped", "rigid-exact", "multibody"):
+    fall(name)  # compiles or loads, and warms every cache
+    before = alive()
+    fall(name)
+    leaked[name] = alive() - before
+print(json.dumps(leaked))
+"""
+
+
+def test_a_run_stopped_early_leaves_no_compiled_memory_behind():
+    # numba releases a generator's arguments when it is dropped before its end (a run that
+    # diverges or is interrupted), but not the arrays it keeps alive across a pause: the
+    # rotorcraft generator keeps none of its own (borrowed views), so nothing is left
+    # behind, the logs included. NRT_STATS counts numba's allocations.
+    done = subprocess.run(
+        [sys.executable, "-c", _LEAK_PROBE, FALL],
+        env={**os.environ, "NUMBA_NRT_STATS": "1"},
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout) == {"rigid-lumped": 0, "rigid-exact": 0, "multibody": 0}
+
+
 def test_parts_without_a_compiled_form_run_in_the_python_loop(robot):
     scenario = early("paper-exp1", duration_s=0.2)
     plant = make_plant("multibody", scenario, (0,), robot=robot)
@@ -259,9 +318,10 @@ def robot_with_arm(n_joints: int):
     return load_robot_from_text(urdf[:start] + links + "</robot>\n", sidecar)
 
 
+@pytest.mark.parametrize("members", (1, 2))  # a single run reads Pinocchio in place
 @pytest.mark.parametrize("n_joints", (1, 3))
 @pytest.mark.parametrize("plant_cls", ("RigidExactPlant", "MultibodyPlant"))
-def test_arms_of_one_and_three_joints_give_the_same_bits(n_joints, plant_cls):
+def test_arms_of_one_and_three_joints_give_the_same_bits(n_joints, plant_cls, members):
     from aero_pin.coupling.arm_motion import CycloidMotion
     from aero_pin.plants import multibody, rigid
 
@@ -275,7 +335,7 @@ def test_arms_of_one_and_three_joints_give_the_same_bits(n_joints, plant_cls):
         0.05,
         0.2,
     )
-    seeds = (0, 1)
+    seeds = tuple(range(members))
 
     def plant():
         return cls(
@@ -288,9 +348,9 @@ def test_arms_of_one_and_three_joints_give_the_same_bits(n_joints, plant_cls):
             duration_s=scenario.duration_s,
         )
 
-    results = both_engines(plant, NFTSMC(), FiniteTimeObserver(), scenario, 2, log_every=2)
+    results = both_engines(plant, NFTSMC(), FiniteTimeObserver(), scenario, members, log_every=2)
     assert_same(*results)
-    assert results[0].extra["q_arm_rad"].shape == (201, 2, n_joints)
+    assert results[0].extra["q_arm_rad"].shape == (201, members, n_joints)
 
 
 @pytest.mark.parametrize("duration_s", (0.499, 0.5, 0.501, 0.7))
@@ -304,14 +364,15 @@ def test_a_plant_built_for_a_longer_run_gives_the_same_bits(robot, duration_s):
     assert_same(*both_engines(plant, SMC(), LinearDOB(), scenario, 2, 3, duration_s))
 
 
+@pytest.mark.parametrize("members", (1, 2))  # a single run reads Pinocchio in place
 @pytest.mark.parametrize("feedforward", ("lumped", "exact"))
 @pytest.mark.parametrize("plant_name", ("rigid-lumped", "rigid-exact", "multibody"))
-def test_a_feedforward_gives_the_same_bits_in_both_loops(robot, plant_name, feedforward):
+def test_a_feedforward_gives_the_same_bits_in_both_loops(robot, plant_name, feedforward, members):
     from aero_pin.control.feedforward import make_feedforward
     from aero_pin.robot.loader import NominalVehicle
 
     scenario = early("paper-exp1", duration_s=0.6)
-    seeds = (0, 1)
+    seeds = tuple(range(members))
     results = []
     for engine in ("compiled", "python"):
         plant = make_plant(plant_name, scenario, seeds, robot=robot)
@@ -327,11 +388,11 @@ def test_a_feedforward_gives_the_same_bits_in_both_loops(robot, plant_name, feed
             forces_on_airframe=plant.position_point == "airframe CoM",
         )
         law = make_law(plant, NFTSMC(), scenario.dt_s, ff)
-        x0, v0 = scenario.initial_state(2)
+        x0, v0 = scenario.initial_state(members)
         timing = LoopTiming(scenario.duration_s, scenario.dt_s, 2)
         results.append(
             run_closed_loop(
-                plant, law, FiniteTimeObserver(), x0, v0, scenario.target(2), timing,
+                plant, law, FiniteTimeObserver(), x0, v0, scenario.target(members), timing,
                 engine=engine,
             )
         )  # fmt: skip
@@ -339,36 +400,33 @@ def test_a_feedforward_gives_the_same_bits_in_both_loops(robot, plant_name, feed
 
 
 def test_one_member_reads_pinocchios_output_in_place_and_a_batch_copies(robot):
-    # a single run reads ABA's result where Pinocchio wrote it: data.ddq is a view of the
-    # buffer every call writes (checked by _result_rows); a batch, or an output that is a
-    # fresh copy at each read, gets rows of its own for the driver to copy into
-    model, data = robot.model, robot.model.createData()
-    array, rows = _result_rows(lambda: data.ddq, 1)
-    assert rows == [None] and array.shape == (1, model.nv)
-    tau = np.arange(1.0, model.nv + 1)
-    returned = pin.aba(model, data, robot.configuration(), np.zeros(model.nv), tau)
-    assert np.array_equal(array[0], returned) and np.any(returned != 0.0)
+    # a single run reads each result where Pinocchio wrote it, in the plant's Data objects
+    # (_sees_writes checks each buffer once); a batch gets rows of its own to copy into
+    scenario = scenarios.load_scenario("paper-exp1")
+    plant = make_plant("multibody", scenario, [0], robot=robot)
+    single = _outputs(plant, MULTIBODY, 1)
+    assert sorted(single) == ["Minv", "acom", "com", "ddq", "tau", "vcom"]
+    assert all(rows == [None] for _, rows in single.values())
+    model, data = plant.model, plant.data
+    q, v = robot.configuration(), np.linspace(-1.0, 1.0, model.nv)
+    returned = pin.aba(model, data, q, v, np.arange(1.0, model.nv + 1), pin.Convention.WORLD)
+    assert np.array_equal(single["ddq"][0][0], returned)
+    minv = pin.computeMinverse(model, data)  # the whole symmetric matrix, in place too
+    assert np.array_equal(single["Minv"][0][0], minv) and np.array_equal(minv, minv.T)
+    plant._point_at(q, v, returned)
+    assert np.array_equal(single["vcom"][0][0], plant._com_data.vcom[0])
+    assert np.any(single["vcom"][0][0] != 0.0)
 
-    array, rows = _result_rows(lambda: data.ddq, 3)
-    assert array.shape == (3, model.nv) and [r.base is array for r in rows] == [True] * 3
+    batch = _outputs(make_plant("multibody", scenario, [0, 1, 2], robot=robot), MULTIBODY, 3)
+    for name, (array, rows) in batch.items():
+        assert array.shape[0] == 3 and all(row.base is array for row in rows), name
+    assert batch["Minv"][0].shape == (3, model.nv, model.nv)
 
-    # the channel point's CoM is an element of a vector of vectors: in place too
-    com_data = model.createData()
-    array, rows = _result_rows(lambda: com_data.vcom[0], 1)
-    v = np.linspace(-1.0, 1.0, model.nv)
-    pin.centerOfMass(model, com_data, robot.configuration(), v)
-    assert rows == [None] and np.array_equal(array[0], com_data.vcom[0])
-    assert np.any(array[0] != 0.0)
+    rigid = _outputs(make_plant("rigid-lumped", scenario, [0], robot=robot), RIGID, 1)
+    assert rigid["tau"][0].shape == (1, 0) and rigid["com"][0].shape == (0, 3)
 
-    array, rows = _result_rows(lambda: np.zeros(model.nv), 1)  # a new array at every read
-    assert array.shape == (1, model.nv) and rows[0].base is array
-
-    # Minv is read in place only where data.Minv holds the whole symmetric matrix
-    plant = make_plant("multibody", scenarios.load_scenario("paper-exp1"), [0], robot=robot)
-    assert _minv_in_place(plant)
-    minv = pin.computeMinverse(plant.model, plant.data)
-    assert np.array_equal(plant.data.Minv, minv) and np.array_equal(minv, minv.T)
-    array, rows = _result_rows(lambda: plant.data.Minv, 2, True)
-    assert array.shape == (2, model.nv, model.nv)
-    array, rows = _result_rows(lambda: plant.data.Minv, 1, False)
-    assert rows[0] is not None and rows[0].base is array
+    # a buffer read afresh as a new array, or one the call does not write, is copied
+    fixed = np.ones(3)
+    assert not _sees_writes(lambda: np.ones(3), lambda: np.ones(3))
+    assert not _sees_writes(lambda: fixed, lambda: 2.0 * fixed)
+    assert _sees_writes(lambda: fixed, lambda: fixed.copy())

@@ -7,9 +7,10 @@ a generator views of its array arguments that share their data, shape and stride
 reference count, so neither its pauses nor the views its kernels slice from them count
 anything.
 
-A borrowed view is valid while the array it was made from lives: the generator's own
-arguments, which the generator holds until it is dropped. A borrowed view must never
-outlive its generator: never yield, return or store one where a caller could keep it.
+A borrowed view is valid while the array it was made from lives: a generator's own
+arguments, which the generator holds until it is dropped, or a function's arguments, which
+its caller holds for the call (the paper loop's ``member_block``). A borrowed view must never
+outlive them: never yield, return or store one where a caller could keep it.
 """
 
 from __future__ import annotations

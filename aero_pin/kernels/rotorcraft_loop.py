@@ -40,7 +40,8 @@ Arrays:
 * ``raw`` (N, nv): what the stage's ABA returned (for one member, Pinocchio's own output
   ``data.ddq``, read in place);
 * ``minv`` (N, nv, nv), ``qs`` (N, nq): what Minv returned and the stage configuration
-  (multibody), written by the driver;
+  (multibody), written by the driver (for one member, ``minv`` is Pinocchio's own
+  ``data.Minv``, read in place);
 * ``vf``, ``af``, ``qf``, ``rf``: the rigid-exact reaction's RNEA inputs and its result (the
   multibody plant's logged arm reaction's RNEA comes back in ``rf`` too; for one member, the
   RNEA's own output ``data.tau``);

@@ -12,9 +12,12 @@ The loop iterates one compiled generator per chunk of the plant's stage tables
 same numbers). The generator pauses wherever the plant needs Pinocchio, and this module
 makes the calls: the CF4 stage configurations (``integrate``), each stage's dynamics
 (:func:`_stage_calls`), the configuration's final move, the multibody channel point and the
-logged sample's centre-of-mass acceleration (the plant's own ``_point_into`` and
-``_point_accel_into``) and arm reaction's RNEA (:func:`_multibody_point_calls`), the law's
-feed-forward, and the envelope check.
+logged sample's centre-of-mass acceleration (the plant's own ``_point_at``) and arm
+reaction's RNEA (:func:`_multibody_point_calls`), the law's feed-forward, and the envelope
+check. A single run reads the calls' results where Pinocchio wrote them, in the plant's
+``Data`` objects (:func:`_outputs`); nothing else calls Pinocchio on those objects during a
+run (the exact feed-forward has a reaction model of its own), so each result is still there
+when the generator reads it, right after the pause.
 
 :func:`_stage_calls` makes the Pinocchio calls of each plant's ``_stage_accel`` (the rigid
 bodies' WORLD-convention ABA; the multibody ABA and Minv, whose servo correction is then
@@ -27,6 +30,7 @@ logs, diverging runs and other robots).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -202,27 +206,13 @@ def run_rotorcraft(
     W = np.zeros((n_batch, kernels.WORK_ROWS, nv))
     qs = Q.copy()
     multibody = kind == kernels.MULTIBODY
-    if multibody:
-        minv, minv_rows = _result_rows(lambda: plant.data.Minv, n_batch, _minv_in_place(plant))
-    else:
-        minv, minv_rows = np.zeros((n_batch, 0, 0)), None
     full = plant.robot.model
     exact = kind == kernels.RIGID_EXACT
     qf = np.tile(pin.neutral(full), (n_batch, 1)) if exact else np.zeros((n_batch, 0))
     vf, af = (np.zeros((n_batch, full.nv if exact else 0)) for _ in range(2))
-    raw, raw_rows = _result_rows(lambda: plant.data.ddq, n_batch)
-    if exact or multibody:
-        rf, rf_rows = _result_rows(lambda: plant._reaction.data.tau, n_batch)
-    else:
-        rf, rf_rows = np.zeros((n_batch, 0)), [None] * n_batch
-    if multibody:  # the channel point: the CoM data's com[0], vcom[0], acom[0]
-        point = plant._com_data
-        points = [
-            _result_rows(lambda name=name: getattr(point, name)[0], n_batch)
-            for name in ("com", "vcom", "acom")
-        ]
-    else:  # no rows (true_gamma_batch then uses the airframe point)
-        points = [(np.zeros((0, 3)), None)] * 3
+    out = _outputs(plant, kind, n_batch)
+    (raw, raw_rows), (minv, minv_rows), (rf, rf_rows) = out["ddq"], out["Minv"], out["tau"]
+    points = [out[name] for name in ("com", "vcom", "acom")]
     feedforward = parts.feedforward
     stage_calls = _stage_calls(
         plant, kind, Q, V, W, raw_rows, minv_rows, qs, qf, vf, af, rf_rows, wrench
@@ -274,40 +264,106 @@ def run_rotorcraft(
     return status or "ok", count
 
 
-def _result_rows(read, n_batch: int, in_place: bool = True) -> tuple[np.ndarray, list]:
-    """``(array, rows)``: where the generator reads a Pinocchio result (N, width), and the
-    rows the driver copies each member's result into (None: nothing to copy).
+def _outputs(plant, kind: int, n_batch: int) -> dict[str, tuple[np.ndarray, list]]:
+    """The Pinocchio results the generator reads, each as ``(array, rows)``
+    (:func:`_result_rows`): the ABA's ``ddq``; on the multibody plant ``Minv`` and the
+    channel point's ``com``, ``vcom``, ``acom`` (its CoM data's element 0); on rigid-exact
+    and multibody the arm reaction's RNEA ``tau``. A plant without one gets an array with
+    no columns (the point: no rows, so the true gamma uses the airframe point).
 
-    One member reads Pinocchio's own output in place: ``read()`` returns it (``data.ddq``,
-    ``data.tau``, ``data.com[0]``), a view of the buffer each call writes (and returns a
-    copy of), checked here: two reads must see one address (and ``in_place``: the buffer
-    holds what the call returns). A batch has rows of its own, since every member's call
-    writes that one buffer."""
+    A single run reads each result in place where :func:`_sees_writes` finds that a view of
+    the buffer shows what a call wrote (one test call per buffer, here)."""
+    model, data = plant.model, plant.data
+    q = pin.neutral(model)
+    v, a = np.linspace(0.1, 0.6, model.nv), np.linspace(1.0, 2.0, model.nv)
+
+    def aba():
+        return pin.aba(model, data, q, v, a, pin.Convention.WORLD)
+
+    def minverse():  # reuses the ABA (WORLD: docs/design.md 5.9)
+        aba()
+        return pin.computeMinverse(model, data)
+
+    def point():  # writes com[0], vcom[0], acom[0]; None: the checks read them afresh
+        plant._point_at(q, v, a)
+
+    checks = {"ddq": (lambda: data.ddq, aba)}
+    empty = {
+        "Minv": np.zeros((n_batch, 0, 0)),
+        "tau": np.zeros((n_batch, 0)),
+        **{name: np.zeros((0, 3)) for name in ("com", "vcom", "acom")},
+    }
+    if kind == kernels.MULTIBODY:
+        checks["Minv"] = (lambda: data.Minv, minverse)
+        com_data = plant._com_data
+        for name in ("com", "vcom", "acom"):
+            checks[name] = (lambda name=name: getattr(com_data, name)[0], point)
+    if kind in (kernels.MULTIBODY, kernels.RIGID_EXACT):
+        reaction = plant._reaction
+        rq, rv = pin.neutral(reaction.model), np.linspace(0.1, 0.6, reaction.model.nv)
+
+        def rnea():
+            return pin.rnea(reaction.model, reaction.data, rq, rv, rv)
+
+        checks["tau"] = (lambda: reaction.data.tau, rnea)
+    out = {name: (array, [None] * n_batch) for name, array in empty.items()}
+    for name, (read, call) in checks.items():
+        out[name] = _result_rows(read, n_batch, n_batch == 1 and _sees_writes(read, call))
+    return out
+
+
+def _sees_writes(read, call) -> bool:
+    """Whether a view of a Pinocchio buffer, ``read()`` before ``call()``, shows after it
+    what the call wrote: what it returns (a copy of the buffer), or where it returns None a
+    fresh ``read()``; and whether two reads see one address. (The binding this was written
+    against passes for every buffer the loop reads; ``Minv`` passes because it also
+    completes the upper triangle Pinocchio's algorithm fills, in place.)"""
+    held = read()
+    returned = call()
+    fresh = read()
+    written = fresh if returned is None else returned
+    return (
+        held.ctypes.data == fresh.ctypes.data
+        and bool(np.any(written != 0.0))
+        and np.array_equal(held, written)
+    )
+
+
+def _result_rows(read, n_batch: int, in_place: bool) -> tuple[np.ndarray, list]:
+    """``(array, rows)``: where the generator reads a Pinocchio result (N, ...), and the rows
+    the driver copies each member's result into (None: nothing to copy). In place
+    (``in_place``, a single run), the array is a view of the buffer ``read()`` returns;
+    otherwise (a batch, whose members' calls all write that one buffer, or a buffer that
+    fails :func:`_sees_writes`) it has rows of its own."""
     output = read()
-    if n_batch == 1 and in_place and output.ctypes.data == read().ctypes.data:
-        return output[None], [None]
+    if in_place:
+        return output[None], [None] * n_batch
     rows = np.zeros((n_batch, *output.shape))
     return rows, list(rows)
 
 
-def _minv_in_place(plant) -> bool:
-    """Whether ``data.Minv`` holds the whole matrix ``computeMinverse`` returns. Pinocchio's
-    algorithm fills its upper triangle, and the Python binding returns the symmetric matrix;
-    the binding this was written against completes the buffer itself, which this checks
-    once, at the robot's neutral configuration."""
-    model, data = plant.model, plant.data
-    q, zero = plant.robot.configuration(), np.zeros(model.nv)
-    pin.aba(model, data, q, zero, zero, pin.Convention.WORLD)
-    return bool(np.array_equal(pin.computeMinverse(model, data), data.Minv))
+class _MemberStage(NamedTuple):
+    """One member's Pinocchio inputs and outputs at a CF4 stage."""
+
+    configs: list
+    """its stage configurations (``configs[0]`` is the live ``Q[b]``), written as made"""
+    move: np.ndarray | None
+    """the move that makes this stage's configuration (None at stage 0)"""
+    velocity: np.ndarray
+    wrench: np.ndarray
+    """the rotor wrench at the stage's time"""
+    ddq: np.ndarray | None
+    """the row the ABA's result is copied into (None: read in place)"""
+    member: int
 
 
-def _stage_calls(plant, kind, Q, V, W, raw, minv, qs, qf, vf, af, rf_rows, wrench):
+def _stage_calls(plant, kind, Q, V, W, raw_rows, minv_rows, qs, qf, vf, af, rf_rows, wrench):
     """``calls[event]()``: the Pinocchio calls of a stage's pause for every member.
 
     Event s (0 .. 3), stage s: the stage configuration (``integrate``: Q2 and Q3 from q, Q4
     from Q2, as :class:`aero_pin.dynamics.cf4.CommutatorFreeRK4`), then ABA into
-    ``raw`` (the rows of :func:`_result_rows`; multibody: and Minv into ``minv``, the
-    configuration into ``qs``). For rigid-exact, event ``RNEA + s`` makes the configuration
+    ``raw_rows`` (the rows of :func:`_result_rows`; multibody: and Minv into ``minv_rows``,
+    the configuration into ``qs``). For rigid-exact, event ``RNEA + s`` makes the configuration
     and runs the arm reaction's RNEA (into ``rf_rows``), then event s the ABA on the stage
     wrench ``W[b, TOTAL]``. Each pause has its own closure over its members' row views, so a
     pause costs one call and no lookups."""
@@ -317,20 +373,19 @@ def _stage_calls(plant, kind, Q, V, W, raw, minv, qs, qf, vf, af, rf_rows, wrenc
     origin = (0, 0, 0, 1)  # Q4 moves from Q2, Q2 and Q3 from q
     configs = [[Q[b], None, None, None] for b in members]  # configs[b][0] is the live Q[b]
     moves = [[None] + [W[b, lie_group.INC + j] for j in range(3)] for b in members]
-    # row views, written with [...] = (a third of the time of raw[b] = ..., measured)
+    # the closures unpack tuples of row views, written with [...] = (a third of the time of
+    # raw[b] = ..., measured)
 
-    def rows(s):
-        """Per member at stage s: its configurations, the move to stage s (None at s = 0),
-        the stage velocity, the rotor wrench, the ABA's output row, the member."""
+    def rows(s) -> list[_MemberStage]:
         j = kernels.STAGE_TIME[s]
+        velocity = [W[b, lie_group.VEL + s] if s else V[b] for b in members]
         return [
-            (configs[b], moves[b][s], W[b, lie_group.VEL + s] if s else V[b], wrench[b, j],
-             raw[b], b)
+            _MemberStage(configs[b], moves[b][s], velocity[b], wrench[b, j], raw_rows[b], b)
             for b in members
-        ]  # fmt: skip
+        ]
 
     def rigid(s):
-        o, at = origin[s], rows(s)
+        o, at = origin[s], rows(s)  # unpacked as the _MemberStage fields
 
         def call():
             for c, move, v, w, out, _ in at:
@@ -344,7 +399,7 @@ def _stage_calls(plant, kind, Q, V, W, raw, minv, qs, qf, vf, af, rf_rows, wrenc
 
     def multibody(s):
         o, minverse = origin[s], pin.computeMinverse
-        at = [(c, move, v, w, out, minv[b], qs[b]) for c, move, v, w, out, b in rows(s)]
+        at = [(*m[:5], minv_rows[m.member], qs[m.member]) for m in rows(s)]  # m[:5]: all but member
 
         def call():
             for c, move, v, w, out, minv_out, q_out in at:
@@ -366,8 +421,8 @@ def _stage_calls(plant, kind, Q, V, W, raw, minv, qs, qf, vf, af, rf_rows, wrenc
         o, rnea = origin[s], pin.rnea
         reaction_model, reaction_data = plant._reaction.model, plant._reaction.data
         at = [
-            (c, move, qf[b, 3:7], rf_rows[b], (qf[b], vf[b], af[b]))
-            for c, move, _, _, _, b in rows(s)
+            (m.configs, m.move, qf[b, 3:7], rf_rows[b], (qf[b], vf[b], af[b]))
+            for b, m in enumerate(rows(s))
         ]
 
         def call():
@@ -382,7 +437,7 @@ def _stage_calls(plant, kind, Q, V, W, raw, minv, qs, qf, vf, af, rf_rows, wrenc
         return call
 
     def exact_aba(s):
-        at = [(c, v, W[b, kernels.TOTAL], out) for c, _, v, _, out, b in rows(s)]
+        at = [(m.configs, m.velocity, W[m.member, kernels.TOTAL], m.ddq) for m in rows(s)]
 
         def call():
             for c, v, w, out in at:
@@ -420,6 +475,7 @@ def _multibody_point_calls(plant, Q, V, W, points, rf_rows):
             data = point_at(*rows[b])
             if position[b] is not None:
                 position[b][...] = data.com[0]
+            if velocity[b] is not None:
                 velocity[b][...] = data.vcom[0]
 
     def log_point():
