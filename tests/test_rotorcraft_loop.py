@@ -430,3 +430,29 @@ def test_one_member_reads_pinocchios_output_in_place_and_a_batch_copies(robot):
     assert not _sees_writes(lambda: np.ones(3), lambda: np.ones(3))
     assert not _sees_writes(lambda: fixed, lambda: 2.0 * fixed)
     assert _sees_writes(lambda: fixed, lambda: fixed.copy())
+
+
+@pytest.mark.parametrize(
+    ("plant_name", "checks"), (("rigid-lumped", 1), ("rigid-exact", 2), ("multibody", 6))
+)
+def test_each_buffer_that_fails_its_check_is_copied_with_the_same_bits(
+    robot, plant_name, checks, monkeypatch
+):
+    # a single run with one of its Pinocchio buffers failing _sees_writes (a binding that
+    # returned a fresh copy at each read, say) copies that one result and logs the same bits
+    from aero_pin.sim import rotorcraft_loop
+
+    scenario = early("paper-exp1", duration_s=0.3)
+    python, _ = run(robot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "python")
+    sees_writes = rotorcraft_loop._sees_writes
+    for failing in range(checks):
+        seen = []
+
+        def check(read, call, failing=failing, seen=seen):
+            seen.append(None)
+            return len(seen) - 1 != failing and sees_writes(read, call)
+
+        monkeypatch.setattr(rotorcraft_loop, "_sees_writes", check)
+        compiled, _ = run(robot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "compiled")
+        assert len(seen) == checks
+        assert_same(compiled, python)
