@@ -1,10 +1,16 @@
 """Shared fixtures: the default robot, seeded random states; the kernels compiled before the
-test processes start."""
+test processes start; the command line run in a subprocess (:func:`run_cli`) or in this
+process (:func:`cli_main`, the :func:`cli` fixture)."""
 
 from __future__ import annotations
 
+import contextlib
+import io
+import os
 import subprocess
 import sys
+import warnings
+from collections.abc import Iterator
 
 import numpy as np
 import pinocchio as pin
@@ -81,10 +87,11 @@ def rotation_of(q):
 
 
 def run_cli(*args, cwd=None, timeout=300):
-    """Run ``python -m aero_pin ARGS`` and return the completed process (text output)."""
-    import subprocess
-    import sys
+    """Run ``python -m aero_pin ARGS`` and return the completed process (text output).
 
+    For the tests of what only a process shows: the installed entry point, exit statuses
+    with nothing but one line on stderr, signals, what a fresh interpreter imports. A test
+    of what a command computes or writes runs it in this process instead (:func:`cli`)."""
     return subprocess.run(
         [sys.executable, "-m", "aero_pin", *map(str, args)],
         capture_output=True,
@@ -92,6 +99,92 @@ def run_cli(*args, cwd=None, timeout=300):
         cwd=cwd,
         timeout=timeout,
     )
+
+
+FRESH_INTERPRETER_FILTERS = (
+    ("default", DeprecationWarning, "__main__"),
+    ("ignore", DeprecationWarning, ""),
+    ("ignore", PendingDeprecationWarning, ""),
+    ("ignore", ImportWarning, ""),
+    ("ignore", ResourceWarning, ""),
+)
+"""Python's warning filters when it starts without ``-W`` options (``python -m aero_pin``)."""
+
+
+def _print_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Python's own way of showing a warning: on stderr (pytest would record it instead)."""
+    text = warnings.formatwarning(message, category, filename, lineno, line)
+    (sys.stderr if file is None else file).write(text)
+
+
+@contextlib.contextmanager
+def warnings_as_in_a_fresh_interpreter() -> Iterator[None]:
+    """The warning filters ``python -m aero_pin`` starts with, not the suite's (which turn the
+    package's warnings into errors), and warnings printed on stderr as there."""
+    with warnings.catch_warnings():
+        warnings.resetwarnings()  # also forgets which warnings were shown already
+        for action, category, module in FRESH_INTERPRETER_FILTERS:
+            warnings.filterwarnings(action, category=category, module=module, append=True)
+        warnings.showwarning = _print_warning
+        yield
+
+
+def _exit_status(code) -> int:
+    """The exit status of ``sys.exit(code)``, as Python computes it."""
+    if code is None:
+        return 0
+    if isinstance(code, int):
+        return code
+    print(code, file=sys.stderr)
+    return 1
+
+
+def cli_main(*args, cwd=None, capture=None) -> subprocess.CompletedProcess:
+    """``aero-pin ARGS`` in this process, as :func:`run_cli` runs it in a subprocess: through
+    ``aero_pin.cli.main`` (what ``python -m aero_pin`` calls), in ``cwd`` (restored after),
+    with a fresh interpreter's warning filters; returns its exit status (a ``SystemExit``,
+    e.g. argparse's usage error, included) and its output as a completed process.
+
+    ``capture``: the test's ``capfd`` (or ``capsys``) to read the output from, so that what
+    compiled code writes on the file descriptors is in it too; without it (a fixture of a
+    wider scope), ``sys.stdout`` and ``sys.stderr`` are redirected to strings.
+
+    Only for what runs in one process as it would in its own: a command that starts a Dask
+    cluster, serves, or is to be interrupted runs as a subprocess (:func:`run_cli`)."""
+    from aero_pin.cli import main
+
+    argv = [str(arg) for arg in args]
+    out, err = io.StringIO(), io.StringIO()
+    if capture is not None:
+        capture.readouterr()  # what the test printed before is not the command's
+    previous = os.getcwd()
+    with contextlib.ExitStack() as stack:
+        if cwd is not None:
+            os.chdir(cwd)
+            stack.callback(os.chdir, previous)
+        if capture is None:
+            stack.enter_context(contextlib.redirect_stdout(out))
+            stack.enter_context(contextlib.redirect_stderr(err))
+        stack.enter_context(warnings_as_in_a_fresh_interpreter())
+        try:
+            code = _exit_status(main(argv))
+        except SystemExit as exc:  # argparse: a usage error, --help, --version
+            code = _exit_status(exc.code)
+    if capture is not None:
+        captured = capture.readouterr()
+        return subprocess.CompletedProcess(argv, code, captured.out, captured.err)
+    return subprocess.CompletedProcess(argv, code, out.getvalue(), err.getvalue())
+
+
+@pytest.fixture
+def cli(capfd):
+    """:func:`cli_main` with the test's ``capfd``: ``cli("simulate", ..., cwd=tmp_path)``
+    runs ``aero-pin simulate ...`` in this process and returns what :func:`run_cli` would."""
+
+    def run(*args, cwd=None) -> subprocess.CompletedProcess:
+        return cli_main(*args, cwd=cwd, capture=capfd)
+
+    return run
 
 
 @pytest.fixture(scope="session")

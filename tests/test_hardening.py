@@ -4,12 +4,12 @@ own message, a known exit status and a known state on disk.
 Each command-line case asserts the exit status, the exact one-line message (a pattern
 matched against the whole line) and what is left on disk. Those marked ``process`` run as
 subprocesses (``tests.conftest.run_cli``), all started at once by one fixture; the others
-call ``aero_pin.cli.main`` in this process (the same code path, without the second of
-start-up each process costs), so that the suite stays fast. The API cases assert the
-exception class (and its builtin base) and the message. Then, in subprocesses: two
-``simulate`` runs on one folder, SIGTERM / SIGINT (inherited ignored) during a run, a
-SIGKILL's leftovers; and a full disk and a read-only mount (tmpfs mounts, skipped with the
-reason where mounting is not allowed).
+call ``aero_pin.cli.main`` in this process (``tests.conftest.cli_main``: the same code path,
+without the second of start-up each process costs), so that the suite stays fast. The API
+cases assert the exception class (and its builtin base) and the message. Then, in
+subprocesses: two ``simulate`` runs on one folder, SIGTERM / SIGINT (inherited ignored) during
+a run, a SIGKILL's leftovers; and a full disk and a read-only mount (tmpfs mounts, skipped
+with the reason where mounting is not allowed).
 """
 
 from __future__ import annotations
@@ -24,7 +24,6 @@ import subprocess
 import sys
 import time
 import types
-import warnings
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -57,7 +56,7 @@ from aero_pin.sim import SimResult
 from aero_pin.sim.loop import ENVELOPE_FALL_M, LOG_MEMORY_LIMIT_BYTES
 from aero_pin.sim.runner import run, run_scenario
 from aero_pin.sim.spec import run_spec
-from tests.conftest import run_cli
+from tests.conftest import cli_main, run_cli
 
 # The module's fixtures (the subprocess cases started at once, a saved result, the warm
 # kernels of the signal tests) are computed once: the module runs on one xdist worker.
@@ -614,15 +613,6 @@ def cli_results(tmp_path_factory, saved_result):
         return {key: (base / key, future.result()) for key, future in futures.items()}
 
 
-def _in_process(case: Case, folder: Path, monkeypatch, capsys) -> subprocess.CompletedProcess:
-    monkeypatch.chdir(folder)
-    with warnings.catch_warnings():
-        warnings.simplefilter("always", AeroPinWarning)  # as a user sees them, not errors
-        code = main(list(case.argv))
-    captured = capsys.readouterr()
-    return subprocess.CompletedProcess(case.argv, code, captured.out, captured.err)
-
-
 def test_there_are_at_least_40_cases():
     assert len(CASES) + len(API_CASES) >= 40
     assert {c.argv[0] for c in CASES} >= {
@@ -637,7 +627,7 @@ def test_there_are_at_least_40_cases():
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
-def test_cli_case(case, request, saved_result, tmp_path, monkeypatch, capsys):
+def test_cli_case(case, request, saved_result, tmp_path, capfd):
     if case.process:
         folder, done = request.getfixturevalue("cli_results")[case.id]
     else:
@@ -645,7 +635,7 @@ def test_cli_case(case, request, saved_result, tmp_path, monkeypatch, capsys):
         folder = tmp_path / "case"
         folder.mkdir()
         case.setup(folder)
-        done = _in_process(case, folder, monkeypatch, capsys)
+        done = cli_main(*case.argv, cwd=folder, capture=capfd)
     assert "Traceback" not in done.stderr, done.stderr
     lines = done.stderr.strip().splitlines()
     assert done.returncode == case.code, done.stderr
