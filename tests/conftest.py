@@ -192,7 +192,7 @@ def reproduced_borinot(tmp_path_factory):
     """``aero-pin reproduce --robot borinot`` with the fidelity runs shortened to 2 s (the paper
     reproduction runs in full): the main job on a robot other than the default, end to end."""
     out = tmp_path_factory.mktemp("reproduce_borinot")
-    done = run_cli(
+    done = cli_main(  # in this process: what is tested is what it writes
         "reproduce",
         "--robot",
         "borinot",
@@ -203,7 +203,6 @@ def reproduced_borinot(tmp_path_factory):
         "0",  # the tests run on every core already (tests/test_parallel_runs.py: Dask runs)
         "--out",
         out,
-        timeout=900,
     )
     assert done.returncode == 0, done.stderr
     return out

@@ -117,6 +117,8 @@ def test_reaction_wrench_rejects_wrong_sizes(robot):
     ],
 )
 def test_cli_bad_input_prints_one_line_and_exits_2(robot_dir, extra, message):
+    """In a subprocess: the exit status and the stderr a user gets from ``aero-pin coupling``
+    (its entry point; tests/test_cli_coupling.py checks what it writes, in process)."""
     (robot_dir / "bad.urdf").write_text("<robot")
     result = run_cli("coupling", *extra, "--out", "out", cwd=robot_dir)
     assert result.returncode == 2

@@ -1,4 +1,5 @@
-"""``aero-pin coupling`` end to end: the files it writes hold the study's numbers."""
+"""``aero-pin coupling`` end to end: the files it writes hold the study's numbers (run in this
+process, ``tests.conftest.cli``; its entry point runs in a subprocess in test_bad_input)."""
 
 from __future__ import annotations
 
@@ -6,12 +7,10 @@ import json
 
 import pytest
 
-from tests.conftest import run_cli
 
-
-def test_coupling_command_writes_json_and_figure(tmp_path):
+def test_coupling_command_writes_json_and_figure(tmp_path, cli):
     out = tmp_path / "out"
-    result = run_cli("coupling", "--out", str(out), timeout=300)
+    result = cli("coupling", "--out", str(out))
     assert result.returncode == 0, result.stderr
     summary = json.loads((out / "coupling.json").read_text())
     assert (out / "coupling.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

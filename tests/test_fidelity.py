@@ -9,7 +9,6 @@ import pytest
 
 from aero_pin.analysis.fidelity import PLANTS, write_fidelity
 from aero_pin.sim import SimResult
-from tests.conftest import run_cli
 
 ON_ONE_WORKER = pytest.mark.xdist_group("fidelity")
 """The tests of the :func:`fidelity` fixture run on one xdist worker, so the study runs once."""
@@ -60,18 +59,18 @@ def test_rotorcraft_results_log_what_the_viewer_needs(fidelity):
     assert result.extra["rotor_thrust_n"].min() >= 0 and result.extra["rotor_thrust_n"].max() <= 15
 
 
-def test_simulate_on_the_multibody_plant(tmp_path):
+def test_simulate_on_the_multibody_plant(tmp_path, cli):
     (tmp_path / "short.toml").write_text(
         'name = "short"\nduration_s = 1.0\n[arm_motion]\nq0_deg = [0.0, 0.0]\nqf_deg = [0.0, 0.0]\n'
     )
-    done = run_cli("simulate", "short.toml", "--plant", "multibody", "--out", "run", cwd=tmp_path)
+    done = cli("simulate", "short.toml", "--plant", "multibody", "--out", "run", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     result = SimResult.load(tmp_path / "run/result.npz")
     assert result.metadata["plant"] == "multibody" and result.metadata["robot"]
     assert result.metadata["control_law"] == "cascade-nftsmc"
     # hovering at the origin from rest, arm hanging still, no noise: it stays there
     assert np.abs(result.x[:, 0, :3]).max() < 1e-6
-    bad = run_cli("simulate", "short.toml", "--plant", "flat", "--out", "bad", cwd=tmp_path)
+    bad = cli("simulate", "short.toml", "--plant", "flat", "--out", "bad", cwd=tmp_path)
     assert bad.returncode == 2 and "valid plants: paper, rigid-lumped" in bad.stderr
 
 

@@ -36,16 +36,18 @@ def test_reproduce_on_borinot_writes_a_complete_report(reproduced_borinot):
 
 
 def test_a_robot_a_study_cannot_use_is_refused_before_computing(tmp_path):
+    """In a subprocess: ``aero-pin reproduce``'s entry point and exit status (the main job
+    whose report the tests read runs in process: conftest.reproduced_borinot)."""
     (tmp_path / "one.rotors.toml").write_text("format = 'x'\n")
     done = run_cli("reproduce", "--robot", "rover", "--out", tmp_path / "out", timeout=60)
     assert done.returncode == 2 and "unknown robot 'rover'" in done.stderr
     assert not (tmp_path / "out").exists()
 
 
-def test_a_borinot_result_replays_with_its_own_robot(tmp_path):
+def test_a_borinot_result_replays_with_its_own_robot(tmp_path, cli):
     """A result carries Borinot: the viewer draws it without being told which robot."""
     (tmp_path / "short.toml").write_text('name = "short"\nduration_s = 0.5\n')
-    done = run_cli(
+    done = cli(
         "simulate",
         "short.toml",
         "--robot",
@@ -58,7 +60,7 @@ def test_a_borinot_result_replays_with_its_own_robot(tmp_path):
     )
     assert done.returncode == 0, done.stderr
     assert SimResult.load(tmp_path / "run/result.npz").spec.robot.name == "borinot_flynig_arm_2"
-    view = run_cli("view", "run/result.npz", "--html", "v.html", cwd=tmp_path)
+    view = cli("view", "run/result.npz", "--html", "v.html", cwd=tmp_path)
     assert view.returncode == 0, view.stderr
     assert "robot borinot_flynig_arm_2" in (tmp_path / "v.html").read_text()[:4000]
 

@@ -34,7 +34,6 @@ from aero_pin.scenarios.document import scenario_document, scenario_toml
 from aero_pin.sim import LoopTiming, RunSpec, SimResult, run, run_closed_loop, run_spec
 from aero_pin.sim.runner import make_law
 from aero_pin.timing import Timing
-from tests.conftest import run_cli
 
 
 @pytest.fixture(scope="module")
@@ -218,9 +217,9 @@ def test_settling_is_the_last_entry_into_the_band_over_the_whole_run():
 # -- robots through the command line ------------------------------------------------------
 
 
-def test_simulate_on_borinot_and_rerun_from_its_spec(tmp_path):
+def test_simulate_on_borinot_and_rerun_from_its_spec(tmp_path, cli):
     (tmp_path / "short.toml").write_text('name = "short"\nduration_s = 0.2\n')
-    done = run_cli(
+    done = cli(
         "simulate",
         "short.toml",
         "--plant",
@@ -234,12 +233,10 @@ def test_simulate_on_borinot_and_rerun_from_its_spec(tmp_path):
     assert done.returncode == 0, done.stderr
     first = SimResult.load(tmp_path / "a/result.npz")
     assert first.spec.robot.origin == "borinot" and first.spec.plant == "rigid-exact"
-    again = run_cli("simulate", "--spec", "a/spec.toml", "--out", "b", cwd=tmp_path)
+    again = cli("simulate", "--spec", "a/spec.toml", "--out", "b", cwd=tmp_path)
     assert again.returncode == 0, again.stderr
     assert SimResult.load(tmp_path / "b/result.npz").equals(first)
-    both = run_cli(
-        "simulate", "--spec", "a/spec.toml", "--plant", "paper", "--out", "c", cwd=tmp_path
-    )
+    both = cli("simulate", "--spec", "a/spec.toml", "--plant", "paper", "--out", "c", cwd=tmp_path)
     assert both.returncode == 2 and "drop --plant" in both.stderr
 
 
@@ -382,9 +379,9 @@ def test_oscillation_is_measured_by_amplitude_frequency_and_growth():
     assert oscillation(t, np.zeros_like(t))["amplitude"] == 0.0
 
 
-def test_simulate_takes_a_feedforward_and_records_it(tmp_path):
+def test_simulate_takes_a_feedforward_and_records_it(tmp_path, cli):
     (tmp_path / "short.toml").write_text('name = "short"\nduration_s = 0.3\n')
-    done = run_cli(
+    done = cli(
         "simulate",
         "short.toml",
         "--plant",
@@ -399,6 +396,6 @@ def test_simulate_takes_a_feedforward_and_records_it(tmp_path):
     spec = SimResult.load(tmp_path / "ff/result.npz").spec
     assert spec.feedforward == "exact" and spec.label == "nftsmc + fto + exact feed-forward"
     assert RunSpec.from_toml((tmp_path / "ff/spec.toml").read_text()) == spec
-    bad = run_cli("simulate", "short.toml", "--feedforward", "exact", "--out", "bad", cwd=tmp_path)
+    bad = cli("simulate", "short.toml", "--feedforward", "exact", "--out", "bad", cwd=tmp_path)
     assert bad.returncode == 2 and "needs a plant with an arm" in bad.stderr
     assert not (tmp_path / "bad").exists()

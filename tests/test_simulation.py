@@ -15,7 +15,6 @@ from aero_pin.plants import PaperPlant
 from aero_pin.scenarios import load_scenario
 from aero_pin.sim import LoopTiming, SimResult, run_closed_loop
 from aero_pin.sim.runner import run_scenario
-from tests.conftest import run_cli
 
 
 @pytest.fixture(scope="module")
@@ -94,12 +93,12 @@ def test_unknown_names_are_refused_with_the_valid_ones(short_exp1):
         run_scenario(short_exp1, observer="kalman")
 
 
-def test_simulate_command_writes_result_and_metrics(tmp_path):
+def test_simulate_command_writes_result_and_metrics(tmp_path, cli):
     (tmp_path / "short.toml").write_text(
         'name = "short"\nduration_s = 3.0\n[initial]\nposition = [0, 0.2, 0.2, 0, -0.1, 0]\n'
         "[target]\nposition = [0.4, 0.4, 0, 0, 0, 0]\n"
     )
-    done = run_cli(
+    done = cli(
         "simulate",
         "short.toml",
         "--controller",
@@ -122,8 +121,8 @@ def test_simulate_command_writes_result_and_metrics(tmp_path):
 
     again = channel_tracking(result.t_s, result.x[:, 0, 0], 0.4, None)
     assert x["settling_time_s"] == again.settling_time_s and 1.0 < x["settling_time_s"] < 3.0
-    bad = run_cli("simulate", "short.toml", "--observer", "kalman", "--out", "bad", cwd=tmp_path)
+    bad = cli("simulate", "short.toml", "--observer", "kalman", "--out", "bad", cwd=tmp_path)
     assert bad.returncode == 2 and "valid observers" in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1 and not (tmp_path / "bad").exists()
-    typo = run_cli("simulate", "paper-exp9", "--out", "bad", cwd=tmp_path)
+    typo = cli("simulate", "paper-exp9", "--out", "bad", cwd=tmp_path)
     assert typo.returncode == 2 and "paper-exp1" in typo.stderr
