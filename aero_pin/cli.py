@@ -12,7 +12,8 @@ What every command gets from :func:`run_command`, in one place:
   exits 2; anything else is a bug in aero-pin and exits 1 with one line (set
   ``AERO_PIN_TRACEBACK=1`` to see the traceback);
 * **signals**: SIGINT and SIGTERM (SIGINT re-armed if it was inherited ignored) print one
-  line and exit 130 / 143;
+  line and exit 130 / 143 (one that arrives while numba compiles or loads a kernel is
+  recorded and raised at the loops' next check, or when the command returns);
 * **output folders as transactions** (``aero_pin.outdir``): a command with an ``--out``
   option has the folder checked and locked before anything runs, writes into a temporary
   sibling, and the folder is swapped into place with its ``manifest.json`` only when the
@@ -258,9 +259,27 @@ def build_parser(
     return parser
 
 
+def _in_compiler(frame) -> bool:
+    """Whether ``frame`` or a frame below it runs numba's or llvmlite's own Python code."""
+    roots = tuple(
+        os.path.dirname(module.__file__) + os.sep
+        for module in (sys.modules.get("numba"), sys.modules.get("llvmlite"))
+        if module is not None and getattr(module, "__file__", None)
+    )
+    while roots and frame is not None:
+        if frame.f_code.co_filename.startswith(roots):
+            return True
+        frame = frame.f_back
+    return False
+
+
 class _Signals:
     """SIGINT and SIGTERM raise :class:`Interrupted`, except while deferred (the output
-    folder being swapped into place), when they are held until the swap is done."""
+    folder being swapped into place), when they are held until the swap is done, and while
+    numba compiles or loads a kernel: an exception raised in the middle of llvmlite's
+    bookkeeping can leave an object whose finaliser crashes the process later (seen once in
+    80 signals under load), so the signal is only recorded there and raised at the loops'
+    next check (:mod:`aero_pin.interrupts`) or when the command returns."""
 
     def __init__(self) -> None:
         self.deferring = False
@@ -271,6 +290,8 @@ class _Signals:
             self.pending = signum
             return
         interrupts.note(signum)  # in case compiled code drops the exception (aero_pin.interrupts)
+        if _in_compiler(frame):
+            return
         raise Interrupted(signum)
 
     @contextmanager
