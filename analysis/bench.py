@@ -10,7 +10,9 @@ runs, and the load average is recorded before and after. Measured:
 * the multibody closed loop over a bare loop that only integrates the multibody model (ABA
   under constant inputs) with the plant's CF4: the two are run *interleaved* in one process
   (closed, bare, closed, bare, ...), and the ratio is the median of the per-pair CPU ratios,
-  so a change of load between them cancels;
+  so a change of load between them cancels; beside it, the bare loop with the servo's Minv
+  per stage over the bare loop (``minv_floor_over_bare``: the Pinocchio floor of a closed
+  loop whose servo stays exact);
 * the throughput of a batch of ``--batch`` paper-plant scenarios (one noise seed each) in
   scenario-steps per second of wall time, in one process (the compiled loop runs the
   members on every core) and split over ``--workers`` processes (a batch equals its members
@@ -97,17 +99,28 @@ def single_runs(repeat: int, duration_s: float | None) -> dict[str, tuple[float,
 
 def interleaved_ratio(repeat: int, duration_s: float | None) -> dict:
     """The multibody closed loop against the bare CF4 loop, run alternately in this process:
-    the median of the per-pair CPU ratios, and the medians of each."""
+    the median of the per-pair CPU ratios, and the medians of each; and the bare loop with
+    the servo's Minv per stage (the floor of an exact servo) over the bare loop."""
     scenario = _scenario(duration_s)
     robot = load_robot()
-    closed, bare = [], []
+    closed, bare, floor = [], [], []
+
+    def bare_loop(with_minverse: bool) -> tuple[float, float]:
+        cpu = time.process_time()
+        wall = bare_loop_seconds(
+            robot, n_steps=scenario.n_steps, integrator="cf4", with_minverse=with_minverse
+        )
+        return time.process_time() - cpu, wall
+
     for i in range(repeat):
         _progress(f"interleaved multibody closed loop / bare loop, pair {i + 1} of {repeat}")
         closed.append(_timed(lambda: run_scenario(scenario, plant="multibody", robot=robot)))
-        cpu = time.process_time()
-        wall = bare_loop_seconds(robot, n_steps=scenario.n_steps, integrator="cf4")
-        bare.append((time.process_time() - cpu, wall))
+        bare.append(bare_loop(False))
+        floor.append(bare_loop(True))
     return {
+        "minv_floor_over_bare": statistics.median(
+            f[0] / b[0] for f, b in zip(floor, bare, strict=True)
+        ),
         "multibody_over_bare": statistics.median(
             c[0] / b[0] for c, b in zip(closed, bare, strict=True)
         ),
@@ -342,7 +355,8 @@ def _run(args: argparse.Namespace) -> int:
     print(
         f"multibody closed loop / bare CF4 loop, interleaved, CPU: "
         f"{numbers['multibody_over_bare']:.1f} (closed {inter['closed_cpu_s']:.2f} s, bare "
-        f"{inter['bare_cpu_s']:.2f} s; wall ratio {inter['wall_ratio']:.1f})"
+        f"{inter['bare_cpu_s']:.2f} s; wall ratio {inter['wall_ratio']:.1f}); the bare loop "
+        f"with the servo's Minv per stage: {inter['minv_floor_over_bare']:.2f}"
     )
     if numbers["compile_s"] is not None:
         print(

@@ -35,6 +35,7 @@ def test_bench_json_has_every_number_and_they_agree(tmp_path):
         assert numbers["realtime_factor"][plant] == numbers["duration_s"] / cpu
     inter = numbers["interleaved"]
     assert inter["closed_cpu_s"] > inter["bare_cpu_s"] > 0
+    assert inter["minv_floor_over_bare"] > 0
     assert numbers["multibody_over_bare"] == inter["multibody_over_bare"] > 1
     assert len(numbers["loadavg"]["before"]) == len(numbers["loadavg"]["after"]) == 3
     assert numbers["batch_steps_per_s"] >= numbers["batch"]["steps_per_s_1_process"]

@@ -230,13 +230,20 @@ class MultibodyPlant(RotorcraftPlant):
 
 
 def bare_loop_seconds(
-    robot: AerialRobot, n_steps: int = 20000, dt_s: float = 1e-3, integrator: str = "lie_rk4"
+    robot: AerialRobot,
+    n_steps: int = 20000,
+    dt_s: float = 1e-3,
+    integrator: str = "lie_rk4",
+    with_minverse: bool = False,
 ) -> float:
     """Wall time [s] of a bare multibody loop: ABA under constant torques, no control.
 
     The base gets the hover wrench of the whole robot and the arm joints their gravity
     torques at the neutral pose (constant ``tau``), integrated with ``lie_rk4_step``
-    (``integrator="lie_rk4"``) or the plant's CF4 (``"cf4"``), one pin.Data reused.
+    (``integrator="lie_rk4"``) or the plant's CF4 (``"cf4"``), one pin.Data reused. With
+    ``with_minverse`` each stage also makes the servo's Minv (the ABA in the WORLD
+    convention, then ``computeMinverse``): the Pinocchio floor of a closed loop whose servo
+    stays exact.
     """
     model = robot.model
     data = model.createData()
@@ -255,6 +262,10 @@ def bare_loop_seconds(
         cf4 = CommutatorFreeRK4(model, dt_s)
 
         def stage(j, q, v):
+            if with_minverse:
+                a = pin.aba(model, data, q, v, tau, pin.Convention.WORLD)
+                pin.computeMinverse(model, data)
+                return a
             return pin.aba(model, data, q, v, tau)
 
         def one(k, q, v):
