@@ -241,9 +241,9 @@ def bare_loop_seconds(
     The base gets the hover wrench of the whole robot and the arm joints their gravity
     torques at the neutral pose (constant ``tau``), integrated with ``lie_rk4_step``
     (``integrator="lie_rk4"``) or the plant's CF4 (``"cf4"``), one pin.Data reused. With
-    ``with_minverse`` each stage also makes the servo's Minv (the ABA in the WORLD
-    convention, then ``computeMinverse``): the Pinocchio floor of a closed loop whose servo
-    stays exact.
+    ``with_minverse`` each stage of either integrator also makes the servo's Minv (the ABA
+    in the WORLD convention, then ``computeMinverse``): the Pinocchio floor of a closed loop
+    whose servo stays exact.
     """
     model = robot.model
     data = model.createData()
@@ -251,9 +251,15 @@ def bare_loop_seconds(
     v = np.zeros(model.nv)
     tau = pin.rnea(model, data, q, v, np.zeros(model.nv)).copy()
 
-    def accel(t, q, v):
+    def aba(t, q, v):  # t: the time (lie_rk4) or the stage's time index (cf4), unused
         return pin.aba(model, data, q, v, tau)
 
+    def aba_and_minverse(t, q, v):  # the servo's pair (WORLD: docs/design.md 5.9)
+        a = pin.aba(model, data, q, v, tau, pin.Convention.WORLD)
+        pin.computeMinverse(model, data)
+        return a
+
+    accel = aba_and_minverse if with_minverse else aba
     if integrator == "lie_rk4":
 
         def one(k, q, v):
@@ -261,15 +267,8 @@ def bare_loop_seconds(
     elif integrator == "cf4":
         cf4 = CommutatorFreeRK4(model, dt_s)
 
-        def stage(j, q, v):
-            if with_minverse:
-                a = pin.aba(model, data, q, v, tau, pin.Convention.WORLD)
-                pin.computeMinverse(model, data)
-                return a
-            return pin.aba(model, data, q, v, tau)
-
         def one(k, q, v):
-            return cf4.step(q, v, stage)
+            return cf4.step(q, v, accel)
     else:
         raise ConfigError(f"integrator = {integrator!r}; valid: 'lie_rk4', 'cf4'")
     start = time.perf_counter()
