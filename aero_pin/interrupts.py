@@ -39,11 +39,12 @@ def interrupt_behind(exc: BaseException) -> Interrupted | None:
     any: a handler that raised inside a Python callback of compiled code reaches the caller
     as a ``SystemError`` caused by it."""
     seen = set()
-    while exc is not None and id(exc) not in seen:
-        if isinstance(exc, Interrupted):
-            return exc
-        seen.add(id(exc))
-        exc = exc.__cause__ or exc.__context__
+    link: BaseException | None = exc
+    while link is not None and id(link) not in seen:
+        if isinstance(link, Interrupted):
+            return link
+        seen.add(id(link))
+        link = link.__cause__ or link.__context__
     return None
 
 

@@ -18,7 +18,7 @@ from typing import Any
 from aero_pin.exceptions import ConfigError, FileAccessError, ModelFileNotFoundError
 
 
-def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
+def atomic_write(path: str | Path, write: Callable[[Path], object]) -> Path:
     """Call ``write(tmp_path)``, then rename ``tmp_path`` onto ``path``.
 
     The temporary file is removed if ``write`` raises (or an interrupt arrives).

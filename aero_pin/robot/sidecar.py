@@ -26,6 +26,7 @@ import os
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from aero_pin.exceptions import ConfigError, InputTypeError, RobotModelError
 from aero_pin.io import read_text
@@ -113,7 +114,7 @@ class RotorSidecar:
             raise RobotModelError(f"sidecar gravity_m_s2 = {self.gravity_m_s2!r}; must be > 0")
 
 
-def _check_keys(found: dict, allowed: set[str], where: str, path: Path) -> None:
+def _check_keys(found: dict, allowed: set[str], where: str, path: str | Path) -> None:
     unknown = sorted(set(found) - allowed)
     if unknown:
         raise RobotModelError(
@@ -121,7 +122,9 @@ def _check_keys(found: dict, allowed: set[str], where: str, path: Path) -> None:
         )
 
 
-def _require(table: dict, key: str, kind: type | tuple[type, ...], where: str, path: Path):
+def _require(
+    table: dict, key: str, kind: type | tuple[type, ...], where: str, path: str | Path
+) -> Any:
     if key not in table:
         raise RobotModelError(f"{path}: missing key {key!r} in {where}")
     value = table[key]
@@ -130,20 +133,22 @@ def _require(table: dict, key: str, kind: type | tuple[type, ...], where: str, p
     return value
 
 
-def _names(values: list, path: Path) -> tuple[str, ...]:
+def _names(values: list, path: str | Path) -> tuple[str, ...]:
     if not all(isinstance(v, str) for v in values):
         raise RobotModelError(f"{path}: arm_joints = {values!r}; need a list of joint names")
     return tuple(values)
 
 
-def _optional_str(table: dict, key: str, where: str, path: Path) -> str | None:
+def _optional_str(table: dict, key: str, where: str, path: str | Path) -> str | None:
     value = table.get(key)
     if value is not None and not isinstance(value, str):
         raise RobotModelError(f"{path}: {where}.{key} = {value!r}; need a link name (a string)")
     return value
 
 
-def _numbers(table: dict, key: str, where: str, path: Path) -> tuple[float, ...] | None:
+def _numbers(
+    table: dict, key: str, where: str, path: str | Path
+) -> tuple[float, float, float] | None:
     """A list of 3 finite numbers, or None when ``key`` is absent."""
     if key not in table:
         return None
@@ -155,7 +160,7 @@ def _numbers(table: dict, key: str, where: str, path: Path) -> tuple[float, ...]
     )
     if not ok or not all(math.isfinite(v) for v in value):
         raise RobotModelError(f"{path}: {where}.{key} = {value!r}; need a list of 3 finite numbers")
-    return tuple(float(v) for v in value)
+    return float(value[0]), float(value[1]), float(value[2])
 
 
 def read_sidecar(path: str | Path) -> RotorSidecar:
@@ -255,7 +260,7 @@ def format_sidecar(sidecar: RotorSidecar) -> str:
         lines += ["", "[[rotors]]", f"frame = {_toml_value(r.frame)}", f"spin = {r.spin}"]
         lines += [f"thrust_min_n = {_toml_value(float(r.thrust_min_n))}"]
         lines += [f"thrust_max_n = {_toml_value(float(r.thrust_max_n))}"]
-        if r.parent_link is not None:
+        if r.parent_link is not None and r.xyz_m is not None:  # both or neither (RotorSpec)
             lines += [f"parent_link = {_toml_value(r.parent_link)}"]
             lines += [f"xyz_m = {_toml_value([float(v) for v in r.xyz_m])}"]
             lines += [f"rpy_rad = {_toml_value([float(v) for v in r.rpy_rad])}"]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import overload
 
 import pinocchio as pin
 
@@ -49,6 +50,10 @@ def _inputs(
     return xml, read_sidecar(resolve_sidecar_path(urdf_path, rotors)), None
 
 
+@overload
+def resolve_sidecar_path(urdf: str | Path, rotors: str | Path | None) -> Path: ...
+@overload
+def resolve_sidecar_path(urdf: None, rotors: str | Path | None) -> Path | None: ...
 def resolve_sidecar_path(urdf: str | Path | None, rotors: str | Path | None) -> Path | None:
     """The sidecar ``load_robot(urdf, rotors)`` reads (None: the default robot's, generated)."""
     if urdf is not None and not Path(urdf).is_file():
