@@ -28,13 +28,11 @@ def make_controller(name: str, gains: NFTSMCGains | SMCGains | None = None) -> C
             f"unknown controller {name!r}; valid controllers: {', '.join(CONTROLLER_NAMES)}"
         )
     expected = SMCGains if name == "smc" else NFTSMCGains
-    if gains is not None and not isinstance(gains, expected):
-        raise TypeError(
-            f"controller {name!r} takes {expected.__name__}, got {type(gains).__name__}"
-        )
-    if name == "smc":
+    if name == "smc" and (gains is None or isinstance(gains, SMCGains)):
         return SMC(gains)
-    return NFTSMC(gains, form="standard" if name == "nftsmc" else "printed")
+    if name != "smc" and (gains is None or isinstance(gains, NFTSMCGains)):
+        return NFTSMC(gains, form="standard" if name == "nftsmc" else "printed")
+    raise TypeError(f"controller {name!r} takes {expected.__name__}, got {type(gains).__name__}")
 
 
 __all__ = [

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, fields
-from typing import ClassVar, Self
+from dataclasses import Field, dataclass, field, fields
+from typing import Any, ClassVar, Self
 
 import numpy as np
 
@@ -65,6 +65,8 @@ class _ChannelGains:
 
     SCALARS: ClassVar[tuple[str, ...]] = ()
     """Names of the gains shared by all channels."""
+
+    __dataclass_fields__: ClassVar[dict[str, Field[Any]]]  # every subclass is a dataclass
 
     @classmethod
     def default(cls) -> Self:
@@ -251,8 +253,8 @@ class NFTSMCGains(_ChannelGains):
     def paper_table2(cls, *, sigma: float = 1.0, eps: float = 1e-3) -> NFTSMCGains:
         """The paper's Table 2; roll and yaw reuse theta's gains (docs/design.md 1.4)."""
         rows = [_TABLE2["theta" if ch in ("phi", "psi") else ch] for ch in CHANNELS]
-        columns = np.array(rows).T
-        return cls(*columns, sigma=sigma, eps=eps)
+        a1, a2, k1, k2, alpha, eta, zeta, k = np.array(rows).T
+        return cls(a1, a2, k1, k2, alpha, eta, zeta, k, sigma=sigma, eps=eps)
 
     @classmethod
     def default(cls) -> NFTSMCGains:
