@@ -19,6 +19,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from aero_pin.exceptions import ConfigError, DimensionError
 from aero_pin.params import CHANNELS
@@ -27,7 +28,7 @@ from aero_pin.timefunction import TimeFunction
 N_CHANNELS = len(CHANNELS)
 
 
-def readonly(array: np.ndarray) -> np.ndarray:
+def readonly(array: ArrayLike) -> np.ndarray:
     """``array`` as float64, marked read-only (so a shared buffer cannot be corrupted)."""
     out = np.array(array, dtype=float)
     out.setflags(write=False)

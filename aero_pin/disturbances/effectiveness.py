@@ -19,6 +19,7 @@ import math
 from abc import abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TypedDict
 
 import numpy as np
 
@@ -26,7 +27,14 @@ from aero_pin.disturbances.base import N_CHANNELS, ONES, channel_vector, readonl
 from aero_pin.exceptions import ConfigError
 from aero_pin.timefunction import TimeFunction
 
-_UNIT = {"low": 0.0, "high": 1.0}
+
+class _Range(TypedDict):
+    low: float
+    high: float
+
+
+_UNIT = _Range(low=0.0, high=1.0)
+"""The range of an effectiveness, keywords of :func:`channel_vector` [-]."""
 
 
 class EffectivenessSchedule(TimeFunction):
@@ -108,7 +116,7 @@ class ConstantEffectiveness(EffectivenessSchedule):
 
     @property
     def faulted_channels(self) -> tuple[bool, ...]:
-        return tuple(r != 1.0 for r in self.rho)
+        return tuple(bool(r != 1.0) for r in self._rho)
 
 
 @dataclass(frozen=True)
@@ -155,13 +163,13 @@ class StepEffectiveness(EffectivenessSchedule):
     @property
     def faulted_channels(self) -> tuple[bool, ...]:
         return tuple(
-            a != 1.0 or b != 1.0 for a, b in zip(self.rho_after, self.rho_before, strict=True)
+            bool(a != 1.0 or b != 1.0) for a, b in zip(self._after, self._before, strict=True)
         )
 
     def change_times(self) -> tuple[tuple[float, ...], ...]:
         return tuple(
             (self.t_step_s,) if a != b else ()
-            for a, b in zip(self.rho_after, self.rho_before, strict=True)
+            for a, b in zip(self._after, self._before, strict=True)
         )
 
 

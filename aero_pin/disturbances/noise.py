@@ -94,7 +94,7 @@ class BoundedUniformNoise(Disturbance):
 
     @property
     def n_batch(self) -> int:
-        return len(self.seeds)
+        return self._table.shape[1]  # one member per seed
 
     @property
     def samples(self) -> np.ndarray:

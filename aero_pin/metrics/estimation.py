@@ -37,11 +37,12 @@ def estimation_metrics(
     """
     err = gamma_hat - gamma_true
     settled = t >= t[0] + 1.0
+    changes: list[dict[str, float | None]] = []
     out = {
         "band": band,
         "max_abs_error": float(np.max(np.abs(err))),
         "rms_error_after_1s": float(np.sqrt(np.mean(err[settled] ** 2))) if settled.any() else None,
-        "changes": [],
+        "changes": changes,
     }
     edges = sorted(c for c in change_times if t[0] <= c < t[-1]) + [float(t[-1]) + 1e-9]
     for start, end in zip(edges[:-1], edges[1:], strict=True):
@@ -50,7 +51,7 @@ def estimation_metrics(
         when = time_to_stay_within(tw, ew, band) if tw.size else None
         after = None if when is None else float(np.max(np.abs(ew[tw >= when])))
         tail = tw >= tw[-1] - SETTLED_WINDOW_S if tw.size else tw
-        out["changes"].append(
+        changes.append(
             {
                 "at_s": float(start),
                 "settled_error": float(np.max(np.abs(ew[tail]))) if tw.size else None,
