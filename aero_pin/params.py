@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Protocol
 
 from aero_pin.exceptions import ConfigError
 
@@ -142,6 +143,26 @@ class VehicleParams:
     def rotor_azimuths_rad(self) -> tuple[float, ...]:
         """Azimuth of rotor k in the body x-y plane [rad], k = 1..6."""
         return tuple(math.pi + k * math.pi / 3 for k in range(6))
+
+
+class ChannelVehicle(Protocol):
+    """What the channel model reads of a vehicle: :class:`VehicleParams` and
+    :class:`NominalVehicle` are both one."""
+
+    @property
+    def total_mass_kg(self) -> float:
+        """m_T, airframe plus arm [kg]."""
+        ...
+
+    @property
+    def inertia_kg_m2(self) -> tuple[float, float, float]:
+        """(Ixx, Iyy, Izz) of the airframe about its CoM [kg m^2]."""
+        ...
+
+    @property
+    def gravity_m_s2(self) -> float:
+        """|g| [m/s^2]."""
+        ...
 
 
 @dataclass(frozen=True)

@@ -67,7 +67,7 @@ class BoundedUniformNoise(Disturbance):
 
     bound: float | tuple[float, ...] = 0.018
     rate_hz: float = DEFAULT_NOISE_RATE_HZ
-    seeds: int | tuple[int, ...] = 0
+    seeds: int | Sequence[int] = 0
     duration_s: float = 20.0
     _table: np.ndarray = field(init=False, repr=False, compare=False)
 

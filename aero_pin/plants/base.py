@@ -15,7 +15,7 @@ import numpy as np
 
 from aero_pin.exceptions import DimensionError
 from aero_pin.kernels.paper_loop import drift_batch
-from aero_pin.params import VehicleParams
+from aero_pin.params import ChannelVehicle
 from aero_pin.robot.loader import AerialRobot
 from aero_pin.timing import Timing
 
@@ -66,7 +66,7 @@ class ChannelModel:
         return pairs[:, :6] * pairs[:, 6:]
 
     @classmethod
-    def from_params(cls, params: VehicleParams) -> ChannelModel:
+    def from_params(cls, params: ChannelVehicle) -> ChannelModel:
         """The model of the paper's vehicle: total mass m_T, Table 1 inertia."""
         ixx, iyy, izz = params.inertia_kg_m2
         m = params.total_mass_kg

@@ -6,7 +6,6 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
-from aero_pin.disturbances import LumpedArmTerm
 from aero_pin.exceptions import UnknownNameError
 from aero_pin.params import VehicleParams
 from aero_pin.plants import PLANT_NAMES  # noqa: E402  (one list of names for the package)
@@ -69,18 +68,19 @@ def make_plant(
         )
     robot = robot or robot_for_params(params)
     nominal = robot.nominal_vehicle()
-    common = {"fault": scenario.fault_model(), "noise": scenario.noise(seeds), **timing}
+    fault, noise = scenario.fault_model(), scenario.noise(seeds)
     if name == "rigid-lumped":
-        arm_term = scenario.arm_term_disturbance(nominal)
         return RigidLumpedPlant(
             robot,
             nominal,
-            arm_term=arm_term if isinstance(arm_term, LumpedArmTerm) else None,
+            arm_term=scenario.lumped_arm_term(nominal),
             arm_motion=scenario.arm_motion,
-            **common,
+            fault=fault,
+            noise=noise,
+            **timing,
         )
     plant = RigidExactPlant if name == "rigid-exact" else MultibodyPlant
-    return plant(robot, nominal, arm_motion=scenario.arm_motion, **common)
+    return plant(robot, nominal, fault=fault, noise=noise, arm_motion=scenario.arm_motion, **timing)
 
 
 def make_study_plant(

@@ -55,7 +55,7 @@ from aero_pin.dynamics.cf4 import CommutatorFreeRK4
 from aero_pin.dynamics.lie_rk4 import lie_rk4_step
 from aero_pin.exceptions import ConfigError
 from aero_pin.kernels.rotorcraft import servo_accel
-from aero_pin.params import VehicleParams
+from aero_pin.params import ChannelVehicle, VehicleParams
 from aero_pin.plants.rotorcraft import (
     RotorcraftPlant,
     RotorcraftState,
@@ -111,7 +111,7 @@ class MultibodyPlant(RotorcraftPlant):
     def __init__(
         self,
         robot: AerialRobot,
-        params: VehicleParams | None = None,
+        params: ChannelVehicle | None = None,
         fault: FaultModel | None = None,
         noise: Disturbance | None = None,
         arm_motion: CycloidMotion | None = None,

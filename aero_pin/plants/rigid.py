@@ -29,7 +29,7 @@ from aero_pin.coupling.arm_motion import CycloidMotion
 from aero_pin.coupling.reaction import ArmReaction
 from aero_pin.disturbances import Disturbance, FaultModel, LumpedArmTerm
 from aero_pin.kernels.rotorcraft import FOLD_RIGID, base_position_batch, twist_at_base
-from aero_pin.params import CHANNELS, VehicleParams
+from aero_pin.params import CHANNELS, ChannelVehicle, VehicleParams
 from aero_pin.plants.rotorcraft import (
     RotorcraftPlant,
     RotorcraftState,
@@ -73,7 +73,7 @@ class _RigidPlant(RotorcraftPlant):
     def __init__(
         self,
         robot: AerialRobot,
-        params: VehicleParams,
+        params: ChannelVehicle,
         mass_kg: float,
         inertia_kg_m2: np.ndarray,
         fault: FaultModel | None,
@@ -133,7 +133,7 @@ class RigidLumpedPlant(_RigidPlant):
     def __init__(
         self,
         robot: AerialRobot,
-        params: VehicleParams | None = None,
+        params: ChannelVehicle | None = None,
         fault: FaultModel | None = None,
         noise: Disturbance | None = None,
         arm_term: LumpedArmTerm | None = None,
@@ -189,7 +189,7 @@ class RigidExactPlant(_RigidPlant):
     def __init__(
         self,
         robot: AerialRobot,
-        params: VehicleParams | None = None,
+        params: ChannelVehicle | None = None,
         fault: FaultModel | None = None,
         noise: Disturbance | None = None,
         arm_motion: CycloidMotion | None = None,
@@ -294,7 +294,7 @@ class RigidPitchExactPlant(RigidLumpedPlant):
     def __init__(
         self,
         robot: AerialRobot,
-        params: VehicleParams | None = None,
+        params: ChannelVehicle | None = None,
         fault: FaultModel | None = None,
         noise: Disturbance | None = None,
         arm_motion: CycloidMotion | None = None,

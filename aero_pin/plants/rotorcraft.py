@@ -51,7 +51,7 @@ from aero_pin.dynamics.cf4 import CommutatorFreeRK4
 from aero_pin.exceptions import DimensionError
 from aero_pin.kernels import rotorcraft as kernels
 from aero_pin.kernels.pose import POSE_SIZE, poses_of
-from aero_pin.params import VehicleParams
+from aero_pin.params import ChannelVehicle
 from aero_pin.plants.base import ChannelModel, Plant
 from aero_pin.plants.time_table import StageTable
 from aero_pin.robot.loader import AerialRobot
@@ -135,7 +135,7 @@ class RotorcraftPlant(Plant):
     def __init__(
         self,
         robot: AerialRobot,
-        params: VehicleParams,
+        params: ChannelVehicle,
         model: pin.Model,
         com_in_base_m: np.ndarray,
         base_allocation: np.ndarray,

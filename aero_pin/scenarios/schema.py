@@ -32,7 +32,7 @@ from aero_pin.disturbances import (
 )
 from aero_pin.disturbances.base import channel_vector
 from aero_pin.exceptions import ConfigError
-from aero_pin.params import VehicleParams
+from aero_pin.params import ChannelVehicle, VehicleParams
 from aero_pin.timing import Timing
 
 _ZERO6 = (0.0,) * 6
@@ -105,8 +105,7 @@ class Scenario:
             )
         if not isinstance(self.arm_motion, CycloidMotion):
             raise ConfigError(f"Scenario.arm_motion = {self.arm_motion!r} is not a CycloidMotion")
-        if self.arm_term is not None:
-            self._arm_term(VehicleParams())  # validates the reading, amplitude and window
+        self.lumped_arm_term()  # validates the reading, amplitude and window
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"Scenario.seed = {self.seed!r} is not allowed: need an int >= 0")
 
@@ -148,29 +147,32 @@ class Scenario:
         seeds = self.seed if seeds is None else seeds
         return BoundedUniformNoise(self.noise_bound, self.noise_rate_hz, seeds, self.duration_s)
 
-    def arm_term_disturbance(self, vehicle: VehicleParams | None = None) -> Disturbance:
-        """The arm's lumped pitch term (Iyy from ``vehicle``, default Table 1) or nothing."""
+    def lumped_arm_term(self, vehicle: ChannelVehicle | None = None) -> LumpedArmTerm | None:
+        """The arm's lumped pitch term (Iyy from ``vehicle``, default Table 1), or None when
+        the scenario has none."""
         if self.arm_term is None:
-            return NoDisturbance()
-        return self._arm_term(vehicle or VehicleParams())
+            return None
+        return LumpedArmTerm(
+            self.arm_term,
+            (vehicle or VehicleParams()).inertia_kg_m2[1],
+            self.arm_term_amplitude,
+            self.arm_term_start_s,
+            self.arm_term_end_s,
+        )
+
+    def arm_term_disturbance(self, vehicle: ChannelVehicle | None = None) -> Disturbance:
+        """The arm's lumped pitch term (Iyy from ``vehicle``, default Table 1) or nothing."""
+        term = self.lumped_arm_term(vehicle)
+        return NoDisturbance() if term is None else term
 
     def disturbance(
-        self, seeds: int | Sequence[int] | None = None, vehicle: VehicleParams | None = None
+        self, seeds: int | Sequence[int] | None = None, vehicle: ChannelVehicle | None = None
     ) -> Disturbance:
         """The external disturbances d(t) + d_tau (arm term + noise), shape ``(N, 6)``.
 
         Not the fault: the plant adds ``fault_model().additive_accel(t)`` separately.
         """
         return SumOfDisturbances((self.arm_term_disturbance(vehicle), self.noise(seeds)))
-
-    def _arm_term(self, vehicle: VehicleParams) -> LumpedArmTerm:
-        return LumpedArmTerm(
-            self.arm_term,
-            vehicle.inertia_kg_m2[1],
-            self.arm_term_amplitude,
-            self.arm_term_start_s,
-            self.arm_term_end_s,
-        )
 
 
 def _require_positive(key: str, value: object) -> None:

@@ -89,11 +89,9 @@ def feedforward_of(spec: RunSpec, plant: Plant) -> FeedForward:
     """The feed-forward the spec asks for, built for ``plant``."""
     scenario = spec.scenario
     iyy = 1.0 / float(plant.nominal.input_gain[4])
-    term = None
-    if scenario.arm_term is not None:
-        term = scenario.arm_term_disturbance(
-            NominalVehicle(1.0 / float(plant.nominal.input_gain[0]), (1.0, iyy, 1.0))
-        )
+    term = scenario.lumped_arm_term(
+        NominalVehicle(1.0 / float(plant.nominal.input_gain[0]), (1.0, iyy, 1.0))
+    )
     return make_feedforward(
         spec.feedforward,
         robot=plant.robot,
