@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import Generic, TypeVar
 
 import numpy as np
 
@@ -125,8 +126,15 @@ class Controller(ABC):
         return self.control(state, e, e_dot, xdd_ref, f, g, gamma_hat), np.zeros_like(e)
 
 
-class SlidingModeController(Controller):
-    """A sliding mode controller: a sliding variable, a law, a closed-form reaching time."""
+StateT = TypeVar("StateT", bound=ControllerState)
+"""The state type of one sliding-mode controller."""
+
+
+class SlidingModeController(Controller, Generic[StateT]):
+    """A sliding mode controller: a sliding variable, a law, a closed-form reaching time.
+
+    Generic in its state: ``SMC`` is a ``SlidingModeController[SMCState]``.
+    """
 
     has_sliding_variable = True
 
@@ -135,7 +143,7 @@ class SlidingModeController(Controller):
         """The sliding variable s(e, e_dot), shape ``(N, 6)``."""
 
     @abstractmethod
-    def init_state(self, e0: np.ndarray, e_dot0: np.ndarray) -> ControllerState:
+    def init_state(self, e0: np.ndarray, e_dot0: np.ndarray) -> StateT:
         """The state of a run starting at error ``e0`` [m|rad], ``e_dot0`` [m/s | rad/s].
 
         Both have shape ``(N, 6)``; raises DimensionError otherwise.
@@ -148,7 +156,7 @@ class SlidingModeController(Controller):
     @abstractmethod
     def compute(
         self,
-        state: ControllerState,
+        state: StateT,
         e: np.ndarray,
         e_dot: np.ndarray,
         xdd_ref: np.ndarray,

@@ -95,7 +95,7 @@ class NFTSMCState(ControllerState):
     packed: np.ndarray
 
 
-class NFTSMC(SlidingModeController):
+class NFTSMC(SlidingModeController[NFTSMCState]):
     """NFTSMC with the improved reaching law, in the ``standard`` or the ``printed`` form.
 
     Args:

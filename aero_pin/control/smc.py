@@ -48,7 +48,7 @@ class SMCState(ControllerState):
     packed: np.ndarray
 
 
-class SMC(SlidingModeController):
+class SMC(SlidingModeController[SMCState]):
     """The conventional SMC baseline.
 
     Args:

@@ -109,7 +109,9 @@ def _momentum(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray) ->
 def _trace(robot, qs, vs, accels) -> CaseTrace:
     data = robot.model.createData()
     g_world = robot.model.gravity.linear
-    rows = {k: [] for k in ("exact", "static", "unmod", "pos", "rpy", "mom")}
+    rows: dict[str, list[np.ndarray]] = {
+        k: [] for k in ("exact", "static", "unmod", "pos", "rpy", "mom")
+    }
     for q, v, a in zip(qs, vs, accels, strict=True):
         exact = reaction_wrench(robot, q, v, a, data)
         static = static_reaction_wrench(robot, q, data)

@@ -30,14 +30,16 @@ import numba
 
 # The reference path uses the C library's scalar maths, never Intel's vector library (SVML,
 # used by numba whenever it is installed): its results differ in the last bits.
-numba.config.DISABLE_INTEL_SVML = True
+# (numba.config defines its options through globals() at import, which its type hints do not
+# declare: hence the three targeted ignores in this module.)
+numba.config.DISABLE_INTEL_SVML = True  # type: ignore[attr-defined]
 
 if "NUMBA_THREADING_LAYER" not in os.environ:
     # The built-in work queue: it survives a fork (GNU OpenMP, which numba would otherwise
     # pick where it is installed, aborts a forked child such as a process-pool worker). It
     # is not safe for concurrent calls from several threads, so the toolkit runs parallel
     # kernels from the main thread only (:mod:`aero_pin.sim.compiled`).
-    numba.config.THREADING_LAYER = "workqueue"
+    numba.config.THREADING_LAYER = "workqueue"  # type: ignore[attr-defined]
 
 
 def kernel_cache_dir() -> Path:
@@ -62,4 +64,4 @@ if "NUMBA_CACHE_DIR" not in os.environ:
     except (OSError, RuntimeError):  # no (writable) home: numba's default places
         pass
     else:
-        numba.config.CACHE_DIR = str(_folder)
+        numba.config.CACHE_DIR = str(_folder)  # type: ignore[attr-defined]

@@ -14,7 +14,7 @@
 
 from __future__ import annotations
 
-from dataclasses import fields
+from dataclasses import fields, is_dataclass
 from typing import Any
 
 from aero_pin.exceptions import ConfigError, UnknownNameError
@@ -65,7 +65,9 @@ def make_observer(name: str, **options: Any) -> Observer:
         raise UnknownNameError(f"unknown observer {name!r}; valid observers: {valid}")
     if cls is FiniteTimeObserver:
         return FiniteTimeObserver.from_options(**options)
-    valid_options = {f.name for f in fields(cls) if f.init}
+    valid_options: set[str] = (
+        {f.name for f in fields(cls) if f.init} if is_dataclass(cls) else set()
+    )
     unknown = sorted(set(options) - valid_options)
     if unknown:
         listed = ", ".join(sorted(valid_options)) or "none"

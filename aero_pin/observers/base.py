@@ -133,6 +133,8 @@ class CompiledObserver(Observer):
     """
 
     kernel_code: int
+    _cache: dict[float, np.ndarray]
+    """The kernel's constants per dt_s [s] (each subclass's own field)."""
 
     @abstractmethod
     def _build_constants(self, dt_s: float) -> np.ndarray:

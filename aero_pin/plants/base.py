@@ -9,7 +9,8 @@ reports the six channel states ``x1`` (positions [m], roll/pitch/yaw [rad]) and 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from typing import Generic, TypeVar
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -40,6 +41,10 @@ class ChannelModel:
     input_gain: np.ndarray
     gyro_coeff: np.ndarray
     gravity_m_s2: float
+    gravity_offset: np.ndarray = field(init=False, repr=False)
+    """f's constant part: -g on z, (6,) [m/s^2] (read-only)."""
+    _pick: np.ndarray = field(init=False, repr=False)
+    _gyro: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         # f = (x2 @ A) * (x2 @ B) + offset with A, B selecting (and scaling) the rate pairs:
@@ -88,8 +93,15 @@ class ChannelModel:
         return out
 
 
-class Plant(ABC):
-    """A plant driven by the six virtual inputs u (N, 6) at a fixed control rate."""
+StateT = TypeVar("StateT")
+"""A plant's state type (opaque to the loop: built by ``initial_state``, read by ``channels``)."""
+
+
+class Plant(ABC, Generic[StateT]):
+    """A plant driven by the six virtual inputs u (N, 6) at a fixed control rate.
+
+    Generic in its state: ``PaperPlant`` is a ``Plant[PaperState]``.
+    """
 
     name: str
     nominal: ChannelModel
@@ -105,22 +117,22 @@ class Plant(ABC):
         return self.timing.dt_s
 
     @abstractmethod
-    def initial_state(self, x1: np.ndarray, x2: np.ndarray) -> np.ndarray:
+    def initial_state(self, x1: np.ndarray, x2: np.ndarray) -> StateT:
         """The plant state for channel positions ``x1`` and rates ``x2``, each (N, 6)."""
 
     @abstractmethod
-    def channels(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def channels(self, state: StateT) -> tuple[np.ndarray, np.ndarray]:
         """The measured channel positions and rates ``(x1, x2)``, each (N, 6)."""
 
     @abstractmethod
-    def step(self, state: np.ndarray, k: int, u: np.ndarray) -> np.ndarray:
+    def step(self, state: StateT, k: int, u: np.ndarray) -> StateT:
         """The state one control period after sample ``k``, with ``u`` held."""
 
     @abstractmethod
-    def true_gamma(self, state: np.ndarray, k: int, u: np.ndarray) -> np.ndarray:
+    def true_gamma(self, state: StateT, k: int, u: np.ndarray) -> np.ndarray:
         """The true ``gamma = xdd - f(x2) - g u`` at sample ``k`` with input ``u``, (N, 6)."""
 
-    def log_extra(self, state, k: int, u: np.ndarray) -> dict[str, np.ndarray]:
+    def log_extra(self, state: StateT, k: int, u: np.ndarray) -> dict[str, np.ndarray]:
         """Plant-specific signals to log at sample ``k``: name -> (N, m) array.
 
         Names the toolkit uses: ``base_position_m`` (N, 3), ``base_quaternion_xyzw`` (N, 4),

@@ -35,7 +35,7 @@ from aero_pin.timing import Timing
 PaperState = tuple[np.ndarray, np.ndarray]
 
 
-class PaperPlant(Plant):
+class PaperPlant(Plant[PaperState]):
     """The lumped-disturbance model of the paper.
 
     Args:

@@ -98,7 +98,7 @@ class StepInputs(NamedTuple):
     servo: object
 
 
-class RotorcraftPlant(Plant):
+class RotorcraftPlant(Plant[RotorcraftState]):
     """Common machinery of the plants driven by six rotor thrusts (see the module docstring).
 
     A subclass gives its Pinocchio model, the airframe CoM in the model's base frame, the
@@ -121,6 +121,8 @@ class RotorcraftPlant(Plant):
     name = "rotorcraft"
     position_point = "airframe CoM"
     """What the position channels measure."""
+    robot: AerialRobot
+    """The robot flown (never None on a rotorcraft plant)."""
     _fold_mode = kernels.FOLD_EXTRA
     """What :func:`aero_pin.kernels.rotorcraft.prepare_batch` does with the additive
     accelerations: keep them as base accelerations (default) or fold them into a rigid
@@ -158,7 +160,8 @@ class RotorcraftPlant(Plant):
                 f"the arm motion drives {len(self.arm_motion.q0_rad)} joints but "
                 f"{robot.name!r} has {robot.n_arm} arm joints"
             )
-        self._com = tuple(float(c) for c in com_in_base_m)
+        cx, cy, cz = (float(c) for c in com_in_base_m)
+        self._com = (cx, cy, cz)
         self._com_is_origin = not any(self._com)
         # thrusts -> generalised force on the whole model (zero on the arm joints), so a stage
         # row can go to ABA as it is

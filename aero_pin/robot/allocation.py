@@ -13,6 +13,7 @@ the reaction-torque coefficient [m]. Then ``wrench = A @ T``, order [fx fy fz tx
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from aero_pin.exceptions import DimensionError
 
@@ -21,11 +22,11 @@ PAPER_ROWS = (2, 3, 4, 5)
 
 
 def allocation_matrix(
-    positions_m: np.ndarray,
-    axes: np.ndarray,
-    spins: np.ndarray,
+    positions_m: ArrayLike,
+    axes: ArrayLike,
+    spins: ArrayLike,
     yaw_moment_coeff_m: float,
-    about_point_m: np.ndarray | None = None,
+    about_point_m: ArrayLike | None = None,
 ) -> np.ndarray:
     """Allocation matrix (6, n) from the rotor layout.
 

@@ -125,8 +125,8 @@ class AerialRobot:
     def nominal_vehicle(self) -> NominalVehicle:
         """The channel model's vehicle: total mass, the airframe's principal inertia about its
         CoM (diagonal; off-diagonal products are outside the paper's model), gravity."""
-        inertia = tuple(float(i) for i in np.diag(self.airframe_inertia_kg_m2))
-        return NominalVehicle(self.total_mass_kg, inertia, self.gravity_m_s2)
+        ixx, iyy, izz = (float(i) for i in np.diag(self.airframe_inertia_kg_m2))
+        return NominalVehicle(self.total_mass_kg, (ixx, iyy, izz), self.gravity_m_s2)
 
     def configuration(
         self,

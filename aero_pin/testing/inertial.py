@@ -140,7 +140,8 @@ def check_link_inertias(robot: AerialRobot) -> CheckResult:
         "every link's inertia is symmetric, positive semidefinite and its principal moments "
         "satisfy the triangle inequality"
     )
-    worst, bad, n_items = 0.0, [], 0
+    worst, n_items = 0.0, 0
+    bad: list[tuple[str, str]] = []  # (where, what is wrong)
     for items in (urdf_inertials(robot.urdf_xml), _model_inertials(robot)):
         if bad:  # merged bodies repeat a bad link's fault; name the link only
             break

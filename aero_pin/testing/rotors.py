@@ -249,7 +249,9 @@ def check_allocation_rank(robot: AerialRobot) -> CheckResult:
     A = _scaled(robot, robot.allocation)
     rank6, s6, basis = _rank(A)
     rank4, s4, _ = _rank(A[list(ATTITUDE_ROWS)])
-    produced, coupled, impossible = [], [], []
+    produced: list[str] = []
+    coupled: list[str] = []
+    impossible: list[str] = []
     for i, axis in enumerate(AXIS_NAMES):
         e = np.zeros(6)
         e[i] = 1.0
