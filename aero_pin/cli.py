@@ -205,7 +205,7 @@ def _declare_output(command: Command, parser: argparse.ArgumentParser) -> None:
         return
     for action in parser._actions:
         if "--out" in action.option_strings:
-            action.type = _out_type(action.type)
+            action.type = _out_type(action.type if callable(action.type) else None)
             parser.set_defaults(**{OUT_DEST: action.dest})
             return
 
@@ -261,11 +261,8 @@ def build_parser(
 
 def _in_compiler(frame) -> bool:
     """Whether ``frame`` or a frame below it runs numba's or llvmlite's own Python code."""
-    roots = tuple(
-        os.path.dirname(module.__file__) + os.sep
-        for module in (sys.modules.get("numba"), sys.modules.get("llvmlite"))
-        if module is not None and getattr(module, "__file__", None)
-    )
+    files = (getattr(sys.modules.get(name), "__file__", None) for name in ("numba", "llvmlite"))
+    roots = tuple(os.path.dirname(file) + os.sep for file in files if file)
     while roots and frame is not None:
         if frame.f_code.co_filename.startswith(roots):
             return True

@@ -7,6 +7,11 @@ Messages name the bad value and what is allowed.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the result imports this module
+    from aero_pin.sim.result import SimResult
+
 
 class AeroPinError(Exception):
     """Base class of every aero_pin error."""
@@ -50,7 +55,7 @@ class SimulationDiverged(AeroPinError, RuntimeError):
     """A simulation produced NaN or inf or left the flight envelope. ``partial`` holds what was
     computed, marked incomplete."""
 
-    def __init__(self, message: str, partial: object = None) -> None:
+    def __init__(self, message: str, partial: SimResult | None = None) -> None:
         super().__init__(message)
         self.partial = partial
 

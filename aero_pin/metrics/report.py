@@ -31,7 +31,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from aero_pin.control import CONTROLLER_NAMES
+from aero_pin.control import CONTROLLER_NAMES, SlidingModeController
 from aero_pin.metrics.estimation import estimation_metrics
 from aero_pin.metrics.signals import chattering_rms, oscillation, reaching_time
 from aero_pin.metrics.tracking import ChannelTracking, channel_tracking
@@ -136,8 +136,8 @@ def run_metrics(result: SimResult, member: int = 0) -> RunMetrics:
     onset = onset_time(scenario)
     sliding = spec.controller.name in CONTROLLER_NAMES  # the built-in sliding-mode family
     formula = np.full(6, np.nan)
-    if sliding:
-        controller = spec.make_controller()
+    controller = spec.make_controller() if sliding else None
+    if isinstance(controller, SlidingModeController):
         state = controller.init_state(
             (target - result.x[0, member])[None, :], -result.v[0, member][None, :]
         )

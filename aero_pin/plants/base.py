@@ -9,8 +9,8 @@ reports the six channel states ``x1`` (positions [m], roll/pitch/yaw [rad]) and 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Generic, TypeVar
 from dataclasses import dataclass, field
+from typing import Generic, TypeVar
 
 import numpy as np
 

@@ -104,6 +104,8 @@ def _run(args: argparse.Namespace) -> int:
     try:
         result, code = run(spec).result, 0
     except SimulationDiverged as exc:
+        if exc.partial is None:  # nothing was kept
+            raise
         result, code = exc.partial, EXIT_DIVERGED
         print(f"aero-pin simulate: error: {exc} (partial result written)", file=sys.stderr)
     metrics = finite_or_null(result_metrics(result))

@@ -177,7 +177,7 @@ def _outside_envelope(x1: np.ndarray, x2: np.ndarray, z0: np.ndarray, t: float) 
     for values, what in ((x1, "position"), (x2, "rate")):
         big = np.abs(values)
         if big.max() > ENVELOPE_MAX_ABS:
-            member, channel = np.unravel_index(int(np.argmax(big)), big.shape)
+            member, channel = (int(i) for i in np.unravel_index(int(np.argmax(big)), big.shape))
             return (
                 f"diverged: channel {CHANNEL_NAMES[channel]} {what} = "
                 f"{values[member, channel]:.3g} by t = {t:.6g} s (|value| above "

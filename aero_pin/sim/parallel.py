@@ -29,6 +29,8 @@ def run_one(spec: RunSpec, robot: AerialRobot | None = None) -> tuple[SimResult,
     try:
         result = run(spec, robot).result
     except SimulationDiverged as exc:
+        if exc.partial is None:  # nothing was kept
+            raise
         result = exc.partial
     return result, time.perf_counter() - started
 

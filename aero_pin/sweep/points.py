@@ -564,11 +564,13 @@ def invalid_point_key(sweep: SweepSpec, point: Point) -> str:
     )[:32]
 
 
-def plan_points(sweep: SweepSpec, points: Sequence[Point]):
+def plan_points(
+    sweep: SweepSpec, points: Sequence[Point]
+) -> list[tuple[Point, PointTask | None, str, str | None]]:
     """``[(point, task or None, key, reason)]``: a point whose values make no run spec gets no
     task and the reason (it is recorded as failed, the sweep goes on)."""
     study_options(sweep)
-    out = []
+    out: list[tuple[Point, PointTask | None, str, str | None]] = []
     for point in points:
         try:
             task = plan_point(sweep, point)

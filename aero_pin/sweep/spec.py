@@ -55,7 +55,7 @@ import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -199,8 +199,10 @@ class SweepSpec:
             for axis in self.axes:
                 if axis.values:
                     values[axis.name] = axis.values[int(rng.integers(len(axis.values)))]
-                else:
+                elif axis.low is not None and axis.high is not None:
                     values[axis.name] = float(rng.uniform(axis.low, axis.high))
+                else:
+                    raise ConfigError(f"sweep axis {axis.name!r} has neither values nor a range")
             out.append(Point(i, values))
         return out
 
@@ -500,7 +502,7 @@ def _with_options(spec: ComponentSpec, values, prefix: str, where: str) -> Compo
 # -- reading -------------------------------------------------------------------------------
 
 
-def _fail(source: str, message: str):
+def _fail(source: str, message: str) -> NoReturn:
     raise ConfigError(f"{source}: {message}")
 
 
@@ -522,7 +524,7 @@ def _base_robot(value: Any, folder: Path | None, source: str) -> RobotSource:
         return RobotSource.of(resolve_robot(urdf=path))
     if isinstance(value, Mapping) and "urdf" in value:
         _check_keys(source, value, ("urdf", "rotors"), "[base.robot]")
-        paths = []
+        paths: list[Path | None] = []
         for key in ("urdf", "rotors"):
             if key in value:
                 path = Path(value[key])
@@ -564,8 +566,13 @@ def _axis(source: str, i: int, table: Any, sampling: str) -> Axis:
         return Axis(name, tuple(values))
     if sampling == "grid":
         _fail(source, f"{where} ({name}): a grid axis needs a list of values")
-    ok = all(isinstance(x, int | float) and not isinstance(x, bool) for x in (low, high))
-    if not ok or not math.isfinite(low) or not math.isfinite(high) or not low < high:
+    if (
+        not isinstance(low, int | float)
+        or not isinstance(high, int | float)
+        or isinstance(low, bool)
+        or isinstance(high, bool)
+        or not (math.isfinite(low) and math.isfinite(high) and low < high)
+    ):
         _fail(source, f"{where} ({name}): random sampling needs numbers low < high")
     return Axis(name, (), float(low), float(high))
 
