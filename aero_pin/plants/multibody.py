@@ -202,14 +202,15 @@ class MultibodyPlant(RotorcraftPlant):
         # a0: rotor wrench on the base, zero arm torques. WORLD: see the module docstring.
         a0 = pin.aba(model, data, q, v, inputs.wrench[b][j], pin.Convention.WORLD)
         minv = pin.computeMinverse(model, data)
-        extra = inputs.extra
+        extra, servo = inputs.extra, inputs.servo
+        assert servo is not None  # this plant always has its servo table
         out = np.empty(model.nv)
         servo_accel(
             a0,
             minv,
             q,
             v,
-            inputs.servo[j],
+            servo[j],
             self._arm_q_array,
             self._arm_v_array,
             self.kp,

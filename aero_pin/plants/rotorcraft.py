@@ -95,7 +95,7 @@ class StepInputs(NamedTuple):
     arm: np.ndarray
     wrench: np.ndarray
     extra: np.ndarray | None
-    servo: object
+    servo: np.ndarray | None
 
 
 class RotorcraftPlant(Plant[RotorcraftState]):
@@ -263,7 +263,7 @@ class RotorcraftPlant(Plant[RotorcraftState]):
 
     # -- per-period inputs -------------------------------------------------------------------
 
-    def _servo_terms(self, k: int):
+    def _servo_terms(self, k: int) -> np.ndarray | None:
         """The multibody servo's time-only terms of period k (:attr:`_servo_table`), or None."""
         return None if self._servo_table is None else self._servo_table.stages(k)
 

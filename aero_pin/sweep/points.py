@@ -566,15 +566,16 @@ def invalid_point_key(sweep: SweepSpec, point: Point) -> str:
 
 def plan_points(
     sweep: SweepSpec, points: Sequence[Point]
-) -> list[tuple[Point, PointTask | None, str, str | None]]:
+) -> list[tuple[Point, PointTask | None, str, str]]:
     """``[(point, task or None, key, reason)]``: a point whose values make no run spec gets no
-    task and the reason (it is recorded as failed, the sweep goes on)."""
+    task and the reason (it is recorded as failed, the sweep goes on); a planned point's
+    reason is ""."""
     study_options(sweep)
-    out: list[tuple[Point, PointTask | None, str, str | None]] = []
+    out: list[tuple[Point, PointTask | None, str, str]] = []
     for point in points:
         try:
             task = plan_point(sweep, point)
-            out.append((point, task, task.key, None))
+            out.append((point, task, task.key, ""))
         except ConfigError as exc:
             out.append((point, None, invalid_point_key(sweep, point), str(exc)))
     return out
