@@ -54,23 +54,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from aero_pin.control.base import Controller
 from aero_pin.control.feedforward import FeedForward
 from aero_pin.control.gains import NFTSMCGains
-from aero_pin.control.law import ControlLaw
-from aero_pin.control.nftsmc import NFTSMC
-from aero_pin.control.smc import SMC
+from aero_pin.control.law import ControlLaw, has_kernel_law
 from aero_pin.exceptions import ConfigError, DimensionError
 from aero_pin.kernels import cascade as kernels
 
 PAPER_ROWS = [2, 3, 4, 5]
-
-KERNEL_CONTROLLERS = (NFTSMC, SMC)
-"""Controller classes whose law runs inside the compiled cascade (the classes themselves: a
-subclass may override ``compute`` and runs in Python between the cascade's two halves)."""
 
 
 def thrust_axis(angles: np.ndarray) -> np.ndarray:
@@ -179,7 +174,8 @@ CASCADE_PARTS = ("_errors", "attitude_command", "filter_omega", "filter_step", "
 class CascadeState:
     """Controller state and the attitude-reference filter (value, rate) for phi and theta."""
 
-    controller: object
+    controller: Any
+    """The controller's state, as its ``init_state`` made it."""
     ref: np.ndarray
     ref_rate: np.ndarray
     ref_accel: np.ndarray
@@ -306,7 +302,7 @@ class CascadeLaw(ControlLaw):
         return kernels.reference_accel_batch(self._constants, *_as_pairs(ref, ref_rate, command))
 
     def __call__(self, state: CascadeState, x1, x2, target, f, g, gamma_hat):
-        if type(self.controller) in KERNEL_CONTROLLERS:
+        if has_kernel_law(self.controller):  # else it runs between the cascade's two halves
             w = self.feedforward(state.k, x1, x2)
             thrusts, u_virtual, s, ref, ref_rate, ref_accel = kernels.cascade_batch(
                 self.controller.law_code,

@@ -10,7 +10,7 @@ plants lives in :mod:`aero_pin.control.cascade`.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Any
+from typing import Any, TypeGuard
 
 import numpy as np
 
@@ -48,6 +48,12 @@ class ControlLaw(ABC):
         return {}
 
 
+def has_kernel_law(controller: Controller) -> TypeGuard[NFTSMC | SMC]:
+    """Whether ``controller`` is exactly a built-in law (the NFTSMC or the SMC class itself),
+    whose compiled form the loops run; a subclass may override the law and runs in Python."""
+    return type(controller) in (NFTSMC, SMC)
+
+
 class ChannelLaw(ControlLaw):
     """Each channel controlled directly: the plant input is the controller's u (paper plant),
     less the feed-forward ``w`` when one is given (the observer is told ``u``)."""
@@ -66,7 +72,7 @@ class ChannelLaw(ControlLaw):
         """``(law code, parameter block)`` for the compiled loop, or None when this law has
         no compiled form: a user's controller (a subclass of a built-in one too: it may
         override the law), or a feed-forward."""
-        if type(self.controller) not in (NFTSMC, SMC) or type(self.feedforward) is not FeedForward:
+        if not has_kernel_law(self.controller) or type(self.feedforward) is not FeedForward:
             return None
         return self.controller.law_code, state[0].packed
 

@@ -29,15 +29,17 @@ logs, diverging runs and other robots).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
 from aero_pin import interrupts
-from aero_pin.control.cascade import KERNEL_CONTROLLERS, CascadeLaw
+from aero_pin.control.cascade import CascadeLaw
 from aero_pin.control.feedforward import ExactFeedForward, FeedForward, LumpedFeedForward
+from aero_pin.control.law import has_kernel_law
 from aero_pin.exceptions import DimensionError
 from aero_pin.kernels import lie_group
 from aero_pin.kernels import rotorcraft_loop as kernels
@@ -73,18 +75,21 @@ def rotorcraft_parts(plant, law, observer, law_state, obs_state, dt_s: float):
     """The kernels' inputs if plant, law and observer all have compiled forms, else None."""
     if type(plant) not in ROTORCRAFT_PLANTS or type(law) is not CascadeLaw:
         return None
-    if type(law.controller) not in KERNEL_CONTROLLERS or type(law.feedforward) not in FEEDFORWARDS:
+    if not has_kernel_law(law.controller) or type(law.feedforward) not in FEEDFORWARDS:
         return None
     obs = observer_parts(observer, obs_state, dt_s, law_state.ref.shape[0])
     if obs is None:
         return None
+    obs_code, obs_constants, obs_packed = obs
     reference = np.stack((law_state.ref, law_state.ref_rate, law_state.ref_accel))
     return RotorcraftParts(
         law.controller.law_code,
         law_state.controller.packed,
         law._constants,
         np.ascontiguousarray(reference, dtype=float),
-        *obs,
+        obs_code,
+        obs_constants,
+        obs_packed,
         law.feedforward,
     )
 
@@ -149,7 +154,7 @@ class _Chunks:
         self._no_torque = np.zeros((self.size, 3))
         self._no_servo = np.zeros((self.size, 3, 0))
 
-    def at(self, k_first: int) -> dict[str, np.ndarray | None]:
+    def at(self, k_first: int) -> dict[str, np.ndarray]:
         """The chunks starting at step ``k_first``: rho (C, 3, 6), additive (C, 3, M, 6),
         torque (C, 3), arm (C, 3, 3 n_arm), servo (C, 3, n_arm); a stand-in has the full
         chunk length."""
@@ -213,6 +218,7 @@ def run_rotorcraft(
     out = _outputs(plant, kind, n_batch)
     (raw, raw_rows), (minv, minv_rows), (rf, rf_rows) = out["ddq"], out["Minv"], out["tau"]
     points = [out[name] for name in ("com", "vcom", "acom")]
+    com, vcom, acom = (p[0] for p in points)
     feedforward = parts.feedforward
     stage_calls = _stage_calls(
         plant, kind, Q, V, W, raw_rows, minv_rows, qs, qf, vf, af, rf_rows, wrench
@@ -236,7 +242,7 @@ def run_rotorcraft(
             k0, k_stop, n, every, check_every, ints, floats, Q, V, sig, ref, poses,
             parts.obs_constants, parts.obs_state, parts.law_params, parts.cascade_constants,
             plant._allocation_t, plant._inertia, rho, additive, torque, arm, servo, thrust,
-            wrench, extra, W, raw, minv, qs, vf, af, qf, rf, *(p[0] for p in points),
+            wrench, extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom,
             plant._torque_allocation, log.buffer, extra_log,
         ):  # fmt: skip
             if event < LOG or event >= RNEA:  # a stage's Pinocchio calls
@@ -287,7 +293,9 @@ def _outputs(plant, kind: int, n_batch: int) -> dict[str, tuple[np.ndarray, list
     def point():  # writes com[0], vcom[0], acom[0]; None: the checks read them afresh
         plant._point_at(q, v, a)
 
-    checks = {"ddq": (lambda: data.ddq, aba)}
+    checks: dict[str, tuple[Callable[[], Any], Callable[[], Any]]] = {
+        "ddq": (lambda: data.ddq, aba)
+    }
     empty = {
         "Minv": np.zeros((n_batch, 0, 0)),
         "tau": np.zeros((n_batch, 0)),
@@ -297,7 +305,11 @@ def _outputs(plant, kind: int, n_batch: int) -> dict[str, tuple[np.ndarray, list
         checks["Minv"] = (lambda: data.Minv, minverse)
         com_data = plant._com_data
         for name in ("com", "vcom", "acom"):
-            checks[name] = (lambda name=name: getattr(com_data, name)[0], point)
+
+            def read_point(name: str = name) -> Any:
+                return getattr(com_data, name)[0]
+
+            checks[name] = (read_point, point)
     if kind in (kernels.MULTIBODY, kernels.RIGID_EXACT):
         reaction = plant._reaction
         rq, rv = pin.neutral(reaction.model), np.linspace(0.1, 0.6, reaction.model.nv)

@@ -52,7 +52,15 @@ from typing import Any, NamedTuple
 import numpy as np
 import tomli_w
 
-from aero_pin.control import CONTROLLER_NAMES, Controller, NFTSMCGains, SMCGains, make_controller
+from aero_pin.control import (
+    CONTROLLER_NAMES,
+    NFTSMC,
+    SMC,
+    Controller,
+    NFTSMCGains,
+    SMCGains,
+    make_controller,
+)
 from aero_pin.control.feedforward import FEEDFORWARD_NAMES
 from aero_pin.exceptions import ConfigError, UnknownNameError
 from aero_pin.observers import OBSERVERS, Observer, make_observer, observer_names
@@ -118,10 +126,11 @@ def controller_spec(controller: str | Controller) -> ComponentSpec:
     built = make_controller(controller) if isinstance(controller, str) else controller
     if not isinstance(built, Controller):
         raise ConfigError(f"controller {built!r} is not an aero_pin.control.Controller")
-    if built.name in CONTROLLER_NAMES and type(built).__module__.startswith("aero_pin."):
+    shipped = built.name in CONTROLLER_NAMES and type(built).__module__.startswith("aero_pin.")
+    if shipped and isinstance(built, NFTSMC | SMC):
         return ComponentSpec(built.name, {"gains": _plain(built.gains)})
     cls = type(built)
-    fields = _plain(built) if dataclasses.is_dataclass(built) else {}
+    fields: dict[str, Any] = _plain(built) if dataclasses.is_dataclass(built) else {}
     return ComponentSpec(
         str(built.name), {"class": f"{cls.__module__}:{cls.__qualname__}", "fields": fields}
     )
