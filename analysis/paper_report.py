@@ -13,8 +13,11 @@ from pathlib import Path
 import numpy as np
 
 from aero_pin import __version__
-from aero_pin.analysis import claims as audit
 from aero_pin.analysis import paper_runs
+from aero_pin.analysis.claims_markdown import claims_markdown
+from aero_pin.analysis.claims_observer import observer_claims
+from aero_pin.analysis.claims_rules import DEPENDS, NOT_REPRODUCED, REPRODUCED
+from aero_pin.analysis.claims_tracking import tracking_claims
 from aero_pin.analysis.paper_figures import plot_observers, plot_tracking
 from aero_pin.analysis.progress import Progress
 from aero_pin.cli import Command
@@ -58,7 +61,7 @@ def write_paper(out_dir: Path, progress=print) -> dict:
             figures.append(plot_tracking(results, channel, out_dir / name, title).name)
 
     gap = float(np.max(np.abs(obs["fto"].result.gamma_hat - obs["reduced"].result.gamma_hat)))
-    claims = audit.observer_claims(
+    claims = observer_claims(
         {k: r.metrics for k, r in obs.items()},
         {k: r.metrics for k, r in obs_clean.items()},
         lipschitz,
@@ -66,7 +69,7 @@ def write_paper(out_dir: Path, progress=print) -> dict:
         observer_scenario,
         dob,
     )
-    claims += audit.tracking_claims(
+    claims += tracking_claims(
         {s: {k: r.metrics for k, r in runs.items()} for s, runs in tracking.items()},
         smc,
         scenarios,
@@ -77,9 +80,9 @@ def write_paper(out_dir: Path, progress=print) -> dict:
         "figures": figures,
         "claims": {
             "total": len(claims),
-            "reproduced": verdicts.count(audit.REPRODUCED),
-            "not_reproduced": verdicts.count(audit.NOT_REPRODUCED),
-            "depends_on_unstated_choice": verdicts.count(audit.DEPENDS),
+            "reproduced": verdicts.count(REPRODUCED),
+            "not_reproduced": verdicts.count(NOT_REPRODUCED),
+            "depends_on_unstated_choice": verdicts.count(DEPENDS),
         },
     }
     runs = {
@@ -94,7 +97,7 @@ def write_paper(out_dir: Path, progress=print) -> dict:
     }
     atomic_write_json(out_dir / "paper.json", {"summary": summary, "runs": runs})
     atomic_write_json(out_dir / "claims.json", [c.as_dict() for c in claims])
-    atomic_write_text(out_dir / "claims.md", audit.claims_markdown(claims))
+    atomic_write_text(out_dir / "claims.md", claims_markdown(claims))
     return {"summary": summary, "claims": claims, "tracking": tracking, "observer": obs}
 
 

@@ -24,7 +24,8 @@ from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 from aero_pin import __version__
-from aero_pin.analysis.claims import DEPENDS, claims_markdown
+from aero_pin.analysis.claims_markdown import claims_markdown
+from aero_pin.analysis.claims_rules import DEPENDS
 from aero_pin.analysis.coupling_report import write_coupling
 from aero_pin.analysis.describe import arm_text, fault_text, lumped_text, noise_text
 from aero_pin.analysis.fidelity import SCENARIOS as FIDELITY_SCENARIOS

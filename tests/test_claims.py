@@ -10,7 +10,23 @@ import math
 
 import pytest
 
-from aero_pin.analysis import claims as audit
+from aero_pin.analysis.claims_facts import CONTROLLED, scenario_facts
+from aero_pin.analysis.claims_markdown import claims_markdown
+from aero_pin.analysis.claims_observer import observer_claims
+from aero_pin.analysis.claims_rules import (
+    DEPENDS,
+    NOT_REPRODUCED,
+    OUTSIDE,
+    REPRODUCED,
+    Claim,
+    Tolerance,
+    about,
+    all_of,
+    judge,
+    not_worse,
+    over,
+)
+from aero_pin.analysis.claims_tracking import tracking_claims
 from aero_pin.disturbances.effectiveness import PaperFaultSchedule, StepEffectiveness
 from aero_pin.metrics.estimation import TRACKING_BAND
 from aero_pin.metrics.report import change_times, onset_time
@@ -18,10 +34,9 @@ from aero_pin.metrics.tracking import ChannelTracking
 from aero_pin.params import CHANNELS
 from aero_pin.scenarios import load_scenario
 
-R, N, D = audit.REPRODUCED, audit.NOT_REPRODUCED, audit.DEPENDS
+R, N, D = REPRODUCED, NOT_REPRODUCED, DEPENDS
 PROPOSED, BASELINE, PRINTED = "nftsmc + fto", "smc + none", "nftsmc-printed + fto"
 EXPS = ("paper-exp1", "paper-exp2")
-CONTROLLED = audit.CONTROLLED
 
 
 # -- synthetic metrics, shaped like aero_pin.metrics.result_metrics ------------------------
@@ -93,7 +108,7 @@ def scenarios():
 
 def _observer_bench(scenario, extra_changes=None) -> dict:
     """Observer inputs at which every Section 5.1 claim that can hold holds."""
-    facts = audit.scenario_facts(scenario)
+    facts = scenario_facts(scenario)
     arm = facts.arm_window_s[0]
 
     def fto(clean: bool) -> dict:
@@ -129,8 +144,8 @@ def _set_onset(bench: dict, onset: float) -> None:
         m["onset_s"] = onset
 
 
-def _observer(bench: dict) -> dict[str, audit.Claim]:
-    return {c.id: c for c in audit.observer_claims(**bench)}
+def _observer(bench: dict) -> dict[str, Claim]:
+    return {c.id: c for c in observer_claims(**bench)}
 
 
 def _tracking_bench(scenarios) -> dict:
@@ -154,62 +169,62 @@ def _tracking_bench(scenarios) -> dict:
     return {"runs": runs, "smc_sweep": sweep, "scenarios": scenarios}
 
 
-def _tracking(bench: dict) -> dict[str, audit.Claim]:
-    return {c.id: c for c in audit.tracking_claims(**bench)}
+def _tracking(bench: dict) -> dict[str, Claim]:
+    return {c.id: c for c in tracking_claims(**bench)}
 
 
 # -- the rules -------------------------------------------------------------------------------
 
 
 def test_within_and_outside_rules():
-    about = audit.about()
-    assert audit.judge(about, 1.7, 1.7 * 1.24) == R
-    assert audit.judge(about, 1.7, 1.7 * 0.76) == R
-    assert audit.judge(about, 1.7, 1.7 * 1.26) == N
-    assert audit.judge(about, 2.5, None) == N  # never happened
-    assert audit.judge(about, 2.5, math.nan) == N
-    near_zero = audit.about(0.0, 0.005)
-    assert audit.judge(near_zero, 0.0, 0.0049) == R
-    assert audit.judge(near_zero, 0.0, 0.0051) == N
-    differs = audit.Tolerance(audit.OUTSIDE, absolute=0.05)
-    assert audit.judge(differs, 0.0, 0.051) == R
-    assert audit.judge(differs, 0.0, 0.049) == N
+    band = about()
+    assert judge(band, 1.7, 1.7 * 1.24) == R
+    assert judge(band, 1.7, 1.7 * 0.76) == R
+    assert judge(band, 1.7, 1.7 * 1.26) == N
+    assert judge(band, 2.5, None) == N  # never happened
+    assert judge(band, 2.5, math.nan) == N
+    near_zero = about(0.0, 0.005)
+    assert judge(near_zero, 0.0, 0.0049) == R
+    assert judge(near_zero, 0.0, 0.0051) == N
+    differs = Tolerance(OUTSIDE, absolute=0.05)
+    assert judge(differs, 0.0, 0.051) == R
+    assert judge(differs, 0.0, 0.049) == N
 
 
 def test_not_worse_rule_floors_nones_and_margin():
-    rule = audit.not_worse(resolution=0.1)
-    assert audit.judge(rule, None, {"a": {"x": [0.05, 0.0]}}) == R  # both below resolution
-    assert audit.judge(rule, None, {"a": {"x": [0.2, 0.15]}}) == N
-    assert audit.judge(rule, None, {"a": {"x": [0.2, None]}}) == R  # baseline never recovered
-    assert audit.judge(rule, None, {"a": {"x": [None, 0.3]}}) == N  # proposed never did
-    margin = audit.not_worse(margin=0.25)
-    assert audit.judge(margin, None, [0.03, 0.0376]) == R
-    assert audit.judge(margin, None, [0.03, 0.0374]) == N
+    rule = not_worse(resolution=0.1)
+    assert judge(rule, None, {"a": {"x": [0.05, 0.0]}}) == R  # both below resolution
+    assert judge(rule, None, {"a": {"x": [0.2, 0.15]}}) == N
+    assert judge(rule, None, {"a": {"x": [0.2, None]}}) == R  # baseline never recovered
+    assert judge(rule, None, {"a": {"x": [None, 0.3]}}) == N  # proposed never did
+    margin = not_worse(margin=0.25)
+    assert judge(margin, None, [0.03, 0.0376]) == R
+    assert judge(margin, None, [0.03, 0.0374]) == N
 
 
 def test_all_and_sweep_rules_combine_verdicts():
-    about = audit.about()
-    both = audit.all_of({"a": about, "b": about})
-    assert audit.judge(both, {"a": 1.0, "b": 2.0}, {"a": 1.1, "b": 2.1}) == R
-    assert audit.judge(both, {"a": 1.0, "b": 2.0}, {"a": 1.1, "b": 3.0}) == N
-    sweep = audit.over("L", about)
-    assert audit.judge(sweep, 1.3, {"L = 2": 1.2, "L = 50": 1.4}) == R
-    assert audit.judge(sweep, 1.3, {"L = 2": 1.2, "L = 50": 0.25}) == D  # straddles the band
-    assert audit.judge(sweep, 1.3, {"L = 2": 3.0, "L = 50": 0.25}) == N
-    nested = audit.all_of({"a": sweep, "b": about})
-    assert audit.judge(nested, {"a": 1.3, "b": 1.0}, {"a": {"1": 1.3, "2": 9.0}, "b": 1.0}) == D
-    assert audit.judge(nested, {"a": 1.3, "b": 1.0}, {"a": {"1": 1.3, "2": 9.0}, "b": 9.0}) == N
+    band = about()
+    both = all_of({"a": band, "b": band})
+    assert judge(both, {"a": 1.0, "b": 2.0}, {"a": 1.1, "b": 2.1}) == R
+    assert judge(both, {"a": 1.0, "b": 2.0}, {"a": 1.1, "b": 3.0}) == N
+    sweep = over("L", band)
+    assert judge(sweep, 1.3, {"L = 2": 1.2, "L = 50": 1.4}) == R
+    assert judge(sweep, 1.3, {"L = 2": 1.2, "L = 50": 0.25}) == D  # straddles the band
+    assert judge(sweep, 1.3, {"L = 2": 3.0, "L = 50": 0.25}) == N
+    nested = all_of({"a": sweep, "b": band})
+    assert judge(nested, {"a": 1.3, "b": 1.0}, {"a": {"1": 1.3, "2": 9.0}, "b": 1.0}) == D
+    assert judge(nested, {"a": 1.3, "b": 1.0}, {"a": {"1": 1.3, "2": 9.0}, "b": 9.0}) == N
     with pytest.raises(ValueError):
-        audit.judge(sweep, 1.3, {})
+        judge(sweep, 1.3, {})
 
 
 def test_tolerance_round_trips_and_verdict_is_not_an_argument():
-    tol = audit.all_of({"t": audit.over("L", audit.about()), "e": audit.about(0.0, 0.005)})
-    assert audit.Tolerance.from_dict(json.loads(json.dumps(tol.as_dict()))) == tol
+    tol = all_of({"t": over("L", about()), "e": about(0.0, 0.005)})
+    assert Tolerance.from_dict(json.loads(json.dumps(tol.as_dict()))) == tol
     with pytest.raises(TypeError):
-        audit.Claim("id", "1", "q", "1", "1", "why", 1.0, 1.0, audit.about(), verdict=R)
+        Claim("id", "1", "q", "1", "1", "why", 1.0, 1.0, about(), verdict=R)
     with pytest.raises(ValueError):
-        audit.Tolerance("roughly")
+        Tolerance("roughly")
 
 
 def test_every_verdict_follows_from_the_numbers_in_claims_json(scenarios):
@@ -218,10 +233,10 @@ def test_every_verdict_follows_from_the_numbers_in_claims_json(scenarios):
     assert len(claims) == 16
     for c in claims:
         d = json.loads(json.dumps(c.as_dict(), allow_nan=False))
-        tol = audit.Tolerance.from_dict(d["tolerance"])
+        tol = Tolerance.from_dict(d["tolerance"])
         assert d["rule"] == tol.rule
-        assert audit.judge(tol, d["claimed_value"], d["measured_value"]) == d["verdict"], c.id
-    text = audit.claims_markdown(claims)
+        assert judge(tol, d["claimed_value"], d["measured_value"]) == d["verdict"], c.id
+    text = claims_markdown(claims)
     assert all(c.id in text and c.tolerance.describe() in text for c in claims)
 
 
@@ -242,7 +257,7 @@ def test_observer_bench_reproduces_what_can_be(scenarios):
 )
 def test_obs_max_error_over_its_two_readings(scenarios, peak, settled, verdict):
     bench = _observer_bench(scenarios["paper-observer"])
-    facts = audit.scenario_facts(scenarios["paper-observer"])
+    facts = scenario_facts(scenarios["paper-observer"])
     for ch, t in facts.abrupt_faults:
         _set_change(bench["obs"]["fto"], ch, t, peak_error=peak)
         _set_change(bench["obs_clean"]["fto"], ch, t, settled_error=settled)
@@ -254,7 +269,7 @@ def test_obs_max_error_over_its_two_readings(scenarios, peak, settled, verdict):
 )
 def test_obs_tracking_time_over_the_lipschitz_sweep(scenarios, times, verdict):
     bench = _observer_bench(scenarios["paper-observer"])
-    facts = audit.scenario_facts(scenarios["paper-observer"])
+    facts = scenario_facts(scenarios["paper-observer"])
     for m, t_track in zip(bench["sweep"].values(), times, strict=True):
         for ch, t in facts.abrupt_faults:
             _set_change(m, ch, t, tracking_time_s=t_track)
@@ -273,7 +288,7 @@ def test_obs_tracking_time_over_the_lipschitz_sweep(scenarios, times, verdict):
 )
 def test_obs_arm_tracking_time_and_error(scenarios, times, settled, verdict):
     bench = _observer_bench(scenarios["paper-observer"])
-    arm = audit.scenario_facts(scenarios["paper-observer"]).arm_window_s[0]
+    arm = scenario_facts(scenarios["paper-observer"]).arm_window_s[0]
     for m, t_track in zip(bench["sweep"].values(), times, strict=True):
         _set_change(m, "theta", arm, tracking_time_s=t_track)
     _set_change(bench["obs_clean"]["fto"], "theta", arm, settled_error=settled)
@@ -287,7 +302,7 @@ def test_obs_vs_ref35_over_the_dob_bandwidths(scenarios, rms, verdict):
         runs["noise"]["channels"]["x"]["estimation"]["rms_error_after_1s"] = value
     assert _observer(bench)["obs-vs-ref35"].verdict == verdict
     for runs in bench["dob_sweep"].values():  # no delay at any bandwidth
-        for ch, t in audit.scenario_facts(scenarios["paper-observer"]).abrupt_faults:
+        for ch, t in scenario_facts(scenarios["paper-observer"]).abrupt_faults:
             _set_change(runs["noise_free"], ch, t, tracking_time_s=0.2)
     assert _observer(bench)["obs-vs-ref35"].verdict == N
 
@@ -417,11 +432,11 @@ def test_reaching_time_formula_flips_at_the_formula_tolerance(scenarios):
 
 
 def test_facts_come_from_the_scenarios(scenarios):
-    obs = audit.scenario_facts(scenarios["paper-observer"])
+    obs = scenario_facts(scenarios["paper-observer"])
     assert obs.abrupt_faults == (("x", 6.0), ("theta", 4.0))
     assert obs.arm_window_s == (8.0, 11.0)
     assert obs.arm_term_at_start == pytest.approx(-0.09)
-    exp1 = audit.scenario_facts(scenarios["paper-exp1"])
+    exp1 = scenario_facts(scenarios["paper-exp1"])
     assert exp1.onset_s == 8.0
     assert exp1.max_loss == pytest.approx(0.1)
     assert exp1.initial_error["x"] == pytest.approx(0.4)

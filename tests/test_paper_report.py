@@ -6,7 +6,16 @@ import json
 
 import pytest
 
-from aero_pin.analysis import claims as audit
+from aero_pin.analysis.claims_comparison import comparison_claims
+from aero_pin.analysis.claims_facts import scenario_facts
+from aero_pin.analysis.claims_rules import (
+    DEPENDS,
+    NOT_REPRODUCED,
+    REPRODUCED,
+    Tolerance,
+    about,
+    judge,
+)
 from aero_pin.scenarios import load_scenario
 
 # Tests that share the session's reproduce run (conftest.reproduced_borinot) run on one
@@ -25,12 +34,12 @@ def test_paper_writes_all_figures_and_an_audit(paper_out):
     assert [n[:5] for n in names] == [f"fig{i:02d}" for i in range(2, 12)]
     claims = json.loads((paper_out / "claims.json").read_text())
     assert len(claims) >= 15
-    assert {c["verdict"] for c in claims} <= {audit.REPRODUCED, audit.NOT_REPRODUCED, audit.DEPENDS}
+    assert {c["verdict"] for c in claims} <= {REPRODUCED, NOT_REPRODUCED, DEPENDS}
     assert all(c["measured"] and c["why"] for c in claims)
     for c in claims:  # every verdict is computed from the numbers and the rule it carries
-        tolerance = audit.Tolerance.from_dict(c["tolerance"])
+        tolerance = Tolerance.from_dict(c["tolerance"])
         assert c["rule"] == tolerance.rule
-        assert audit.judge(tolerance, c["claimed_value"], c["measured_value"]) == c["verdict"]
+        assert judge(tolerance, c["claimed_value"], c["measured_value"]) == c["verdict"]
     text = (paper_out / "claims.md").read_text()
     assert all(c["id"] in text and c["tolerance_text"] in text for c in claims)
 
@@ -48,10 +57,10 @@ def test_claimed_figures_are_the_metrics_of_the_runs(paper_out):
 
 
 def test_about_and_comparison_rules():
-    about = audit.about()
-    assert audit.judge(about, 1.7, 1.48) == audit.REPRODUCED  # 13 % off
-    assert audit.judge(about, 1.7, 1.2) == audit.NOT_REPRODUCED  # 29 % off
-    assert audit.judge(about, 2.5, None) == audit.NOT_REPRODUCED  # never happened
+    band = about()
+    assert judge(band, 1.7, 1.48) == REPRODUCED  # 13 % off
+    assert judge(band, 1.7, 1.2) == NOT_REPRODUCED  # 29 % off
+    assert judge(band, 2.5, None) == NOT_REPRODUCED  # never happened
 
 
 def _metrics(**per_channel):
@@ -75,14 +84,14 @@ def test_chattering_comparison_needs_every_channel_in_both_experiments():
     quiet = _metrics(**{ch: {"chattering_hf_rms": 0.01} for ch in "xyz"})
     loud = _metrics(**{ch: {"chattering_hf_rms": 0.4} for ch in "xyz"})
     runs = {e: {"nftsmc + fto": quiet, "smc + none": loud} for e in ("paper-exp1", "paper-exp2")}
-    facts = audit.scenario_facts(load_scenario("paper-exp1"))
+    facts = scenario_facts(load_scenario("paper-exp1"))
 
     def chattering(sweep):
-        claims = audit._comparison_claims(runs, sweep, "nftsmc + fto", "smc + none", facts)
+        claims = comparison_claims(runs, sweep, "nftsmc + fto", "smc + none", facts)
         return {c.id: c for c in claims}["vs-smc-chattering"].verdict
 
-    assert chattering({"c x 1": loud}) == audit.REPRODUCED
+    assert chattering({"c x 1": loud}) == REPRODUCED
     runs["paper-exp2"] = {"nftsmc + fto": loud, "smc + none": quiet}
-    assert chattering({"c x 1": loud}) == audit.DEPENDS  # holds at the swept setting only
+    assert chattering({"c x 1": loud}) == DEPENDS  # holds at the swept setting only
     runs["paper-exp1"] = {"nftsmc + fto": loud, "smc + none": quiet}
-    assert chattering({"c x 1": quiet}) == audit.NOT_REPRODUCED
+    assert chattering({"c x 1": quiet}) == NOT_REPRODUCED
