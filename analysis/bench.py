@@ -221,7 +221,7 @@ def sweep_numbers(points: int, duration_s: float | None) -> dict | None:
     """Sweep throughput on Dask at one and two local workers (None when ``points`` is 0)."""
     if points <= 0:
         return None
-    from aero_pin.analysis.sweep import sweep_throughput
+    from aero_pin.analysis.sweep_throughput import sweep_throughput
 
     length = 2.0 if duration_s is None else min(2.0, duration_s)
     one = sweep_throughput(points=points, workers=1, duration_s=length)

@@ -32,7 +32,7 @@ from aero_pin.analysis.fidelity import SCENARIOS as FIDELITY_SCENARIOS
 from aero_pin.analysis.fidelity import fidelity_specs, study_key, write_fidelity
 from aero_pin.analysis.paper_report import write_paper
 from aero_pin.analysis.progress import Progress
-from aero_pin.analysis.sweep import coarse_sweeps_section, run_coarse_sweeps
+from aero_pin.analysis.sweep_coarse import coarse_sweeps_section, run_coarse_sweeps
 from aero_pin.cli import Command
 from aero_pin.io import atomic_write_json, atomic_write_text
 from aero_pin.robot.options import add_robot_arguments, robot_from_args

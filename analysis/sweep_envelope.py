@@ -1,0 +1,160 @@
+"""The fault envelope's headline: the largest rotor loss survived, from the sweep table.
+
+:func:`envelope_summary` reads the numbers (per pair and onset: the largest loss survived per
+rotor set, the total losses; checked against the allocation's single-rotor-loss result,
+:func:`aero_pin.testing.check_single_rotor_loss`); :func:`envelope_text` says them in words.
+Figures: :mod:`aero_pin.analysis.sweep_figures`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from aero_pin.analysis.sweep_columns import (
+    LOSS,
+    ONSET,
+    PAIR_NAMES,
+    ROTORS,
+    axis_values,
+    ok_rows,
+    onset_of,
+    pair_name,
+    percent,
+)
+from aero_pin.robot import AerialRobot
+from aero_pin.sweep.points import pair_label
+
+
+def envelope_summary(
+    rows: Sequence[dict], robot: AerialRobot | None = None, default_onset: float | None = None
+) -> dict:
+    """Largest loss survived per rotor, controller and onset, and the known-result check
+    (``default_onset``: the onset when it is not an axis)."""
+    pairs = [p for p in PAIR_NAMES if any(f"{pair_label(p)}.survived" in r for r in rows)]
+    onsets = axis_values(rows, ONSET) or [default_onset]
+    singles = [s for s in axis_values(rows, ROTORS) if "+" not in s]
+    sets = axis_values(rows, ROTORS)
+    out: dict = {
+        "points": len(rows),
+        "failed": sum(r["status"] != "ok" for r in rows),
+        "onsets_s": onsets,
+        "default_onset_s": default_onset,
+        "pairs": {},
+    }
+    for pair in pairs:
+        column = f"{pair_label(pair)}.survived"
+        by_onset = {}
+        for onset in onsets:
+            largest = {}
+            full_loss = {}
+            for rotor_set in sets:
+                cells = sorted(
+                    (
+                        r
+                        for r in ok_rows(rows)
+                        if r[ROTORS] == rotor_set and onset_of(r, default_onset) == onset
+                    ),
+                    key=lambda r: r[LOSS],
+                )
+                best = None
+                for r in cells:
+                    if not r[column]:
+                        break
+                    best = r[LOSS]
+                largest[rotor_set] = best
+                total = [r for r in cells if r[LOSS] == 1.0]
+                if total:
+                    full_loss[rotor_set] = {
+                        "survived": total[0][column],
+                        "reason": total[0].get(f"{pair_label(pair)}.reason"),
+                        "final_yaw_rate_rad_s": total[0].get(
+                            f"{pair_label(pair)}.final_yaw_rate_rad_s"
+                        ),
+                    }
+            by_onset[f"{onset:g}"] = {"largest_loss_survived": largest, "total_loss": full_loss}
+        out["pairs"][pair] = by_onset
+    out["single_rotors"] = singles
+    if robot is not None:
+        from aero_pin.testing import check_single_rotor_loss
+
+        check = check_single_rotor_loss(robot)
+        fatal = set(check.details["fatal"])
+        names = list(check.details["per_rotor"])
+        out["known_result"] = {
+            "check": "single_rotor_loss",
+            "message": check.message,
+            "fatal_rotors": sorted(fatal),
+        }
+        agree, disagree = [], []
+        for pair, by_onset in out["pairs"].items():
+            for onset, entry in by_onset.items():
+                for rotor_set, total in entry["total_loss"].items():
+                    if "+" in rotor_set:
+                        continue
+                    name = names[int(rotor_set) - 1]
+                    expected_lost = name in fatal
+                    (agree if expected_lost == (not total["survived"]) else disagree).append(
+                        f"{pair}@{onset}:rotor {rotor_set}"
+                    )
+        out["known_result"]["agree"] = len(agree)
+        out["known_result"]["disagree"] = disagree
+    return out
+
+
+def envelope_text(summary: dict) -> str:
+    """The fault envelope's headline in words."""
+    sentences = []
+    for pair, by_onset in summary["pairs"].items():
+        for onset, entry in by_onset.items():
+            single = {k: v for k, v in entry["largest_loss_survived"].items() if "+" not in k}
+            double = {k: v for k, v in entry["largest_loss_survived"].items() if "+" in k}
+            if not single:
+                continue
+            worst = min(single, key=lambda k: -1 if single[k] is None else single[k])
+            best = max(single, key=lambda k: -1 if single[k] is None else single[k])
+            text = (
+                f"{pair_name(pair)}, onset at {onset} s: the largest single-rotor loss survived "
+                f"(every smaller loss survived too) is {percent(single[best])} (rotor {best}) at "
+                f"best and {percent(single[worst])} (rotor {worst}) at worst"
+            )
+            if double:
+                lo = min(double.values(), key=lambda v: -1 if v is None else v)
+                text += f"; for two rotors at once at worst {percent(lo)}"
+            total = {k: v for k, v in entry["total_loss"].items() if "+" not in k}
+            lost = [v for v in total.values() if not v["survived"]]
+            if lost:
+                rates = [
+                    v["final_yaw_rate_rad_s"] for v in lost if v["final_yaw_rate_rad_s"] is not None
+                ]
+                first = (lost[0]["reason"] or "").split(";")[0].split(" (")[0]
+                text += (
+                    f"; with one rotor completely gone it is lost in {len(lost)} of "
+                    f"{len(total)} cases (e.g. {first})"
+                )
+                if rates:
+                    text += (
+                        f", yawing at {min(rates):.2g}-{max(rates):.2g} rad/s at the end of the run"
+                    )
+            sentences.append(text + ".")
+    known = summary.get("known_result")
+    if known is not None:
+        total = known["agree"] + len(known["disagree"])
+        if not known["fatal_rotors"]:
+            expected = "the allocation check finds every single-rotor loss survivable"
+        else:
+            expected = (
+                f"the allocation check finds full attitude control at hover lost with "
+                f"{len(known['fatal_rotors'])} of the rotors gone (the known result for "
+                "alternating-spin hexarotors)"
+            )
+        verdict = (
+            "the envelope agrees at every total single-rotor loss"
+            if not known["disagree"]
+            else f"the envelope disagrees at {len(known['disagree'])} of {total} total "
+            f"single-rotor losses ({', '.join(known['disagree'][:4])})"
+        )
+        sentences.append(
+            f"Known result: {expected}; {verdict} ({known['agree']} of {total} "
+            "controller/onset/rotor cases)."
+        )
+    return " ".join(sentences)
