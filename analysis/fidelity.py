@@ -22,7 +22,7 @@ from aero_pin.analysis.plotting import channel_axis_label, plt, save_figure
 from aero_pin.analysis.progress import Progress
 from aero_pin.cli import Command
 from aero_pin.io import atomic_write_json
-from aero_pin.metrics import result_metrics
+from aero_pin.metrics import metric_gaps, result_metrics, rms_error_after, rotor_saturation
 from aero_pin.params import CHANNELS
 from aero_pin.robot import AerialRobot, load_robot
 from aero_pin.robot.options import add_robot_arguments, robot_from_args
@@ -47,38 +47,22 @@ GAP_METRICS = (
     "final_error",
     "chattering_hf_rms",
 )
-SATURATION_MARGIN_N = 1e-6
-
-
-def _saturation(result, limits) -> dict:
-    thrust = result.extra.get("rotor_thrust_n")
-    if thrust is None:
-        return {}
-    low, high = limits
-    at_limit = (thrust <= low + SATURATION_MARGIN_N) | (thrust >= high - SATURATION_MARGIN_N)
-    return {
-        "fraction_of_samples_saturated": float(np.mean(at_limit.any(axis=2))),
-        "thrust_min_n": float(thrust.min()),
-        "thrust_max_n": float(thrust.max()),
-    }
 
 
 def _estimation(result, onset_s: float | None) -> dict | None:
     """RMS observer error against the plant's true gamma after the onset, per channel."""
     if onset_s is None or result.require_spec().observer.name == "none":
         return None
-    err = result.gamma_hat[:, 0] - result.gamma_true[:, 0]
-    late = result.t_s >= onset_s
-    if not late.any():
+    if not (result.t_s >= onset_s).any():
         return None
     return {
-        ch: {"rms_error_after_onset": float(np.sqrt(np.mean(err[late, i] ** 2)))}
+        ch: {
+            "rms_error_after_onset": rms_error_after(
+                result.t_s, result.gamma_hat[:, 0, i], result.gamma_true[:, 0, i], onset_s
+            )
+        }
         for i, ch in enumerate(CHANNELS)
     }
-
-
-def _gap(a: float | None, b: float | None) -> float | None:
-    return None if a is None or b is None else a - b
 
 
 def _plant_entry(plant: str, result, wall_s: float, robot: AerialRobot) -> dict:
@@ -86,7 +70,8 @@ def _plant_entry(plant: str, result, wall_s: float, robot: AerialRobot) -> dict:
     metrics = result_metrics(result)
     metrics["estimation_vs_true_gamma"] = _estimation(result, metrics["onset_s"])
     limits = robot.thrust_limits_n if plant != "paper" else (-np.inf, np.inf)
-    metrics["rotors"] = _saturation(result, limits)
+    saturation = rotor_saturation(result, limits)
+    metrics["rotors"] = {} if saturation is None else saturation.as_dict()
     metrics["wall_time_s"] = wall_s
     return {"result": result, "metrics": metrics}
 
@@ -97,9 +82,7 @@ def gaps(by_plant: dict) -> dict:
     out = {}
     for reference in (LUMPED, "paper"):
         other = by_plant[reference]["metrics"]["channels"]
-        out[f"{reference}_minus_{TRUTH}"] = {
-            ch: {m: _gap(other[ch][m], truth[ch][m]) for m in GAP_METRICS} for ch in SHOWN
-        }
+        out[f"{reference}_minus_{TRUTH}"] = metric_gaps(other, truth, SHOWN, GAP_METRICS)
     return out
 
 

@@ -17,18 +17,12 @@ import pytest
 from aero_pin import load_robot
 from aero_pin.coupling.study import lumped_term_of, run_coupling_study, summarize
 from aero_pin.exceptions import ConfigError
+from aero_pin.metrics import SurvivalEnvelope, fault_survival, open_loop_errors
 from aero_pin.scenarios import load_scenario
 from aero_pin.sim.runner import run
 from aero_pin.sweep import load_sweep, parse_sweep, run_sweep
 from aero_pin.sweep import runner as sweep_runner
-from aero_pin.sweep.points import (
-    VersionMismatch,
-    compute_point,
-    open_loop_errors,
-    plan_point,
-    survival,
-    toolkit_versions,
-)
+from aero_pin.sweep.points import VersionMismatch, compute_point, plan_point, toolkit_versions
 from aero_pin.testing import check_single_rotor_loss
 from tests.conftest import COUPLING_STUDY
 
@@ -265,7 +259,7 @@ def test_validity_open_loop_at_the_paper_point_equals_the_coupling_study(default
     assert robot.arm_mass_kg == default.arm_mass_kg and spec.robot.sha256 == (
         RunSpec.from_toml(task.runs[0].spec_toml).robot.sha256
     )
-    ours = open_loop_errors(robot, spec.scenario, True, 1.0)
+    ours = open_loop_errors(robot, spec.scenario, True, 1.0).as_dict()
     exp1 = load_scenario("paper-exp1")
     # the shared study (tests/conftest.py) is the one of paper-exp1's motion, step and term
     assert default_coupling_study.motion == exp1.arm_motion
@@ -376,7 +370,9 @@ def test_fault_envelope_zero_loss_is_the_healthy_run_and_an_uncompensable_loss_f
         spec = RunSpec.from_toml(entry.spec_toml)
         healthy = spec.replace(scenario=_without_fault(spec.scenario))
         result = run(healthy).result
-        expected = survival(result, 0.2, zero.study)
+        envelope = SurvivalEnvelope.from_options(zero.study)
+        expected = fault_survival(result, 0.2, envelope, spec.make_robot().thrust_limits_n)
+        expected = expected.as_dict()
         prefix = entry.pair.replace(" ", "")
         got = {
             k[len(prefix) + 1 :]: v

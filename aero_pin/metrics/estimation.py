@@ -60,3 +60,20 @@ def estimation_metrics(
             }
         )
     return out
+
+
+def rms_error_after(
+    t: np.ndarray, gamma_hat: np.ndarray, gamma_true: np.ndarray, from_s: float
+) -> float | None:
+    """RMS of ``gamma_hat - gamma_true`` from ``from_s`` [s] on (same unit as gamma:
+    [m/s^2 | rad/s^2]); None when no sample lies there.
+
+    Args:
+        t: sample times (n,) [s].
+        gamma_hat, gamma_true: one channel (n,).
+        from_s: the start of the window [s] (a fault onset).
+    """
+    late = t >= from_s
+    if not late.any():
+        return None
+    return float(np.sqrt(np.mean((gamma_hat[late] - gamma_true[late]) ** 2)))
