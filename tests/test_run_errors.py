@@ -196,3 +196,20 @@ def test_rms_error_after_an_onset():
     assert rms_error_after(t, hat, true, 2.0) == pytest.approx(2.0, rel=1e-15)
     assert rms_error_after(t, hat, true, 1.0) == pytest.approx(math.sqrt(3.0), rel=1e-15)
     assert rms_error_after(t, hat, true, 5.0) is None
+
+
+def test_a_sweep_with_a_bad_study_tolerance_is_refused_before_it_runs():
+    import dataclasses
+
+    from aero_pin.sweep import load_sweep
+    from aero_pin.sweep.points import study_options
+
+    envelope = load_sweep("fault-envelope-coarse")
+    bad = dataclasses.replace(envelope, study={"tilt_limit_rad": 0.0})
+    with pytest.raises(ConfigError, match=r"\[study\] survival envelope tilt_limit_rad = 0.0"):
+        study_options(bad)
+    validity = load_sweep("validity-map-coarse")
+    bad = dataclasses.replace(validity, study={"position_tolerance_m": -1e-3})
+    with pytest.raises(ConfigError, match="lumped tolerance position_tolerance_m = -0.001"):
+        study_options(bad)
+    assert study_options(envelope)["tilt_limit_rad"] == 0.35

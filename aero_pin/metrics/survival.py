@@ -110,12 +110,10 @@ def fault_survival(
     t = result.t_s
     after = t >= onset_s
     dt_log = float(t[1] - t[0]) if t.size > 1 else 0.0
-    pinned = (
-        pinned_rotors(result, thrust_limits_n)[after].any(axis=1)
-        if ROTOR_THRUST in result.extra
-        else None
-    )
-    longest = 0.0 if pinned is None else longest_true_run(pinned) * dt_log
+    longest = 0.0
+    if ROTOR_THRUST in result.extra and thrust_limits_n is not None:  # run_errors checked
+        pinned = np.asarray(pinned_rotors(result, thrust_limits_n)[after].any(axis=1))
+        longest = longest_true_run(pinned) * dt_log
     reasons = []
     if not result.complete:
         reasons.append(result.status)

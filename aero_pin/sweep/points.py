@@ -120,12 +120,13 @@ def study_options(sweep: SweepSpec) -> dict:
             f"{sweep.source}: unknown [study] option(s) {', '.join(unknown)} for kind "
             f"{sweep.kind!r}; known: {', '.join(sorted(known))}"
         )
-    checked = {"validity-map": LumpedTolerance, "fault-envelope": SurvivalEnvelope}
-    if sweep.kind in checked:
-        try:
-            checked[sweep.kind].from_options(options)
-        except ConfigError as exc:
-            raise ConfigError(f"{sweep.source}: [study] {exc}") from None
+    try:
+        if sweep.kind == "validity-map":
+            LumpedTolerance.from_options(options)
+        elif sweep.kind == "fault-envelope":
+            SurvivalEnvelope.from_options(options)
+    except ConfigError as exc:
+        raise ConfigError(f"{sweep.source}: [study] {exc}") from None
     return options
 
 
