@@ -2,9 +2,9 @@
 the paper compares, plus sweeps over the choices the paper does not state.
 
 Everything here returns results and metrics; figures and the claims table are built from
-them in ``paper_report.py`` and ``claims.py``. Every function takes the scenario it runs
-(default: the shipped one), so the claims audit reads its scenario facts (fault onset,
-change times, arm window) from the same objects the runs used.
+them in ``paper_report.py`` and the ``claims_*.py`` modules. Every function takes the
+scenario it runs (default: the shipped one), so the claims audit reads its scenario facts
+(fault onset, change times, arm window) from the same objects the runs used.
 """
 
 from __future__ import annotations
