@@ -76,11 +76,14 @@ class ArmParams:
 
 @dataclass(frozen=True)
 class VehicleParams:
-    """Hexarotor airframe (Table 1) and its rotors.
+    """Multirotor airframe (Table 1) and its rotors (a hexarotor by default).
 
-    Rotor k (k = 1..6) sits at azimuth 180 deg + 60 deg (k - 1), radius ``rotor_radius_m``,
-    in the body x-y plane, thrust along body +z, reaction torque Q_k = s_k k_m T_k with
-    s = (+1, -1, +1, -1, +1, -1).
+    The ``rotor_count`` rotors sit on ``rotor_count / 2`` arms when ``coaxial`` (a pair per
+    arm, one above the other) or one per arm otherwise. Arm j sits at azimuth
+    ``first_azimuth_rad + 360 deg j / arms``, radius ``rotor_radius_m``, in the body x-y
+    plane; every thrust is along body +z and the reaction torque is Q_k = s_k k_m T_k. The
+    default is the paper's hexarotor: rotor k at 180 deg + 60 deg (k - 1), s = (+1, -1, +1,
+    -1, +1, -1) (docs/design.md 2.1).
 
     Attributes:
         airframe_mass_kg: m, the airframe without the arm [kg].
@@ -90,6 +93,14 @@ class VehicleParams:
         thrust_min_n, thrust_max_n: per-rotor thrust limits [N].
         gravity_m_s2: g [m/s^2].
         arm: the arm's parameters.
+        rotor_count: number of rotors (>= 4; even when ``coaxial``).
+        spins: s_k per rotor (+1 / -1), or None for the default pattern: alternating
+            (+1, -1, ...) round the arms; coaxial, +1 / -1 alternating round the top rotors
+            with each bottom rotor spinning against the one above it.
+        first_azimuth_rad: azimuth of arm 1 [rad] (pi: on the body's -x axis).
+        coaxial: two rotors per arm, ``coaxial_spacing_m`` apart along z.
+        coaxial_spacing_m: vertical distance between a coaxial pair [m] (the top rotor at
+            +spacing / 2, the bottom at -spacing / 2).
     """
 
     airframe_mass_kg: float = 3.85
@@ -100,8 +111,14 @@ class VehicleParams:
     thrust_max_n: float = 15.0
     gravity_m_s2: float = GRAVITY_M_S2
     arm: ArmParams = field(default_factory=ArmParams)
+    rotor_count: int = 6
+    spins: tuple[int, ...] | None = None
+    first_azimuth_rad: float = math.pi
+    coaxial: bool = False
+    coaxial_spacing_m: float = 0.1
 
     def __post_init__(self) -> None:
+        self._check_rotors()
         _require_positive(
             "VehicleParams",
             airframe_mass_kg=self.airframe_mass_kg,
@@ -133,15 +150,59 @@ class VehicleParams:
         """m_T = m + m1 [kg]."""
         return self.airframe_mass_kg + self.arm.mass_kg
 
+    def _check_rotors(self) -> None:
+        count = self.rotor_count
+        if isinstance(count, bool) or not isinstance(count, int) or count < 4:
+            raise ConfigError(
+                f"VehicleParams.rotor_count = {count!r} is not allowed: a multirotor with full "
+                "thrust and attitude control needs an integer >= 4"
+            )
+        if self.coaxial and count % 2:
+            raise ConfigError(
+                f"VehicleParams.rotor_count = {count} with coaxial = true is not allowed: "
+                "coaxial rotors come in pairs (give an even count)"
+            )
+        if self.spins is not None and (
+            len(self.spins) != count or any(s not in (1, -1) for s in self.spins)
+        ):
+            raise ConfigError(
+                f"VehicleParams.spins = {self.spins!r} is not allowed: give {count} entries, "
+                "each +1 or -1"
+            )
+        if not math.isfinite(self.first_azimuth_rad):
+            raise ConfigError(
+                f"VehicleParams.first_azimuth_rad = {self.first_azimuth_rad!r} must be finite"
+            )
+        _require_positive("VehicleParams", coaxial_spacing_m=self.coaxial_spacing_m)
+
+    @property
+    def arm_count(self) -> int:
+        """Number of airframe arms carrying rotors (half the rotors when coaxial)."""
+        return self.rotor_count // 2 if self.coaxial else self.rotor_count
+
     @property
     def spin_directions(self) -> tuple[int, ...]:
-        """s_k for rotors 1..6 (+1: reaction torque along +z per unit thrust)."""
-        return (1, -1, 1, -1, 1, -1)
+        """s_k for rotors 1..n (+1: reaction torque along +z per unit thrust)."""
+        if self.spins is not None:
+            return tuple(self.spins)
+        top = tuple(1 if j % 2 == 0 else -1 for j in range(self.arm_count))
+        return top + tuple(-s for s in top) if self.coaxial else top
 
     @property
     def rotor_azimuths_rad(self) -> tuple[float, ...]:
-        """Azimuth of rotor k in the body x-y plane [rad], k = 1..6."""
-        return tuple(math.pi + k * math.pi / 3 for k in range(6))
+        """Azimuth of rotor k in the body x-y plane [rad], k = 1..n (coaxial: the top
+        rotors of arms 1..n/2, then the bottom rotors in the same order)."""
+        arms = self.arm_count
+        top = tuple(self.first_azimuth_rad + 2.0 * math.pi * j / arms for j in range(arms))
+        return top + top if self.coaxial else top
+
+    @property
+    def rotor_heights_m(self) -> tuple[float, ...]:
+        """Height of rotor k above the airframe CoM [m] (0 unless coaxial)."""
+        if not self.coaxial:
+            return (0.0,) * self.rotor_count
+        half = 0.5 * self.coaxial_spacing_m
+        return (half,) * self.arm_count + (-half,) * self.arm_count
 
 
 @dataclass(frozen=True)

@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 from aero_pin.exceptions import ConfigError
-from aero_pin.robot.loader import AerialRobot
-from aero_pin.robot.virtual_input import N_ROTORS
+from aero_pin.robot.loader import CONTROL_ROWS, AerialRobot, control_rank
 from aero_pin.scenarios import Scenario
 
 
@@ -25,14 +24,16 @@ def require_arm_motion_fits(robot: AerialRobot, scenario: Scenario, study: str) 
 
 
 def require_flyable(robot: AerialRobot, study: str) -> None:
-    """Refuse a robot the rotorcraft plants cannot fly (they drive six rotors).
+    """Refuse a robot the rotorcraft plants cannot fly: any rotor count is flown, but the
+    rotors must control thrust, roll, pitch and yaw (allocation rank 4 on those rows; a robot
+    loaded without its checks may lack it).
 
     Raises:
-        ConfigError: naming the study and the rotor count.
+        ConfigError: naming the study, the rotor count and the rank.
     """
-    rotors = len(robot.sidecar.rotors)
-    if rotors != N_ROTORS:
+    rank = control_rank(robot.allocation)
+    if rank < len(CONTROL_ROWS):
         raise ConfigError(
-            f"{study} cannot use robot {robot.name!r}: it has {rotors} rotors and the "
-            f"rotorcraft plants fly {N_ROTORS}"
+            f"{study} cannot use robot {robot.name!r}: its {robot.n_rotors} rotors' allocation "
+            f"has rank {rank} on thrust and the three torques, and the rotorcraft plants need 4"
         )

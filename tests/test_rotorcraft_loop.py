@@ -248,16 +248,19 @@ def test_parts_without_a_compiled_form_run_in_the_python_loop(robot):
         )
 
 
+@pytest.mark.parametrize("robot_name", ("borinot", "quadrotor", "octorotor", "coaxial-octorotor"))
 @pytest.mark.parametrize("plant_name", ("rigid-lumped", "rigid-exact", "multibody"))
-def test_another_robot_gives_the_same_bits_in_both_loops(plant_name):
-    from aero_pin import load_borinot
+def test_another_robot_gives_the_same_bits_in_both_loops(plant_name, robot_name):
+    from aero_pin.robot.source import resolve_robot
 
-    borinot = load_borinot()
+    other = resolve_robot(robot_name)
     scenario = early("paper-exp1", duration_s=0.5)
-    a, diverged_a = run(borinot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "compiled")
-    b, diverged_b = run(borinot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "python")
+    a, diverged_a = run(other, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "compiled")
+    b, diverged_b = run(other, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "python")
     assert_same(a, b)
     assert diverged_a == diverged_b
+    assert a.extra["rotor_thrust_n"].shape[2] == other.n_rotors
+    assert a.extra["rotor_effectiveness"].shape[2] == other.n_rotors
     # a batch with noise on a robot whose airframe CoM is off its base-link origin (the arm
     # reaction is moved to the CoM), across a chunk edge (500 samples)
     scenario = early("paper-exp1", duration_s=0.6)

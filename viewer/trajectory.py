@@ -44,7 +44,6 @@ from aero_pin.robot import AerialRobot
 from aero_pin.robot.source import RobotSource
 from aero_pin.sim.result import SimResult
 
-N_ROTORS = 6
 THRUST_CHANNELS = (2, 3, 4, 5)
 """Channels whose inputs the rotors make: z (U3), roll, pitch and yaw torques."""
 PITCH = CHANNELS.index("theta")
@@ -92,7 +91,7 @@ def rotate_by_quaternion_xyzw(quat_xyzw: np.ndarray, vec: np.ndarray) -> np.ndar
 def thrusts_from_virtual_inputs(
     u: np.ndarray, phi_rad: np.ndarray, theta_rad: np.ndarray, allocation: np.ndarray
 ) -> np.ndarray:
-    """Least-norm rotor thrusts (n, 6) [N] that make the virtual inputs ``u`` (n, 6).
+    """Least-norm rotor thrusts (n, rotors) [N] that make the virtual inputs ``u`` (n, 6).
 
     ``U_z = U3 / (cos(theta) cos(phi))``; ``T = pinv(A[2:6]) [U_z, u4, u5, u6]``.
     """
@@ -102,13 +101,13 @@ def thrusts_from_virtual_inputs(
 
 
 def rotor_effectiveness_from_channels(
-    rho: np.ndarray, reading: FaultReading
+    rho: np.ndarray, reading: FaultReading, n_rotors: int
 ) -> tuple[np.ndarray, str]:
-    """Per-rotor effectiveness (n, 6) from per-channel rho (n, 6), and how it was derived
-    (see the module docstring)."""
+    """Per-rotor effectiveness (n, n_rotors) from per-channel rho (n, 6), and how it was
+    derived (see the module docstring)."""
     if reading is FaultReading.ADDITIVE:
-        return np.ones((rho.shape[0], N_ROTORS)), "all rotors healthy (additive reading)"
-    same = rotors_from_channels(rho)
+        return np.ones((rho.shape[0], n_rotors)), "all rotors healthy (additive reading)"
+    same = rotors_from_channels(rho, n_rotors)
     if same is not None:
         return same, "the channel fault, equal on all six channels: the same on every rotor"
     worst = rho[:, list(THRUST_CHANNELS)].min(axis=1)
@@ -116,7 +115,7 @@ def rotor_effectiveness_from_channels(
         "the channel fault differs between channels (no equivalent rotor fault): each rotor "
         "drawn with the smallest z, roll, pitch, yaw effectiveness"
     )
-    return np.repeat(worst[:, None], N_ROTORS, axis=1), note
+    return np.repeat(worst[:, None], n_rotors, axis=1), note
 
 
 @dataclass(frozen=True, eq=False)
@@ -155,12 +154,13 @@ class Trajectory:
             raise DimensionError(
                 f"Trajectory.t_s has shape {t.shape}; need (n,) finite, increasing, n >= 1"
             )
+        rotors = np.shape(self.rotor_thrust_n)[-1]
         widths = {
             "base_position_m": 3,
             "base_quaternion_xyzw": 4,
             "q_arm_rad": None,
-            "rotor_thrust_n": N_ROTORS,
-            "rotor_effectiveness": N_ROTORS,
+            "rotor_thrust_n": None,
+            "rotor_effectiveness": rotors,
             "arm_wrench_body": 6,
         }
         object.__setattr__(self, "t_s", t)
@@ -298,7 +298,7 @@ def trajectory_from_result(
         sources["effectiveness"] = "logged"
     else:
         rho_rotors, how = rotor_effectiveness_from_channels(
-            scenario.fault_schedule(t), scenario.fault_reading
+            scenario.fault_schedule(t), scenario.fault_reading, robot.n_rotors
         )
         sources["effectiveness"] = f"{how}; {scenario_note}"
 
@@ -323,6 +323,11 @@ def trajectory_from_result(
         else:
             sources["arm wrench"] = "none (no arm term)"
 
+    if thrust.shape[1] != robot.n_rotors or rho_rotors.shape[1] != robot.n_rotors:
+        raise ResultFileError(
+            f"{where}: the logged rotor signals have {thrust.shape[1]} and "
+            f"{rho_rotors.shape[1]} columns, but robot {robot.name!r} has {robot.n_rotors} rotors"
+        )
     return Trajectory(
         t_s=t,
         base_position_m=pos,

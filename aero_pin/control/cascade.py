@@ -194,7 +194,8 @@ class CascadeLaw(ControlLaw):
             gains fly roll, pitch, yaw).
         feedforward: subtracted from the controller's virtual inputs before the inversion
             and added back to what the observer is told (:mod:`aero_pin.control.feedforward`).
-        allocation: the (6, 6) allocation matrix (thrusts -> body wrench about the CoM).
+        allocation: the (6, n) allocation matrix of n rotors (thrusts -> body wrench about the
+            CoM).
         thrust_limits_n: per-rotor (min, max) [N].
         dt_s: control period [s].
         settings: the cascade's own choices.

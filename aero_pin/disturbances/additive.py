@@ -88,16 +88,16 @@ class AdditiveFault(Disturbance):
 
 
 class FaultTarget(StrEnum):
-    """What the six entries of an effectiveness schedule act on (docs/design.md 3.1).
+    """What the entries of an effectiveness schedule act on (docs/design.md 3.1).
 
     ``channels``: the paper model's six inputs (U1, U2, U3, tau_x, tau_y, tau_z).
-    ``rotors``: rotor k in entry k - 1 (the rotorcraft plants' inputs).
+    ``rotors``: rotor k in entry k - 1 (the rotorcraft plants' inputs, one per rotor).
 
     The two are interchangeable only when every entry is the same at every time: a loss
     of rho on all six channels scales the whole wrench by rho, which is what a loss of rho
     on every rotor does before the thrust limits. Any other schedule has no equivalent on the
     other side, and a plant that would need the conversion refuses it
-    (:func:`aero_pin.disturbances.targets.require_target`).
+    (:func:`aero_pin.disturbances.targets.effectiveness_for`).
     """
 
     CHANNELS = "channels"
@@ -114,7 +114,8 @@ class FaultModel:
     """An effectiveness schedule together with how it enters the plant and what it acts on.
 
     Attributes:
-        schedule: rho(t), six entries (:class:`NoFault` by default).
+        schedule: rho(t): six entries on channels, one per rotor on rotors
+            (:class:`NoFault` by default).
         reading: ``"multiplicative"`` (physical, the default) or ``"additive"`` (the paper's
             observer test); a :class:`FaultReading` or its name.
         acts_on: ``"channels"`` (default) or ``"rotors"``; a :class:`FaultTarget` or its
@@ -138,6 +139,12 @@ class FaultModel:
             raise ConfigError(
                 "fault acts_on = 'rotors' is not allowed with reading = 'additive': the "
                 "additive reading adds channel accelerations (use acts_on = 'channels')"
+            )
+        if acts_on is FaultTarget.CHANNELS and self.schedule.entries != 6:
+            raise ConfigError(
+                f"a fault that acts on channels needs six entries (one per channel); the "
+                f"schedule has {self.schedule.entries} (set acts_on = 'rotors' for one entry "
+                "per rotor)"
             )
         object.__setattr__(self, "acts_on", acts_on)
         faulted = any(self.schedule.faulted_channels)

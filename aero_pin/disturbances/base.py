@@ -41,6 +41,31 @@ ONES = readonly(np.ones(N_CHANNELS))
 """A read-only ``(6,)`` row of ones, the healthy effectiveness."""
 
 
+def entry_count(owner: str, **values: object) -> int:
+    """The number of entries of a schedule whose fields are ``values``: the length of the
+    fields given as sequences (they must agree), or six (the channels) when all are scalars.
+
+    A schedule's entries are the six channels, or one per rotor when the fault acts on
+    rotors (:class:`aero_pin.disturbances.FaultTarget`), so any count >= 1 is accepted here;
+    the plant that applies it checks the count against its inputs.
+
+    Raises:
+        ConfigError: two fields give different counts, or a field is an empty sequence.
+    """
+    counts = {
+        name: len(value)
+        for name, value in values.items()
+        if isinstance(value, Sequence | np.ndarray) and not isinstance(value, str)
+    }
+    if any(count == 0 for count in counts.values()) or len(set(counts.values())) > 1:
+        given = ", ".join(f"{name} has {count}" for name, count in counts.items())
+        raise ConfigError(
+            f"{owner}: {given} entries; give one number or the same count for each (six "
+            f"channels {', '.join(CHANNELS)}, or one per rotor)"
+        )
+    return next(iter(counts.values()), N_CHANNELS)
+
+
 def channel_vector(
     value: float | Sequence[float] | np.ndarray,
     name: str,
@@ -48,27 +73,27 @@ def channel_vector(
     low: float = -math.inf,
     high: float = math.inf,
     allow_inf: bool = False,
+    width: int = N_CHANNELS,
 ) -> tuple[float, ...]:
-    """A scalar or six per-channel values as a tuple of six floats, range-checked.
+    """A scalar or ``width`` per-entry values as a tuple of ``width`` floats, range-checked.
 
     Args:
-        value: one number (used on every channel) or six, in channel order x, y, z, phi,
-            theta, psi.
+        value: one number (used on every entry) or ``width`` of them: six in channel order
+            x, y, z, phi, theta, psi, or one per rotor (:func:`entry_count`).
         name: what the value is, for the error message (``"StepEffectiveness.rho_after"``).
         low, high: inclusive bounds every entry must respect.
         allow_inf: accept +-inf entries (for example "never" as an onset time).
+        width: the number of entries (six channels by default).
 
     Raises:
         ConfigError: wrong length, not a number, or out of [low, high].
     """
     arr = np.asarray(value, dtype=object)
     if arr.ndim == 0:
-        arr = np.full(N_CHANNELS, arr.item(), dtype=object)
-    if arr.shape != (N_CHANNELS,):
-        raise ConfigError(
-            f"{name} = {value!r} is not allowed: give one number or {N_CHANNELS} "
-            f"(channels {', '.join(CHANNELS)})"
-        )
+        arr = np.full(width, arr.item(), dtype=object)
+    if arr.shape != (width,):
+        what = f"channels {', '.join(CHANNELS)}" if width == N_CHANNELS else "one per entry"
+        raise ConfigError(f"{name} = {value!r} is not allowed: give one number or {width} ({what})")
     out = []
     for entry in arr:
         if isinstance(entry, bool) or not isinstance(entry, int | float | np.integer | np.floating):

@@ -5,8 +5,11 @@ rho that multiplies the input, ``xdd = f + g * rho(t) * u + ...``; rho = 1 is a 
 channel, rho = 0 a dead one. How a schedule enters the plant (multiplying the input, or its
 value added as an acceleration signal) is chosen by :class:`aero_pin.disturbances.FaultModel`.
 
-Shapes: ``rho(t)`` for a scalar time [s] is ``(6,)`` (the same for every batch member, so it
-broadcasts against ``(N, 6)``); for an array of times of shape ``T`` it is ``T + (6,)``.
+Shapes: ``rho(t)`` for a scalar time [s] is ``(n,)`` (the same for every batch member, so it
+broadcasts against ``(N, n)``); for an array of times of shape ``T`` it is ``T + (n,)``. The
+``n`` entries (:attr:`EffectivenessSchedule.entries`) are the six channels, or one per rotor
+for a fault that acts on rotors; a schedule given only scalars has six (and, being the same
+on every entry, converts to any rotor count, :mod:`aero_pin.disturbances.targets`).
 Returned arrays may be shared read-only buffers.
 
 Schedules compose by product: ``StepEffectiveness(8.0, 0.9) * PaperFaultSchedule()``.
@@ -22,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aero_pin.disturbances.base import N_CHANNELS, ONES, channel_vector, readonly
+from aero_pin.disturbances.base import N_CHANNELS, ONES, channel_vector, entry_count, readonly
 from aero_pin.exceptions import ConfigError
 from aero_pin.timefunction import TimeFunction
 
@@ -30,7 +33,7 @@ _UNIT = {"low": 0.0, "high": 1.0}
 
 
 class EffectivenessSchedule(TimeFunction):
-    """rho(t) in [0, 1] per channel; ``__call__(t_s) -> (6,)`` or ``t.shape + (6,)``.
+    """rho(t) in [0, 1] per entry; ``__call__(t_s) -> (n,)`` or ``t.shape + (n,)``.
 
     Subclasses implement :meth:`at_times` and :attr:`faulted_channels`, and may override
     :meth:`at_time` with a faster scalar path (the plant's hot path may call it directly).
@@ -38,28 +41,33 @@ class EffectivenessSchedule(TimeFunction):
 
     @abstractmethod
     def at_times(self, t_s: np.ndarray) -> np.ndarray:
-        """rho at an array of times [s], shape ``t.shape + (6,)``, entries in [0, 1]; one
-        time gives ``(6,)`` (:meth:`at_time`, or calling the object)."""
+        """rho at an array of times [s], shape ``t.shape + (n,)``, entries in [0, 1]; one
+        time gives ``(n,)`` (:meth:`at_time`, or calling the object)."""
 
     @property
     @abstractmethod
     def faulted_channels(self) -> tuple[bool, ...]:
-        """For each channel, whether rho can differ from 1 at some time."""
+        """For each entry, whether rho can differ from 1 at some time."""
+
+    @property
+    def entries(self) -> int:
+        """The number of entries of rho(t): six channels, or one per rotor."""
+        return len(self.faulted_channels)
 
     def change_times(self) -> tuple[tuple[float, ...], ...]:
         """Per channel, the times [s] at which rho jumps (an onset or a step); none by default.
 
         Metrics use them to time an observer's response to each abrupt change.
         """
-        return ((),) * N_CHANNELS
+        return ((),) * self.entries
 
     def scaled_row(self, scale: np.ndarray | tuple[float, ...]) -> Callable[[float], np.ndarray]:
-        """A scalar-time function ``t -> scale * rho(t)``, shape ``(1, 6)``, for hot paths.
+        """A scalar-time function ``t -> scale * rho(t)``, shape ``(1, n)``, for hot paths.
 
         The default costs one multiply more than :meth:`at_time`; schedules with
         precomputed coefficients fold ``scale`` into them.
         """
-        row = readonly(np.reshape(scale, (1, N_CHANNELS)))
+        row = readonly(np.reshape(scale, (1, self.entries)))
         at_time = self.at_time
         return lambda t_s: row * at_time(t_s)
 
@@ -89,14 +97,15 @@ class ConstantEffectiveness(EffectivenessSchedule):
     """rho(t) = rho for all t.
 
     Attributes:
-        rho: one value or six (channel order), each in [0, 1].
+        rho: one value, six (channel order) or one per rotor, each in [0, 1].
     """
 
     rho: float | tuple[float, ...] = 1.0
     _rho: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        rho = channel_vector(self.rho, "ConstantEffectiveness.rho", **_UNIT)
+        width = entry_count("ConstantEffectiveness", rho=self.rho)
+        rho = channel_vector(self.rho, "ConstantEffectiveness.rho", **_UNIT, width=width)
         object.__setattr__(self, "rho", rho)
         object.__setattr__(self, "_rho", readonly(rho))
 
@@ -104,7 +113,7 @@ class ConstantEffectiveness(EffectivenessSchedule):
         return self._rho
 
     def at_times(self, t_s: np.ndarray) -> np.ndarray:
-        return np.broadcast_to(self._rho, np.shape(t_s) + (N_CHANNELS,)).copy()
+        return np.broadcast_to(self._rho, np.shape(t_s) + self._rho.shape).copy()
 
     @property
     def faulted_channels(self) -> tuple[bool, ...]:
@@ -121,8 +130,9 @@ class StepEffectiveness(EffectivenessSchedule):
 
     Attributes:
         t_step_s: step time [s].
-        rho_after: effectiveness from t_step_s on, one value or six, in [0, 1].
-        rho_before: effectiveness before t_step_s, one value or six, in [0, 1].
+        rho_after: effectiveness from t_step_s on, one value, six (channels) or one per
+            rotor, in [0, 1].
+        rho_before: effectiveness before t_step_s, as ``rho_after``.
     """
 
     t_step_s: float
@@ -137,8 +147,15 @@ class StepEffectiveness(EffectivenessSchedule):
                 f"StepEffectiveness.t_step_s = {self.t_step_s!r} is not allowed: it must be a "
                 "finite time [s]"
             )
-        after = channel_vector(self.rho_after, "StepEffectiveness.rho_after", **_UNIT)
-        before = channel_vector(self.rho_before, "StepEffectiveness.rho_before", **_UNIT)
+        width = entry_count(
+            "StepEffectiveness", rho_after=self.rho_after, rho_before=self.rho_before
+        )
+        after = channel_vector(
+            self.rho_after, "StepEffectiveness.rho_after", **_UNIT, width=width
+        )
+        before = channel_vector(
+            self.rho_before, "StepEffectiveness.rho_before", **_UNIT, width=width
+        )
         object.__setattr__(self, "t_step_s", float(self.t_step_s))
         object.__setattr__(self, "rho_after", after)
         object.__setattr__(self, "rho_before", before)
@@ -167,7 +184,7 @@ class StepEffectiveness(EffectivenessSchedule):
 
 @dataclass(frozen=True)
 class SinusoidalEffectiveness(EffectivenessSchedule):
-    """Per channel: rho_i = 1 before onset_i, then a biased sinusoid of a common frequency.
+    """Per entry: rho_i = 1 before onset_i, then a biased sinusoid of a common frequency.
 
     ``rho_i(t) = offset_i + sin_amplitude_i sin(omega t) + cos_amplitude_i cos(omega t)``
     for ``t >= onset_s_i``, and 1 for ``t < onset_s_i`` (``onset_s_i = inf``: healthy). The
@@ -175,17 +192,18 @@ class SinusoidalEffectiveness(EffectivenessSchedule):
 
     Attributes:
         omega_rad_s: angular frequency omega [rad/s], shared by the channels.
-        onset_s: fault onset per channel [s] (inf = never).
-        offset, sin_amplitude, cos_amplitude: per channel, with
+        onset_s: fault onset per entry [s] (inf = never); one value or one per entry (six
+            channels, or one per rotor), as the fields below.
+        offset, sin_amplitude, cos_amplitude: per entry, with
             ``offset -+ (|sin_amplitude| + |cos_amplitude|)`` inside [0, 1], so rho stays in
             [0, 1] at all times.
     """
 
     omega_rad_s: float = 0.0
-    onset_s: tuple[float, ...] = (math.inf,) * N_CHANNELS
-    offset: tuple[float, ...] = (1.0,) * N_CHANNELS
-    sin_amplitude: tuple[float, ...] = (0.0,) * N_CHANNELS
-    cos_amplitude: tuple[float, ...] = (0.0,) * N_CHANNELS
+    onset_s: float | tuple[float, ...] = math.inf
+    offset: float | tuple[float, ...] = 1.0
+    sin_amplitude: float | tuple[float, ...] = 0.0
+    cos_amplitude: float | tuple[float, ...] = 0.0
     _onsets: tuple[float, ...] = field(init=False, repr=False, compare=False)
     _coefficients: tuple[np.ndarray, ...] = field(init=False, repr=False, compare=False)
 
@@ -195,10 +213,17 @@ class SinusoidalEffectiveness(EffectivenessSchedule):
             raise ConfigError(
                 f"{owner}.omega_rad_s = {self.omega_rad_s!r} is not allowed: it must be finite"
             )
-        onset = channel_vector(self.onset_s, f"{owner}.onset_s", allow_inf=True)
-        offset = channel_vector(self.offset, f"{owner}.offset", **_UNIT)
-        a_sin = channel_vector(self.sin_amplitude, f"{owner}.sin_amplitude")
-        a_cos = channel_vector(self.cos_amplitude, f"{owner}.cos_amplitude")
+        n = entry_count(
+            owner,
+            onset_s=self.onset_s,
+            offset=self.offset,
+            sin_amplitude=self.sin_amplitude,
+            cos_amplitude=self.cos_amplitude,
+        )
+        onset = channel_vector(self.onset_s, f"{owner}.onset_s", allow_inf=True, width=n)
+        offset = channel_vector(self.offset, f"{owner}.offset", **_UNIT, width=n)
+        a_sin = channel_vector(self.sin_amplitude, f"{owner}.sin_amplitude", width=n)
+        a_cos = channel_vector(self.cos_amplitude, f"{owner}.cos_amplitude", width=n)
         swing = np.abs(a_sin) + np.abs(a_cos)
         if np.any(np.asarray(offset) - swing < 0.0) or np.any(np.asarray(offset) + swing > 1.0):
             raise ConfigError(
@@ -211,9 +236,9 @@ class SinusoidalEffectiveness(EffectivenessSchedule):
         object.__setattr__(self, "cos_amplitude", a_cos)
         object.__setattr__(self, "omega_rad_s", float(self.omega_rad_s))
         # Scalar fast path: between consecutive onsets the active set is fixed, so
-        # rho = [1, sin, cos] @ C_j with C_j (3, 6) precomputed per interval j.
+        # rho = [1, sin, cos] @ C_j with C_j (3, n) precomputed per interval j.
         onsets = tuple(sorted({o for o in onset if math.isfinite(o)}))
-        coefficients = [np.stack([np.ones(N_CHANNELS), np.zeros(N_CHANNELS), np.zeros(N_CHANNELS)])]
+        coefficients = [np.stack([np.ones(n), np.zeros(n), np.zeros(n)])]
         for boundary in onsets:
             active = np.asarray(onset) <= boundary
             coefficients.append(
@@ -231,12 +256,12 @@ class SinusoidalEffectiveness(EffectivenessSchedule):
     def at_time(self, t_s: float) -> np.ndarray:
         j = bisect.bisect_right(self._onsets, t_s)
         if j == 0:
-            return ONES
+            return self._coefficients[0][0]
         wt = self.omega_rad_s * t_s
         return np.dot((1.0, math.sin(wt), math.cos(wt)), self._coefficients[j])
 
     def scaled_row(self, scale: np.ndarray | tuple[float, ...]) -> Callable[[float], np.ndarray]:
-        row = readonly(np.reshape(scale, (1, N_CHANNELS)))
+        row = readonly(np.reshape(scale, (1, self.entries)))
         coefficients = tuple(readonly(c * row) for c in self._coefficients)
         onsets, omega = self._onsets, self.omega_rad_s
 
@@ -309,7 +334,19 @@ class ProductEffectiveness(EffectivenessSchedule):
                     f"ProductEffectiveness: {factor!r} is not an EffectivenessSchedule"
                 )
             flat.extend(factor.factors if isinstance(factor, ProductEffectiveness) else [factor])
-        object.__setattr__(self, "factors", tuple(f for f in flat if not isinstance(f, NoFault)))
+        factors = tuple(f for f in flat if not isinstance(f, NoFault))
+        widths = sorted({f.entries for f in factors})
+        if len(widths) > 1:
+            raise ConfigError(
+                f"ProductEffectiveness: the factors have {' and '.join(map(str, widths))} "
+                "entries; multiply schedules with the same count (six channels, or one per "
+                "rotor)"
+            )
+        object.__setattr__(self, "factors", factors)
+
+    @property
+    def entries(self) -> int:
+        return self.factors[0].entries if self.factors else N_CHANNELS
 
     def at_time(self, t_s: float) -> np.ndarray:
         if not self.factors:
@@ -320,7 +357,7 @@ class ProductEffectiveness(EffectivenessSchedule):
         return rho
 
     def at_times(self, t_s: np.ndarray) -> np.ndarray:
-        rho = np.ones(np.shape(t_s) + (N_CHANNELS,))
+        rho = np.ones(np.shape(t_s) + (self.entries,))
         for factor in self.factors:
             rho = rho * factor.at_times(t_s)
         return rho

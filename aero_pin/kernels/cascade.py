@@ -30,12 +30,13 @@ Every operation is the one the numpy cascade wrote, in its order: the matrix-vec
 are sums from ``0.0`` over the columns in order, as ``matvec``'s ``(x * M).sum(-1)``;
 ``maximum`` and ``minimum`` propagate NaN as ``np.maximum`` and ``np.minimum`` do.
 
-The cascade's constants are one ``(CONSTANT_ROWS, 6)`` block built by :func:`pack_constants`:
-rows :data:`PINV` .. ``PINV + 3`` the least-norm allocation's columns (U_z, tau_x, tau_y,
-tau_z -> six thrusts), rows :data:`TORQUE` .. ``TORQUE + 2`` the allocation's torque rows
-(thrusts -> body torques), :data:`T_MIN` and :data:`T_MAX` the rotor limits, and row
-:data:`SCALARS` the filter's designed frequency, the control period, the tilt limit, a flag
-for the tilt-acceleration limit and its roll and pitch values.
+The cascade's constants are one ``(CONSTANT_ROWS, max(n, 6))`` block for n rotors, built by
+:func:`pack_constants`: rows :data:`PINV` .. ``PINV + 3`` the least-norm allocation's columns
+(U_z, tau_x, tau_y, tau_z -> n thrusts), rows :data:`TORQUE` .. ``TORQUE + 2`` the
+allocation's torque rows (thrusts -> body torques), :data:`T_MIN` and :data:`T_MAX` the rotor
+limits (each in the first n columns), row :data:`SCALARS` the filter's designed frequency, the
+control period, the tilt limit, a flag for the tilt-acceleration limit and its roll and pitch
+values, and row :data:`COUNT` the rotor count n (checked against the thrust arrays).
 """
 
 from __future__ import annotations
@@ -53,7 +54,8 @@ TORQUE = 4
 T_MIN = 7
 T_MAX = 8
 SCALARS = 9
-CONSTANT_ROWS = 10
+COUNT = 10
+CONSTANT_ROWS = 11
 """Rows of the constant block (module docstring)."""
 
 OMEGA = 0
@@ -78,17 +80,25 @@ def pack_constants(
     """The constant block (module docstring) of a cascade, read-only.
 
     Args:
-        pinv: (6, 4) least-norm allocation (U_z, tau_x, tau_y, tau_z) -> thrusts.
-        torque_rows: (3, 6) allocation rows 3..5, thrusts -> body torques.
-        t_min, t_max: (6,) rotor limits [N].
+        pinv: (n, 4) least-norm allocation (U_z, tau_x, tau_y, tau_z) -> thrusts.
+        torque_rows: (3, n) allocation rows 3..5, thrusts -> body torques.
+        t_min, t_max: (n,) rotor limits [N] (or one number each).
         filter_rad_s, dt_s, max_tilt_rad: the filter's frequency, the period, the tilt limit.
         accel_limit: (2,) roll and pitch reference-acceleration limits, or None.
     """
-    block = np.zeros((CONSTANT_ROWS, 6))
-    block[PINV : PINV + 4] = np.asarray(pinv, dtype=float).T
-    block[TORQUE : TORQUE + 3] = torque_rows
-    block[T_MIN] = np.broadcast_to(t_min, (6,))
-    block[T_MAX] = np.broadcast_to(t_max, (6,))
+    pinv = np.asarray(pinv, dtype=float)
+    n = pinv.shape[0]
+    if pinv.shape != (n, 4) or np.shape(torque_rows) != (3, n):
+        raise DimensionError(
+            f"pack_constants: pinv {pinv.shape} and torque rows {np.shape(torque_rows)}; need "
+            "(n, 4) and (3, n) for n rotors"
+        )
+    block = np.zeros((CONSTANT_ROWS, max(n, 6)))
+    block[PINV : PINV + 4, :n] = pinv.T
+    block[TORQUE : TORQUE + 3, :n] = torque_rows
+    block[T_MIN, :n] = np.broadcast_to(t_min, (n,))
+    block[T_MAX, :n] = np.broadcast_to(t_max, (n,))
+    block[COUNT, 0] = n
     block[SCALARS, OMEGA] = filter_rad_s
     block[SCALARS, DT] = dt_s
     block[SCALARS, MAX_TILT] = max_tilt_rad
@@ -171,8 +181,15 @@ def check_rows(a, n, width):
     """Raise DimensionError unless ``a`` is ``(n, width)`` (the kernels index rows unchecked)."""
     if a.shape[0] != n or a.shape[1] != width:
         raise DimensionError(
-            "the cascade's batch arrays must be (N, 6), the filter's (N, 2), N alike"
+            "the cascade's batch arrays must be (N, 6), the thrusts (N, n rotors), the "
+            "filter's (N, 2), N alike"
         )
+
+
+@njit(cache=True, inline="always")
+def rotor_count(c):
+    """The rotor count n of the constant block ``c`` (row :data:`COUNT`)."""
+    return int(c[COUNT, 0])
 
 
 @njit(cache=True)
@@ -215,10 +232,10 @@ def errors_into(x1, x2, target, ref, ref_rate, ref_accel, e, e_dot, xdd_ref):
 def finish_batch(c, has_w, w, x1, u, ref, ref_rate):
     """From the controller's ``u`` (N, 6), the feed-forward ``w`` (N, 6, read only when
     ``has_w``), the measured channels and the filter's state (N, 2): ``(thrusts, u_virtual,
-    ref, ref_rate, ref_accel)``, the rotor thrusts, the virtual inputs the observer is told,
-    and the filter's next state (module docstring, step 3)."""
+    ref, ref_rate, ref_accel)``, the rotor thrusts (N, n), the virtual inputs the observer is
+    told, and the filter's next state (module docstring, step 3)."""
     n = x1.shape[0]
-    thrusts = np.empty((n, 6))
+    thrusts = np.empty((n, rotor_count(c)))
     u_virtual = np.empty((n, 6))
     ref_out = ref.copy()
     rate_out = ref_rate.copy()
@@ -233,9 +250,10 @@ def finish_into(c, has_w, w, x1, u, ref, ref_rate, ref_accel, thrusts, u_virtual
     advanced in place (each element is read before it is written) and its acceleration into
     ``ref_accel``."""
     n = x1.shape[0]
+    n_rotors = rotor_count(c)
     check_rows(x1, n, 6)
     check_rows(u, n, 6)
-    check_rows(thrusts, n, 6)
+    check_rows(thrusts, n, n_rotors)
     check_rows(u_virtual, n, 6)
     if has_w:
         check_rows(w, n, 6)
@@ -249,7 +267,7 @@ def finish_into(c, has_w, w, x1, u, ref, ref_rate, ref_accel, thrusts, u_virtual
         for i in range(6):
             v[i] = u[b, i] - w[b, i] if has_w else u[b, i]
         thrust, phi_d, theta_d = attitude_command_at(tilt, v[0], v[1], v[2], x1[b, 5])
-        for i in range(6):  # matvec(pinv, (U_z, tau)), clipped to the rotor limits
+        for i in range(n_rotors):  # matvec(pinv, (U_z, tau)), clipped to the rotor limits
             total = 0.0
             total += thrust * c[PINV, i]
             for j in range(3):
@@ -264,14 +282,14 @@ def finish_into(c, has_w, w, x1, u, ref, ref_rate, ref_accel, thrusts, u_virtual
             ref_rate[b, j] = rd
         ax, ay, az = thrust_axis_at(x1[b, 3], x1[b, 4], x1[b, 5])
         u_z = 0.0
-        for i in range(6):
+        for i in range(n_rotors):
             u_z += thrusts[b, i]
         u_virtual[b, 0] = u_z * ax
         u_virtual[b, 1] = u_z * ay
         u_virtual[b, 2] = u_z * az
         for k in range(3):  # matvec(torque rows, thrusts)
             total = 0.0
-            for i in range(6):
+            for i in range(n_rotors):
                 total += thrusts[b, i] * c[TORQUE + k, i]
             u_virtual[b, 3 + k] = total
         if has_w:
@@ -285,7 +303,7 @@ def cascade_batch(code, p, c, has_w, w, x1, x2, target, ref, ref_rate, ref_accel
     gains ``g`` (6,)): :func:`errors_batch`, ``law_batch``, :func:`finish_batch`. Returns
     ``(thrusts, u_virtual, s, ref, ref_rate, ref_accel)``."""
     n = x1.shape[0]
-    thrusts = np.empty((n, 6))
+    thrusts = np.empty((n, rotor_count(c)))
     u_virtual = np.empty((n, 6))
     s = np.empty((n, 6))
     ref_out = ref.copy()
@@ -303,7 +321,7 @@ def cascade_into(
     code, p, c, has_w, w, x1, x2, target, ref, ref_rate, ref_accel, f, g, gamma_hat, thrusts,
     u_virtual, s,
 ):  # fmt: skip
-    """:func:`cascade_batch` into the given (N, 6) ``thrusts``, ``u_virtual`` and ``s``, the
+    """:func:`cascade_batch` into the given ``thrusts`` (N, n), ``u_virtual`` and ``s`` (N, 6), the
     filter's state ``ref``, ``ref_rate``, ``ref_accel`` (N, 2) advanced in place."""
     n = x1.shape[0]
     e = np.empty((n, 6))

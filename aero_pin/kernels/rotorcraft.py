@@ -25,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from aero_pin.exceptions import DimensionError
 from aero_pin.kernels.channel_laws import maximum, minimum
 from aero_pin.kernels.pose import (
     body_rates,
@@ -109,28 +110,31 @@ def prepare_batch(
     """The applied thrusts and stage wrenches of one control period, every member.
 
     Args:
-        command: commanded thrusts (N, 6) [N]. rho: effectiveness per stage and rotor (3, 6).
-        t_min, t_max: rotor limits (6,) [N]. allocation_t: thrusts -> generalised force on
-            the model (6, nv) (zero on the arm joints).
+        command: commanded thrusts (N, n) [N]. rho: effectiveness per stage and rotor (3, n).
+        t_min, t_max: rotor limits (n,) [N]. allocation_t: thrusts -> generalised force on
+            the model (n, nv) (zero on the arm joints).
         additive: channel accelerations per stage (3, M, 6) with M = 1 or N, or (0, 1, 6)
             for none [m/s^2 | rad/s^2]. poses: (N, 13). com, com_is_origin: the airframe CoM
             in the base frame [m].
         fold: :data:`FOLD_EXTRA` or :data:`FOLD_RIGID`; mass [kg], inertia (3, 3) [kg m^2]
             and torque (3,) per stage [N m] are the rigid body's.
-        thrust: out, applied thrusts (N, 3, 6) [N]. wrench: out, (N, 3, nv) [N, N m].
+        thrust: out, applied thrusts (N, 3, n) [N]. wrench: out, (N, 3, nv) [N, N m].
         extra: out, base accelerations per stage (N, 3, 6) (FOLD_EXTRA; zero without
             additive terms).
     """
     nv = allocation_t.shape[1]
+    n_rotors = allocation_t.shape[0]
+    if command.shape[1] != n_rotors or rho.shape[1] != n_rotors or thrust.shape[2] != n_rotors:
+        raise DimensionError("prepare_batch: command, rho and thrust need one column per rotor")
     accel = np.empty(6)
     for b in range(command.shape[0]):
         for s in range(3):
-            for r in range(6):
+            for r in range(n_rotors):
                 value = maximum(rho[s, r] * command[b, r], t_min[r])
                 thrust[b, s, r] = minimum(value, t_max[r])
             for c in range(nv):
                 total = 0.0
-                for r in range(6):
+                for r in range(n_rotors):
                     total += thrust[b, s, r] * allocation_t[r, c]
                 wrench[b, s, c] = total
             if additive.shape[0] > 0:
@@ -163,7 +167,7 @@ def true_gamma_batch(
 
     Args:
         poses: (N, 13). V: velocities (N, nv). a1: first-stage accelerations (N, nv).
-        command: commanded thrusts (N, 6) [N]. torque_rows: thrusts -> body torques (3, 6).
+        command: commanded thrusts (N, n) [N]. torque_rows: thrusts -> body torques (3, n).
         gain, gyro: the nominal model's g and Euler coefficients (6,); gravity [m/s^2].
         com, com_is_origin: the measured point in the base frame (used when ``point`` has
             no rows). point: world accelerations (N, >= 3, the first three columns) of a
@@ -190,7 +194,7 @@ def true_gamma_batch(
                 acc[i] = acc[i] + tmp[i] + tmp2[i]
         euler_rates(pose, omega[0], omega[1], omega[2], rates)
         u_z = 0.0
-        for r in range(6):
+        for r in range(command.shape[1]):
             u_z += command[b, r]
         if point.shape[0] > 0:
             for i in range(3):
@@ -205,7 +209,7 @@ def true_gamma_batch(
         drifts = (gyro[3] * dth * dpsi, gyro[4] * dphi * dpsi, gyro[5] * dphi * dth)
         for i in range(3):
             moment = 0.0
-            for r in range(6):
+            for r in range(command.shape[1]):
                 moment += torque_rows[i, r] * command[b, r]
             out[b, 3 + i] = angular[i] - drifts[i] - gain[3 + i] * moment
 

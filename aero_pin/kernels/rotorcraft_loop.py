@@ -24,17 +24,17 @@ Arrays:
 
 * ``sig`` (:data:`SIGNALS`, N, 6): rows :data:`X1`, :data:`X2` (channels), :data:`F` (drift),
   :data:`GAMMA_HAT`, :data:`U` (the virtual input of the last sample, what the observer is
-  told next), :data:`S` (sliding variables), :data:`COMMAND` (commanded thrusts [N]),
-  :data:`TARGET` (set-points), :data:`W_FF` (the feed-forward of this sample) and
-  :data:`ARM_WRENCH` (the logged arm wrench);
+  told next), :data:`S` (sliding variables), :data:`TARGET` (set-points), :data:`W_FF` (the
+  feed-forward of this sample) and :data:`ARM_WRENCH` (the logged arm wrench);
+* ``command`` (N, n): the commanded thrusts of the n rotors [N];
 * ``com``, ``vcom``, ``acom`` (N, 3), on the multibody plant (else no rows): the channel
   point's world position and velocity after each move, and its acceleration at the first
   stage of a logged sample, from the driver (for one member, Pinocchio's own ``com[0]``,
   ``vcom[0]``, ``acom[0]``, read in place);
 * ``ref`` (3, N, 2): the attitude-reference filter's value, rate and acceleration;
-* ``ic``: integers (:data:`OBS_CODE` .. :data:`FF_ON`, then from :data:`ARM_Q` the arm's
-  q indices and its v indices); ``pc``: floats (:data:`GRAVITY` .. :data:`TO_COM`, see
-  :data:`FLOAT_CONSTANTS`);
+* ``ic``: integers (:data:`OBS_CODE` .. :data:`COL_AREF`, then from :data:`ARM_Q` the arm's
+  q indices and its v indices); ``pc``: floats (:data:`GRAVITY` .. :data:`TO_COM`, then the
+  rotor limits from :data:`LIMITS`, see :func:`float_count`);
 * ``W`` (N, :data:`WORK_ROWS`, nv): each member's CF4 workspace
   (:mod:`aero_pin.kernels.lie_group`), then the rigid-exact stage wrench (:data:`TOTAL`);
 * ``raw`` (N, nv): what the stage's ABA returned (for one member, Pinocchio's own output
@@ -71,91 +71,92 @@ from aero_pin.kernels.rotorcraft import (
     twist_at_base,
 )
 
-X1, X2, F, GAMMA_HAT, U, S, COMMAND, TARGET, W_FF = range(9)
-ARM_WRENCH = 9
-SIGNALS = 10
+X1, X2, F, GAMMA_HAT, U, S, TARGET, W_FF, ARM_WRENCH = range(9)
+SIGNALS = 9
 
 (OBS_CODE, LAW_CODE, FOLD, COM_IS_ORIGIN, BASE_OFFSET, ARM_FROM_STATE, N_ARM, KIND) = range(8)
-(HAS_EXTRA, CLOSED_FORM, COM_OFFSET, HAS_FF, FF_ON) = range(8, 13)
-ARM_Q = 13
+(HAS_EXTRA, CLOSED_FORM, COM_OFFSET, HAS_FF, FF_ON, N_ROTORS) = range(8, 14)
+(COL_THRUST, COL_RHO, COL_WRENCH, COL_AREF) = range(14, 18)
+ARM_Q = 18
 """Integer constants: the observer's and the law's codes, the fold mode, whether the channel
 point is the base origin, whether the logged base position is ``Q - R c_airframe`` (rigid
 bodies with an offset CoM), whether the logged arm angles come from the state (else from the
 scripted motion), the number of arm joints, the plant's :data:`KIND`, whether the multibody
 servo adds base accelerations and solves in closed form, whether the arm reaction's airframe
 CoM is off its base-link origin, whether the law has a feed-forward and (written by the
-driver at each :data:`FEEDFORWARD` pause) whether it returned one; from :data:`ARM_Q` the
-arm's q indices (n_arm), then its v indices (n_arm)."""
+driver at each :data:`FEEDFORWARD` pause) whether it returned one, the number of rotors, the
+first columns in ``log_extra`` of the rotor thrusts, their effectiveness, the arm wrench and
+the attitude reference (:func:`extra_columns`); from :data:`ARM_Q` the arm's q indices
+(n_arm), then its v indices (n_arm)."""
 
 RIGID, RIGID_EXACT, MULTIBODY = 0, 1, 2
 """Plant kinds: what the stage accelerations are made of. ``RIGID``: ABA with the stage
 wrench. ``RIGID_EXACT``: ABA with the stage wrench plus the arm's reaction from an RNEA on
 the full model. ``MULTIBODY``: ABA and Minv of the full model, then the servo."""
 
+CF4_CONSTANTS = lie_group.CONSTANTS
 GRAVITY, MASS, KP, KD = 0, 1, 2, 3
-GAIN, GYRO, COM, AIRFRAME_COM, T_MIN, T_MAX = 4, 10, 16, 19, 22, 28
-C4, TO_BASE, TO_COM = 34, 47, 83
-FLOAT_CONSTANTS = 119
+GAIN, GYRO, COM, AIRFRAME_COM = 4, 10, 16, 19
+C4 = 22
+TO_BASE = C4 + CF4_CONSTANTS
+TO_COM = TO_BASE + 36
+LIMITS = TO_COM + 36
 """Float constants: gravity [m/s^2], the rigid body's mass [kg], the servo's k_p [1/s^2] and
 k_d [1/s], the nominal input gains and Euler coefficients (6 each), the channel point and the
-airframe CoM in the base frame (3 each) [m], the rotor limits (6 each) [N], the CF4
-constants (:func:`aero_pin.kernels.lie_group.constants`), and the rigid-exact plant's twist
-and wrench maps (6 x 6 each, row-major)."""
-CF4_CONSTANTS = lie_group.CONSTANTS
+airframe CoM in the base frame (3 each) [m], the CF4 constants
+(:func:`aero_pin.kernels.lie_group.constants`), the rigid-exact plant's twist and wrench maps
+(6 x 6 each, row-major), and from :data:`LIMITS` the rotors' minimum then maximum thrusts
+(n each) [N]."""
+
+
+def float_count(n_rotors: int) -> int:
+    """The length of ``pc`` for ``n_rotors`` rotors."""
+    return LIMITS + 2 * n_rotors
 
 TOTAL = lie_group.ROWS
 WORK_ROWS = lie_group.ROWS + 1
 """The loop's row of a member's workspace ``W`` after the CF4 ones: the rigid-exact stage
 wrench the stage's ABA is given (:data:`TOTAL`)."""
 
+PER_ARM_JOINT, PER_ROTOR = -1, -2
 EXTRA_SIGNALS = (
     ("base_position_m", 3),
     ("base_quaternion_xyzw", 4),
-    ("q_arm_rad", -1),
-    ("rotor_thrust_n", 6),
-    ("rotor_effectiveness", 6),
+    ("q_arm_rad", PER_ARM_JOINT),
+    ("rotor_thrust_n", PER_ROTOR),
+    ("rotor_effectiveness", PER_ROTOR),
     ("arm_wrench_body", 6),
     ("attitude_reference_rad", 3),
 )
-"""The plant's and the cascade's logged signals and their widths (-1: one per arm joint), in
-the Python loop's order."""
+"""The plant's and the cascade's logged signals and their widths (:data:`PER_ARM_JOINT`: one
+per arm joint, :data:`PER_ROTOR`: one per rotor), in the Python loop's order."""
 
 
-def extra_columns(n_arm: int) -> dict[str, slice]:
+def _width(width: int, n_arm: int, n_rotors: int) -> int:
+    return n_arm if width == PER_ARM_JOINT else n_rotors if width == PER_ROTOR else width
+
+
+def extra_columns(n_arm: int, n_rotors: int) -> dict[str, slice]:
     """The columns of each signal of :data:`EXTRA_SIGNALS` in ``log_extra``."""
     out, start = {}, 0
     for name, width in EXTRA_SIGNALS:
-        width = n_arm if width < 0 else width
+        width = _width(width, n_arm, n_rotors)
         out[name] = slice(start, start + width)
         start += width
     return out
 
 
-def extra_width(n_arm: int) -> int:
+def extra_width(n_arm: int, n_rotors: int) -> int:
     """Floats per sample and member of ``log_extra``."""
-    return sum(n_arm if width < 0 else width for _, width in EXTRA_SIGNALS)
+    return sum(_width(width, n_arm, n_rotors) for _, width in EXTRA_SIGNALS)
 
 
-def _column(name: str) -> int:
-    """The first column of signal ``name`` in ``log_extra`` past the arm angles (add n_arm
-    for those after them)."""
-    start = 0
-    for signal, width in EXTRA_SIGNALS:
-        if signal == name:
-            return start
-        start += 0 if width < 0 else width
-    raise KeyError(name)
-
-
-_BASE = _column("base_position_m")
-_QUAT = _column("base_quaternion_xyzw")
-_Q_ARM = _column("q_arm_rad")
-_THRUST = _column("rotor_thrust_n")
-_RHO = _column("rotor_effectiveness")
-_WRENCH = _column("arm_wrench_body")
-_AREF = _column("attitude_reference_rad")
-"""Columns of ``log_extra`` (:func:`extra_columns`); those from :data:`_THRUST` on are past
-the arm angles, so n_arm is added to them."""
+_FIXED = extra_columns(0, 0)
+_BASE = _FIXED["base_position_m"].start
+_QUAT = _FIXED["base_quaternion_xyzw"].start
+_Q_ARM = _FIXED["q_arm_rad"].start
+"""The columns of ``log_extra`` that come before any variable-width signal (the others are
+in ``ic``, from :func:`extra_columns`)."""
 
 
 @njit(cache=True, inline="always")
@@ -184,7 +185,7 @@ def sample_observe(k, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_
         gain = pc[GAIN : GAIN + 6]
         observer_into(ic[OBS_CODE], obs_c, obs_state, x2, sig[U], f, gain, gamma_hat)
     if row >= 0:
-        aref = _AREF + ic[N_ARM]
+        aref = ic[COL_AREF]
         for b in range(n):
             log_extra[row, b, aref] = ref[0, b, 0]
             log_extra[row, b, aref + 1] = ref[0, b, 1]
@@ -193,32 +194,33 @@ def sample_observe(k, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_
 
 @njit(cache=True, inline="always")
 def sample_command(
-    i, row, ic, pc, Q, sig, ref, poses, law_p, cascade_c, allocation_t, inertia, rho, additive,
-    torque, arm, has_w, thrust, wrench, extra, log, log_extra,
+    i, row, ic, pc, Q, sig, command, ref, poses, law_p, cascade_c, allocation_t, inertia, rho,
+    additive, torque, arm, has_w, thrust, wrench, extra, log, log_extra,
 ):  # fmt: skip
     """The control law of a sample (after :func:`sample_observe`): the cascade (with the
     feed-forward in ``sig[W_FF]`` when ``has_w``), the period's applied thrusts and stage
     wrenches, and the log row up to the true uncertainty.
 
     Args:
-        i: the sample's row in the time-only chunks ``rho`` (C, 3, 6), ``additive``
+        i: the sample's row in the time-only chunks ``rho`` (C, 3, n), ``additive``
             (C, 3, M, 6), ``torque`` (C, 3) and ``arm`` (C, 3, 3 n_arm). row: its log row,
             or -1.
         law_p, cascade_c: the law's parameter block and the cascade's constants.
-        allocation_t, inertia: the plant's thrust-to-force map (6, nv) and rigid inertia.
+        command: out, the commanded thrusts (N, n) [N].
+        allocation_t, inertia: the plant's thrust-to-force map (n, nv) and rigid inertia.
         thrust, wrench, extra: out, as :func:`aero_pin.kernels.rotorcraft.prepare_batch`.
     """
-    x1, x2, thrusts = sig[X1], sig[X2], sig[COMMAND]
+    x1, x2, n_rotors = sig[X1], sig[X2], ic[N_ROTORS]
     cascade_into(
         ic[LAW_CODE], law_p, cascade_c, has_w, sig[W_FF] if has_w else x1, x1, x2, sig[TARGET],
-        ref[0], ref[1], ref[2], sig[F], pc[GAIN : GAIN + 6], sig[GAMMA_HAT], thrusts, sig[U],
+        ref[0], ref[1], ref[2], sig[F], pc[GAIN : GAIN + 6], sig[GAMMA_HAT], command, sig[U],
         sig[S],
     )  # fmt: skip
     prepare_batch(
-        thrusts,
+        command,
         rho[i],
-        pc[T_MIN : T_MIN + 6],
-        pc[T_MAX : T_MAX + 6],
+        pc[LIMITS : LIMITS + n_rotors],
+        pc[LIMITS + n_rotors : LIMITS + 2 * n_rotors],
         allocation_t,
         additive[i],
         poses,
@@ -252,7 +254,7 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, thrust, log, log_extra):
         base_position_batch(Q, poses, pc[AIRFRAME_COM : AIRFRAME_COM + 3], base)
     else:
         base[:] = Q[:, :3]
-    rotor, rho_at = _THRUST + n_arm, _RHO + n_arm
+    rotor, rho_at = ic[COL_THRUST], ic[COL_RHO]
     for b in range(n):
         for c in range(3):
             log_extra[row, b, _BASE + c] = base[b, c]
@@ -263,18 +265,20 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, thrust, log, log_extra):
                 log_extra[row, b, _Q_ARM + j] = Q[b, ic[ARM_Q + j]]
             else:
                 log_extra[row, b, _Q_ARM + j] = arm[i, 0, j]
-        for c in range(6):
+        for c in range(ic[N_ROTORS]):
             log_extra[row, b, rotor + c] = thrust[b, 0, c]
             log_extra[row, b, rho_at + c] = rho[i, 0, c]
 
 
 @njit(cache=True, inline="always")
-def sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, acom, log, log_extra):
+def sample_log(
+    i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, command, acom, log, log_extra
+):
     """The true lumped uncertainty and the arm wrench of a logged sample into its row
     (module docstring), after the first stage.
 
     Args:
-        torque_rows: the plant's thrusts -> body torques (3, 6). torque: the time-only
+        torque_rows: the plant's thrusts -> body torques (3, n). torque: the time-only
             torque chunk (the lumped arm term). poses: from :func:`sample_observe`. V:
             velocities (N, nv). W: the workspaces, with the first-stage accelerations.
         rf: on the multibody plant, the arm reaction's RNEA at the first stage (N, nv), and
@@ -298,7 +302,7 @@ def sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, acom, 
         poses,
         V,
         a1,
-        sig[COMMAND],
+        command,
         torque_rows,
         pc[GAIN : GAIN + 6],
         pc[GYRO : GYRO + 6],
@@ -308,7 +312,7 @@ def sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, acom, 
         acom,
         gamma,
     )
-    wrench_at = _WRENCH + ic[N_ARM]
+    wrench_at = ic[COL_WRENCH]
     for b in range(n):
         for c in range(6):
             log[row, b, 30 + c] = gamma[b, c]
@@ -384,9 +388,10 @@ def _stage_wrench(s, ic, pc, wrench, rf, W, sig):
 
 @njit(cache=True)
 def run_chunk(
-    k_first, k_stop, n, every, check_every, ic, pc, Q, V, sig, ref, poses, obs_c, obs_state,
-    law_p, cascade_c, allocation_t, inertia, rho, additive, torque, arm, servo, thrust, wrench,
-    extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, torque_rows, log, log_extra,
+    k_first, k_stop, n, every, check_every, ic, pc, Q, V, sig, command, ref, poses, obs_c,
+    obs_state, law_p, cascade_c, allocation_t, inertia, rho, additive, torque, arm, servo,
+    thrust, wrench, extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, torque_rows, log,
+    log_extra,
 ):  # fmt: skip
     """Samples ``k_first .. k_stop - 1`` of the loop, as a generator that pauses wherever the
     plant needs Pinocchio (:mod:`aero_pin.sim.rotorcraft_loop` makes those calls and resumes
@@ -419,13 +424,13 @@ def run_chunk(
     workspaces ``W`` (N, :data:`WORK_ROWS`, nv) and the arrays named above.
     """
     (
-        ic, pc, Q, V, sig, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t, inertia,
-        rho, additive, torque, arm, servo, thrust, wrench, extra, W, raw, minv, qs, vf, af, qf,
-        rf, com, vcom, acom, torque_rows, log, log_extra,
+        ic, pc, Q, V, sig, command, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t,
+        inertia, rho, additive, torque, arm, servo, thrust, wrench, extra, W, raw, minv, qs, vf,
+        af, qf, rf, com, vcom, acom, torque_rows, log, log_extra,
     ) = borrowed((
-        ic, pc, Q, V, sig, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t, inertia,
-        rho, additive, torque, arm, servo, thrust, wrench, extra, W, raw, minv, qs, vf, af, qf,
-        rf, com, vcom, acom, torque_rows, log, log_extra,
+        ic, pc, Q, V, sig, command, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t,
+        inertia, rho, additive, torque, arm, servo, thrust, wrench, extra, W, raw, minv, qs, vf,
+        af, qf, rf, com, vcom, acom, torque_rows, log, log_extra,
     ))  # fmt: skip
     kind = ic[KIND]
     for k in range(k_first, k_stop):
@@ -439,9 +444,9 @@ def run_chunk(
         if ic[HAS_FF] != 0:
             yield FEEDFORWARD
         sample_command(
-            i, row, ic, pc, Q, sig, ref, poses, law_p, cascade_c, allocation_t, inertia, rho,
-            additive, torque, arm, ic[HAS_FF] != 0 and ic[FF_ON] != 0, thrust, wrench, extra,
-            log, log_extra,
+            i, row, ic, pc, Q, sig, command, ref, poses, law_p, cascade_c, allocation_t, inertia,
+            rho, additive, torque, arm, ic[HAS_FF] != 0 and ic[FF_ON] != 0, thrust, wrench,
+            extra, log, log_extra,
         )  # fmt: skip
         if k == n and row < 0:
             return  # the last sample is only sampled, and this one is not logged
@@ -456,8 +461,8 @@ def run_chunk(
                 if row >= 0:
                     if kind == MULTIBODY:
                         yield LOG
-                    sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, acom,
-                               log, log_extra)  # fmt: skip
+                    sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig,
+                               command, acom, log, log_extra)  # fmt: skip
                 if k == n:
                     return
         yield MOVE

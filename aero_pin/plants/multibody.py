@@ -70,7 +70,7 @@ DEFAULT_SERVO_BANDWIDTH_RAD_S = 50.0
 
 
 def rotor_wrench_matrix(robot: AerialRobot) -> np.ndarray:
-    """(6, 6): rotor thrusts -> wrench on the airframe joint, in its frame, about its origin.
+    """(6, n): rotor thrusts -> wrench on the airframe joint, in its frame, about its origin.
 
     Column k is ``placement_k.act(Force([0, 0, 1], [0, 0, s_k k_m]))``: a unit thrust along
     rotor frame k's z axis with its reaction torque, moved from the rotor frame to the joint.

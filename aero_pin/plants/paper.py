@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from aero_pin.disturbances import Disturbance, FaultModel, FaultTarget, NoDisturbance
-from aero_pin.disturbances.targets import require_target
+from aero_pin.disturbances.targets import effectiveness_for
 from aero_pin.exceptions import DimensionError
 from aero_pin.kernels.paper_loop import rk4_batch
 from aero_pin.params import VehicleParams
@@ -62,9 +62,8 @@ class PaperPlant(Plant):
         self.disturbance = disturbance or NoDisturbance()
         self.timing = Timing(duration_s, dt_s)
         dt_s, last = self.timing.dt_s, self.timing.n_steps
-        require_target(self.fault, FaultTarget.CHANNELS, self.timing, self.name)
-        scales = self.fault.scales_input
-        self._rho = StageTable(self.fault.effectiveness, dt_s, last) if scales else None
+        rho = effectiveness_for(self.fault, FaultTarget.CHANNELS, 6, self.timing, self.name)
+        self._rho = None if rho is None else StageTable(rho, dt_s, last)
         additive = self.fault.additive + self.disturbance
         self._additive = StageTable(additive, dt_s, last)
         # Gravity is time-invariant forcing: fold it into a second table used by the RK4.

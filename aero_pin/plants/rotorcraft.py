@@ -1,4 +1,4 @@
-"""Shared parts of the plants driven by six rotor thrusts (rigid-lumped, rigid-exact, multibody).
+"""Shared parts of the plants driven by rotor thrusts (rigid-lumped, rigid-exact, multibody).
 
 It builds on :func:`aero_pin.robot.virtual_input.virtual_input` (what the nominal model
 believes commanded thrusts produce), :class:`aero_pin.dynamics.attitude.Pose` (ZYX Euler
@@ -10,14 +10,14 @@ kinematics), :class:`aero_pin.dynamics.cf4.CommutatorFreeRK4` (the integrator) a
   integrated one at a time (Pinocchio works on one state), so a batch equals its members run
   alone bit for bit, and costs N single runs.
 
-Rotor model (every rotorcraft plant): the input ``u`` is the (N, 6) array of commanded
-thrusts [N], rotor k in column k - 1. The applied thrust is
+Rotor model (every rotorcraft plant): the input ``u`` is the (N, n) array of commanded
+thrusts [N] of the robot's n rotors, rotor k in column k - 1. The applied thrust is
 ``T_k = clip(rho_k(t) * T_cmd_k, T_min_k, T_max_k)``: the effectiveness first (a damaged rotor
 makes rho times what it is asked for), then the limits (no rotor makes more than its maximum,
-damaged or not). ``rho(t)`` is the effectiveness per rotor: entry k - 1 of the (6,) schedule
-is rotor k when the fault acts on rotors; a fault given on channels is accepted only when it is
-the same on all six (then it is the same loss on every rotor; the paper scenarios' 10 % is),
-see :mod:`aero_pin.disturbances.targets`. An additive-reading
+damaged or not). ``rho(t)`` is the effectiveness per rotor: entry k - 1 of the (n,) schedule
+is rotor k when the fault acts on rotors; a fault given on channels, or with another number
+of entries, is accepted only when it is the same on all its entries (then it is the same loss
+on every rotor; the paper scenarios' 10 % is), see :mod:`aero_pin.disturbances.targets`. An additive-reading
 :class:`~aero_pin.disturbances.FaultModel` leaves the rotors healthy and adds its
 ``additive_accel(t)`` to the channel accelerations, as the paper plant does.
 
@@ -45,7 +45,7 @@ from aero_pin.disturbances import (
     NoDisturbance,
     SumOfDisturbances,
 )
-from aero_pin.disturbances.targets import require_target
+from aero_pin.disturbances.targets import effectiveness_for
 from aero_pin.dynamics.attitude import Pose, cross, quaternion_from_euler
 from aero_pin.dynamics.cf4 import CommutatorFreeRK4
 from aero_pin.exceptions import DimensionError
@@ -55,7 +55,7 @@ from aero_pin.params import VehicleParams
 from aero_pin.plants.base import ChannelModel, Plant
 from aero_pin.plants.time_table import StageTable
 from aero_pin.robot.loader import AerialRobot
-from aero_pin.robot.virtual_input import N_ROTORS, as_thrusts
+from aero_pin.robot.virtual_input import as_thrusts
 from aero_pin.timing import Timing
 
 RotorcraftState = tuple[np.ndarray, np.ndarray]
@@ -80,8 +80,8 @@ class StepInputs(NamedTuple):
 
     Attributes:
         k: the control step.
-        thrust: applied rotor thrusts (3, N, 6) [N] (a view of an (N, 3, 6) array).
-        effectiveness: rho per rotor (3, 6).
+        thrust: applied rotor thrusts (3, N, n) [N] (a view of an (N, 3, n) array).
+        effectiveness: rho per rotor (3, n).
         arm: the scripted arm ``[q, v, a]`` (3, 3 n_arm) [rad, rad/s, rad/s^2].
         wrench: the generalised force on the model per member and stage (N, 3, nv)
             [N, N m]: the rotors' on the base joint plus what the plant folds in.
@@ -99,7 +99,7 @@ class StepInputs(NamedTuple):
 
 
 class RotorcraftPlant(Plant):
-    """Common machinery of the plants driven by six rotor thrusts (see the module docstring).
+    """Common machinery of the plants driven by n rotor thrusts (see the module docstring).
 
     A subclass gives its Pinocchio model, the airframe CoM in the model's base frame, the
     allocation about the base origin, and :meth:`_stage_accel`; a rigid body sets
@@ -111,7 +111,7 @@ class RotorcraftPlant(Plant):
         params: the vehicle the nominal channel model is built from (m_T, Table 1 inertia).
         model: the plant's Pinocchio model (free-flyer base first).
         com_in_base_m: the airframe CoM in the model's base frame (3,) [m].
-        base_allocation: (6, 6) thrusts -> wrench on the base joint, about its origin.
+        base_allocation: (6, n) thrusts -> wrench on the base joint, about its origin.
         fault: effectiveness schedule (read per rotor) and its reading.
         noise: additive channel accelerations (N or 1 rows) [m/s^2, rad/s^2].
         arm_motion: the scripted arm motion.
@@ -162,24 +162,23 @@ class RotorcraftPlant(Plant):
         self._com_is_origin = not any(self._com)
         # thrusts -> generalised force on the whole model (zero on the arm joints), so a stage
         # row can go to ABA as it is
-        allocation = np.zeros((model.nv, N_ROTORS))
+        self.n_rotors = robot.n_rotors
+        allocation = np.zeros((model.nv, self.n_rotors))
         allocation[:6] = base_allocation
         self._allocation_t = np.ascontiguousarray(allocation.T)
         self._thrust_min, self._thrust_max = robot.thrust_limits_n
         self._torque_allocation = np.ascontiguousarray(robot.allocation[3:6], dtype=float)
         self._cf4 = CommutatorFreeRK4(model, self.dt_s)
-        require_target(self.fault, FaultTarget.ROTORS, self.timing, self.name)
         last = self.timing.n_steps
-        self._rho = (
-            StageTable(self.fault.effectiveness, self.dt_s, last)
-            if self.fault.scales_input
-            else None
+        rho = effectiveness_for(
+            self.fault, FaultTarget.ROTORS, self.n_rotors, self.timing, self.name
         )
+        self._rho = None if rho is None else StageTable(rho, self.dt_s, last)
         additive = SumOfDisturbances((self.fault.additive, noise or NoDisturbance()))
         self._additive = StageTable(additive, self.dt_s, last) if additive.terms else None
         motion = self.arm_motion
         self._arm = StageTable(lambda t: np.concatenate(motion(t), axis=-1), self.dt_s, last)
-        self._healthy = np.ones((3, N_ROTORS))
+        self._healthy = np.ones((3, self.n_rotors))
         self._no_additive = np.zeros((0, 1, 6))
         self._no_torque = np.zeros(3)
         self._com_array = np.array(self._com)
@@ -288,7 +287,7 @@ class RotorcraftPlant(Plant):
         model, and the additive channel accelerations as base accelerations
         ``[R^T d_lin - W d_ang x c ; W d_ang]`` (held at the period's starting attitude),
         kept apart or folded into a rigid body's wrench (:attr:`_fold_mode`)."""
-        thrust_cmd = as_thrusts(u)
+        thrust_cmd = as_thrusts(u, self.n_rotors)
         n = state[0].shape[0]
         if thrust_cmd.shape[0] != n:
             raise DimensionError(f"u has {thrust_cmd.shape[0]} rows but the state has {n} members")
@@ -303,7 +302,8 @@ class RotorcraftPlant(Plant):
                     f"has {n} members; give one noise seed per member"
                 )
         nv = self._allocation_t.shape[1]
-        thrust, wrench, extra = np.empty((n, 3, 6)), np.empty((n, 3, nv)), np.empty((n, 3, 6))
+        thrust, wrench = np.empty((n, 3, self.n_rotors)), np.empty((n, 3, nv))
+        extra = np.empty((n, 3, 6))
         kernels.prepare_batch(
             thrust_cmd,
             rho,
@@ -381,7 +381,7 @@ class RotorcraftPlant(Plant):
             self._pose_array(state),
             state[1],
             a1,
-            as_thrusts(u),
+            as_thrusts(u, self.n_rotors),
             self._torque_allocation,
             self._gain,
             self._gyro,

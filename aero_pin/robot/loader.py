@@ -55,13 +55,13 @@ class AerialRobot:
         arm_joint_names: arm joints, in model order.
         arm_q_idx, arm_v_idx: their indices in q (nq) and v (nv).
         arm_root_joint_ids: arm joints whose parent is the airframe.
-        rotor_frame_ids: frame ids of rotors 1..6.
-        rotor_positions_m: rotor centres in the body frame (6, 3) [m].
-        rotor_axes: thrust axes in the body frame (6, 3).
+        rotor_frame_ids: frame ids of rotors 1..n.
+        rotor_positions_m: rotor centres in the body frame (n, 3) [m].
+        rotor_axes: thrust axes in the body frame (n, 3).
         airframe_com_m: the airframe's CoM in the base-link frame (3,) [m].
         airframe_mass_kg: airframe mass (without the arm) [kg].
         airframe_inertia_kg_m2: airframe inertia about its CoM (3, 3) [kg m^2].
-        allocation: (6, 6) thrusts -> body wrench about the airframe CoM.
+        allocation: (6, n) thrusts -> body wrench about the airframe CoM.
         package_dirs: folders meshes are resolved against.
         source: how the robot was given: ``"default"``, ``"borinot"`` or the URDF's path
             (provenance only: a replay rebuilds the robot from ``urdf_xml`` and the sidecar,
@@ -109,8 +109,13 @@ class AerialRobot:
         return len(self.arm_joint_names)
 
     @property
+    def n_rotors(self) -> int:
+        """Number of rotors (the sidecar's; every rotor array is this wide)."""
+        return len(self.sidecar.rotors)
+
+    @property
     def spins(self) -> np.ndarray:
-        """s_k of rotors 1..6."""
+        """s_k of rotors 1..n."""
         return np.array([r.spin for r in self.sidecar.rotors], dtype=float)
 
     @property
@@ -334,7 +339,8 @@ def load_robot(
         InputTypeError: ``urdf`` or ``rotors`` is not a path.
         ModelFileNotFoundError: a path does not exist.
         FileAccessError: a file cannot be read (permission, I/O error, a name too long).
-        RobotModelError: malformed XML or sidecar, rotor frames missing, wrong rotor count.
+        RobotModelError: malformed XML or sidecar, rotor frames missing, an allocation that
+            cannot control thrust, roll, pitch and yaw (rank below 4).
         NonPhysicalModelError: a mass or inertia no body can have (with ``check_physical``).
         UnknownNameError: the sidecar names joints the URDF lacks.
     """
@@ -386,7 +392,8 @@ def assemble_robot(
     check_physical: bool = True,
 ) -> AerialRobot:
     """Build the Pinocchio models of ``urdf_xml`` and check them against ``sidecar`` (and,
-    with ``check_physical``, its inertials before Pinocchio reads them)."""
+    with ``check_physical``, its inertials before Pinocchio reads them and the allocation's
+    rank on thrust and the three torques; ``aero-pin validate`` reports both as checks)."""
     if check_physical:
         require_physical(urdf_xml, where)
     model, arm_model, visual = _build_models(urdf_xml, package_dirs, where)
@@ -415,6 +422,8 @@ def assemble_robot(
         sidecar.yaw_moment_coeff_m,
         about_point_m=com,
     )
+    if check_physical:
+        require_controllable(alloc, where)
     return AerialRobot(
         name=model.name,
         model=model,
@@ -436,6 +445,36 @@ def assemble_robot(
         package_dirs=package_dirs,
         source=source,
     )
+
+
+CONTROL_ROWS = (2, 3, 4, 5)
+"""The allocation rows a multirotor must control: thrust along body z and the three torques."""
+
+RANK_TOLERANCE = 1e-9
+"""Relative singular-value threshold of the rank check (of the largest singular value)."""
+
+
+def control_rank(allocation: np.ndarray) -> int:
+    """Rank of the allocation's thrust and torque rows (:data:`CONTROL_ROWS`), (6, n) in."""
+    rows = np.asarray(allocation, dtype=float)[list(CONTROL_ROWS)]
+    singular = np.linalg.svd(rows, compute_uv=False)
+    return int(np.sum(singular > RANK_TOLERANCE * max(float(singular[0]), 1e-300)))
+
+
+def require_controllable(allocation: np.ndarray, where: str) -> None:
+    """Refuse a rotor layout whose thrusts cannot produce every combination of thrust, roll,
+    pitch and yaw torque (the rank of :data:`CONTROL_ROWS` must be 4).
+
+    Raises:
+        RobotModelError: naming the rank and the rotor count.
+    """
+    rank = control_rank(allocation)
+    if rank < len(CONTROL_ROWS):
+        raise RobotModelError(
+            f"{where}: the {allocation.shape[1]} rotors' allocation has rank {rank} on thrust "
+            "and the three torques; need 4 (the rotors cannot control thrust, roll, pitch and "
+            "yaw independently: check the rotor count, positions, axes and spins)"
+        )
 
 
 def borinot_urdf_path() -> Path:

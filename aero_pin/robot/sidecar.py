@@ -17,6 +17,10 @@ A sidecar is a small TOML file next to the URDF::
 
 A rotor whose URDF has no frame for it gives ``parent_link``, ``xyz_m`` (and optionally
 ``rpy_rad``); the loader then adds the frame ``frame`` to the model at that placement.
+
+Any number of rotors may be listed, in the order the toolkit numbers them (rotor k is the
+k-th table); the loader accepts the robot when its allocation has full rank on the thrust and
+the three torques (:func:`aero_pin.robot.loader.assemble_robot`).
 """
 
 from __future__ import annotations
@@ -31,7 +35,6 @@ from aero_pin.exceptions import ConfigError, InputTypeError, RobotModelError
 from aero_pin.io import read_text
 
 SIDECAR_FORMAT = "aero_pin.rotors/1"
-N_ROTORS = 6
 
 _TOP_KEYS = {
     "format",
@@ -97,10 +100,10 @@ class RotorSidecar:
     source: str = ""
 
     def __post_init__(self) -> None:
-        if len(self.rotors) != N_ROTORS:
+        if not self.rotors:
             raise RobotModelError(
-                f"sidecar for {self.robot!r} lists {len(self.rotors)} rotors; "
-                f"aero_pin models hexarotors and needs exactly {N_ROTORS}"
+                f"sidecar for {self.robot!r} lists no rotors; give one [[rotors]] table per "
+                "rotor (any count whose allocation controls thrust, roll, pitch and yaw)"
             )
         frames = [r.frame for r in self.rotors]
         if len(set(frames)) != len(frames):

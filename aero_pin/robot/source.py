@@ -10,7 +10,8 @@ on the machine, in the installed example-robot-data for Borinot or in the record
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from aero_pin.exceptions import ConfigError, ModelFileNotFoundError, UnknownNameError
@@ -21,10 +22,30 @@ from aero_pin.robot.loader import (
     load_robot,
     load_robot_from_text,
 )
-from aero_pin.robot.sidecar import format_sidecar
+from aero_pin.params import VehicleParams
+from aero_pin.robot.sidecar import format_sidecar, parse_sidecar
+from aero_pin.robot.urdf_generator import default_sidecar, generate_urdf
 
-SHIPPED_ROBOTS = ("default", "borinot")
-"""Robots named on the command line by ``--robot NAME``."""
+
+def load_generated(params: VehicleParams, source: str) -> AerialRobot:
+    """The generator's robot for ``params`` (the default hexarotor's airframe and arm with
+    another rotor layout), its provenance recorded as ``source``."""
+    robot = load_robot_from_text(generate_urdf(params), format_sidecar(default_sidecar(params)))
+    return replace(robot, source=source)
+
+
+SHIPPED_ROBOTS: dict[str, Callable[[], AerialRobot]] = {
+    "default": load_robot,
+    "borinot": load_borinot,
+    "quadrotor": lambda: load_generated(VehicleParams(rotor_count=4), "quadrotor"),
+    "octorotor": lambda: load_generated(VehicleParams(rotor_count=8), "octorotor"),
+    "coaxial-octorotor": lambda: load_generated(
+        VehicleParams(rotor_count=8, coaxial=True), "coaxial-octorotor"
+    ),
+}
+"""Robots named on the command line by ``--robot NAME``, each with its constructor: the
+toolkit's hexarotor, example-robot-data's Borinot, and the generator's quadrotor, octorotor
+and coaxial octorotor (four arms of two) with the default airframe and arm."""
 
 
 def content_sha256(urdf_xml: str, sidecar_toml: str) -> str:
@@ -77,6 +98,11 @@ class RobotSource:
             sidecar_toml=format_sidecar(robot.sidecar),
             package_dirs=robot.package_dirs,
         )
+
+    @property
+    def n_rotors(self) -> int:
+        """The robot's rotor count (read from its sidecar text; no model is built)."""
+        return len(parse_sidecar(self.sidecar_toml, f"robot {self.name!r} (sidecar)").rotors)
 
     def as_dict(self) -> dict:
         """Plain values for a TOML or JSON document."""
@@ -151,7 +177,7 @@ def resolve_robot(
                 f"unknown robot {robot!r}; shipped robots: {', '.join(SHIPPED_ROBOTS)} "
                 "(or give --urdf PATH --rotors PATH)"
             )
-        return load_borinot() if robot == "borinot" else load_robot()
+        return SHIPPED_ROBOTS[robot]()
     if urdf is None and rotors is not None:
         raise ConfigError("--rotors needs --urdf (the sidecar belongs to a URDF)")
     return load_robot(urdf, rotors)

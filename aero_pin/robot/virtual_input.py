@@ -13,10 +13,6 @@ import numpy as np
 
 from aero_pin.exceptions import DimensionError
 
-N_ROTORS = 6
-"""Rotors of the hexarotors the toolkit flies."""
-
-
 def matvec(matrix: np.ndarray, x: np.ndarray) -> np.ndarray:
     """``matrix @ x`` over leading axes, by products and a last-axis sum.
 
@@ -27,12 +23,13 @@ def matvec(matrix: np.ndarray, x: np.ndarray) -> np.ndarray:
     return (x[..., None, :] * matrix).sum(-1)
 
 
-def as_thrusts(thrust_cmd: np.ndarray) -> np.ndarray:
+def as_thrusts(thrust_cmd: np.ndarray, n_rotors: int) -> np.ndarray:
+    """``thrust_cmd`` as a float array after checking it is (N, n_rotors) [N]."""
     thrust = np.asarray(thrust_cmd, dtype=float)
-    if thrust.ndim != 2 or thrust.shape[1] != N_ROTORS:
+    if thrust.ndim != 2 or thrust.shape[1] != n_rotors:
         raise DimensionError(
-            f"rotor thrusts have shape {thrust.shape}; need (N, {N_ROTORS}): a batch axis, "
-            "then rotors 1..6 [N]"
+            f"rotor thrusts have shape {thrust.shape}; need (N, {n_rotors}): a batch axis, "
+            f"then rotors 1..{n_rotors} [N]"
         )
     return thrust
 
@@ -40,21 +37,21 @@ def as_thrusts(thrust_cmd: np.ndarray) -> np.ndarray:
 def virtual_input(
     thrust_cmd: np.ndarray, R_body_to_world: np.ndarray, allocation: np.ndarray
 ) -> np.ndarray:
-    """The paper's virtual inputs that commanded rotor thrusts amount to, (N, 6).
+    """The paper's virtual inputs that commanded rotor thrusts amount to, (N, 6), for n rotors.
 
     ``U_z = sum_k T_k``, ``[U1, U2, U3] = U_z R[:, :, 2]`` (eq. 6 with docs/design.md 3.3: the
     thrust along the body z axis, in the world frame) and ``[tau_x, tau_y, tau_z] =
     allocation[3:6] @ T`` (body torques about the airframe CoM).
 
     Args:
-        thrust_cmd: rotor thrusts (N, 6) [N].
+        thrust_cmd: rotor thrusts (N, n) [N].
         R_body_to_world: airframe attitudes (N, 3, 3).
-        allocation: (6, 6) thrusts -> body wrench about the airframe CoM [N, N m per N].
+        allocation: (6, n) thrusts -> body wrench about the airframe CoM [N, N m per N].
 
     Returns:
         ``[U1, U2, U3, tau_x, tau_y, tau_z]`` (N, 6) [N, N m].
     """
-    thrust = as_thrusts(thrust_cmd)
+    thrust = as_thrusts(thrust_cmd, np.shape(allocation)[1])
     rotation = np.asarray(R_body_to_world, dtype=float)
     if rotation.shape != (thrust.shape[0], 3, 3):
         raise DimensionError(
@@ -67,6 +64,6 @@ def virtual_input_from_axis(
     thrust: np.ndarray, z_axis_world: np.ndarray, torque_rows: np.ndarray
 ) -> np.ndarray:
     """:func:`virtual_input` given only the body z axis in the world (N, 3) and the torque rows
-    (3, 6) of the allocation matrix; no shape checks (the cascade's hot path)."""
+    (3, n) of the allocation matrix; no shape checks (the cascade's hot path)."""
     u_z = thrust.sum(axis=1, keepdims=True)
     return np.concatenate((u_z * z_axis_world, matvec(torque_rows, thrust)), axis=1)

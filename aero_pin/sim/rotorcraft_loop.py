@@ -112,9 +112,16 @@ def _constants(plant, parts: RotorcraftParts) -> tuple[np.ndarray, np.ndarray]:
     ints[k.HAS_EXTRA] = plant._additive is not None and plant._fold_mode == FOLD_EXTRA
     ints[k.CLOSED_FORM] = getattr(plant, "_closed_form", True)
     ints[k.HAS_FF] = type(parts.feedforward) is not FeedForward  # ints[FF_ON]: the loop's
+    n_rotors = plant.n_rotors
+    ints[k.N_ROTORS] = n_rotors
+    columns = k.extra_columns(robot.n_arm, n_rotors)
+    ints[k.COL_THRUST] = columns["rotor_thrust_n"].start
+    ints[k.COL_RHO] = columns["rotor_effectiveness"].start
+    ints[k.COL_WRENCH] = columns["arm_wrench_body"].start
+    ints[k.COL_AREF] = columns["attitude_reference_rad"].start
     ints[k.ARM_Q : k.ARM_Q + robot.n_arm] = robot.arm_q_idx
     ints[k.ARM_Q + robot.n_arm :] = robot.arm_v_idx
-    floats = np.zeros(k.FLOAT_CONSTANTS)
+    floats = np.zeros(k.float_count(n_rotors))
     floats[k.GRAVITY] = nominal.gravity_m_s2
     floats[k.MASS] = plant._mass
     floats[k.KP], floats[k.KD] = getattr(plant, "kp", 0.0), getattr(plant, "kd", 0.0)
@@ -123,8 +130,9 @@ def _constants(plant, parts: RotorcraftParts) -> tuple[np.ndarray, np.ndarray]:
     floats[k.COM : k.COM + 3] = plant._com_array
     if rigid_offset:
         floats[k.AIRFRAME_COM : k.AIRFRAME_COM + 3] = plant._airframe_com
-    floats[k.T_MIN : k.T_MIN + 6] = np.broadcast_to(plant._thrust_min, (6,))
-    floats[k.T_MAX : k.T_MAX + 6] = np.broadcast_to(plant._thrust_max, (6,))
+    limits = k.LIMITS
+    floats[limits : limits + n_rotors] = np.broadcast_to(plant._thrust_min, (n_rotors,))
+    floats[limits + n_rotors :] = np.broadcast_to(plant._thrust_max, (n_rotors,))
     floats[k.C4 : k.C4 + k.CF4_CONSTANTS] = plant._cf4._c
     if isinstance(plant, RigidExactPlant):
         floats[k.TO_BASE : k.TO_BASE + 36] = plant._twist_to_base.ravel()
@@ -144,13 +152,13 @@ class _Chunks:
         if any(t is not None and t.chunk_steps != self.size for t in self.tables.values()):
             raise ValueError("the plant's stage tables have different chunk sizes")
         self.n_batch = n_batch
-        self._healthy = np.ones((self.size, 3, 6))
+        self._healthy = np.ones((self.size, 3, plant.n_rotors))
         self._no_additive = np.zeros((self.size, 0, 1, 6))
         self._no_torque = np.zeros((self.size, 3))
         self._no_servo = np.zeros((self.size, 3, 0))
 
     def at(self, k_first: int) -> dict[str, np.ndarray | None]:
-        """The chunks starting at step ``k_first``: rho (C, 3, 6), additive (C, 3, M, 6),
+        """The chunks starting at step ``k_first``: rho (C, 3, n), additive (C, 3, M, 6),
         torque (C, 3), arm (C, 3, 3 n_arm), servo (C, 3, n_arm); a stand-in has the full
         chunk length."""
         tables = self.tables
@@ -194,14 +202,15 @@ def run_rotorcraft(
     n, every = timing.n_steps, timing.log_every
     ints, floats = _constants(plant, parts)
     kind = ints[kernels.KIND]
-    n_arm = plant.robot.n_arm
-    extra_log = np.empty((log.buffer.shape[0], n_batch, kernels.extra_width(n_arm)))
-    for name, columns in kernels.extra_columns(n_arm).items():
+    n_arm, n_rotors = plant.robot.n_arm, plant.n_rotors
+    extra_log = np.empty((log.buffer.shape[0], n_batch, kernels.extra_width(n_arm, n_rotors)))
+    for name, columns in kernels.extra_columns(n_arm, n_rotors).items():
         log.extra[name] = extra_log[:, :, columns]
     sig = np.zeros((kernels.SIGNALS, n_batch, 6))
     sig[kernels.TARGET] = target
+    command = np.zeros((n_batch, n_rotors))
     ref, poses = parts.reference.copy(), np.empty((n_batch, POSE_SIZE))
-    thrust = np.empty((n_batch, 3, 6))
+    thrust = np.empty((n_batch, 3, n_rotors))
     wrench, extra = np.empty((n_batch, 3, nv)), np.zeros((n_batch, 3, 6))
     W = np.zeros((n_batch, kernels.WORK_ROWS, nv))
     qs = Q.copy()
@@ -233,7 +242,7 @@ def run_rotorcraft(
         )
         k_stop = min(n + 1, k0 + arm.shape[0])
         for event in kernels.run_chunk(
-            k0, k_stop, n, every, check_every, ints, floats, Q, V, sig, ref, poses,
+            k0, k_stop, n, every, check_every, ints, floats, Q, V, sig, command, ref, poses,
             parts.obs_constants, parts.obs_state, parts.law_params, parts.cascade_constants,
             plant._allocation_t, plant._inertia, rho, additive, torque, arm, servo, thrust,
             wrench, extra, W, raw, minv, qs, vf, af, qf, rf, *(p[0] for p in points),

@@ -256,13 +256,15 @@ def _plain_value(value: Any) -> Any:
     return value
 
 
-def rotor_list(value: Any, where: str) -> tuple[int, ...]:
-    """``fault.rotors``: one rotor number (1-6) or a list of them."""
+def rotor_list(value: Any, where: str, n_rotors: int | None = None) -> tuple[int, ...]:
+    """``fault.rotors``: one rotor number (1 to the robot's ``n_rotors``) or a list of them."""
     rotors = value if isinstance(value, list | tuple) else [value]
+    top = n_rotors if n_rotors is not None else math.inf
     if not rotors or not all(
-        isinstance(r, int) and not isinstance(r, bool) and 1 <= r <= 6 for r in rotors
+        isinstance(r, int) and not isinstance(r, bool) and 1 <= r <= top for r in rotors
     ):
-        raise ConfigError(f"{where}: fault.rotors = {value!r}: give rotor numbers 1 to 6")
+        allowed = f"1 to {n_rotors} (the robot's rotors)" if n_rotors is not None else ">= 1"
+        raise ConfigError(f"{where}: fault.rotors = {value!r}: give rotor numbers {allowed}")
     return tuple(sorted(set(rotors)))
 
 
@@ -271,19 +273,20 @@ def rotors_text(value: Any) -> str:
     return "+".join(str(r) for r in rotor_list(value, "fault.rotors"))
 
 
-def fault_table(values: Mapping[str, Any], where: str) -> dict | None:
-    """The scenario's ``[fault]`` table for the ``fault.*`` values, or None if none is set."""
+def fault_table(values: Mapping[str, Any], where: str, n_rotors: int) -> dict | None:
+    """The scenario's ``[fault]`` table for the ``fault.*`` values on a robot with
+    ``n_rotors`` rotors (one effectiveness entry per rotor), or None if none is set."""
     given = [n for n in FAULT_NAMES if n in values]
     if not given:
         return None
     missing = [n for n in FAULT_NAMES if n not in values]
     if missing:
         raise ConfigError(f"{where}: {', '.join(given)} needs {', '.join(missing)} as well")
-    rotors = rotor_list(values["fault.rotors"], where)
+    rotors = rotor_list(values["fault.rotors"], where, n_rotors)
     loss = values["fault.loss_fraction"]
     if isinstance(loss, bool) or not isinstance(loss, int | float) or not 0.0 <= loss <= 1.0:
         raise ConfigError(f"{where}: fault.loss_fraction = {loss!r}: need a number in [0, 1]")
-    rho = [1.0 - float(loss) if k + 1 in rotors else 1.0 for k in range(6)]
+    rho = [1.0 - float(loss) if k + 1 in rotors else 1.0 for k in range(n_rotors)]
     return {
         "reading": "multiplicative",
         "acts_on": "rotors",
@@ -403,7 +406,7 @@ def build_point(sweep: SweepSpec, point: Point, plants: Sequence[str]) -> PointR
     doc = copy.deepcopy(scenario_document(sweep.scenario))
     for name in sorted(n for n in values if n.startswith("scenario.")):
         _set_path(doc, name.split(".")[1:], _plain_value(values[name]), f"{where}: {name}")
-    fault = fault_table(values, where)
+    fault = fault_table(values, where, robot.n_rotors)
     if fault is not None:
         doc["fault"] = fault
     if "seed" in values:
@@ -546,7 +549,11 @@ def _base_scenario(value: Any, folder: Path | None, source: str) -> Scenario:
     return load_scenario(value)
 
 
-def _axis(source: str, i: int, table: Any, sampling: str) -> Axis:
+EACH_ROTOR = "each"
+"""``values = "each"`` on the ``fault.rotors`` axis: every rotor of the base robot, 1 to n."""
+
+
+def _axis(source: str, i: int, table: Any, sampling: str, n_rotors: int) -> Axis:
     where = f"[[axes]] entry {i + 1}"
     if not isinstance(table, Mapping):
         _fail(source, f"{where} must be a table")
@@ -556,11 +563,17 @@ def _axis(source: str, i: int, table: Any, sampling: str) -> Axis:
         _fail(source, f"{where} needs a string 'name'")
     values = table.get("values")
     low, high = table.get("low"), table.get("high")
+    if name == "fault.rotors" and values == EACH_ROTOR:
+        values = list(range(1, n_rotors + 1))
     if values is not None:
         if low is not None or high is not None:
             _fail(source, f"{where} ({name}): give values or low/high, not both")
         if not isinstance(values, list) or not values:
-            _fail(source, f"{where} ({name}): values must be a non-empty list")
+            _fail(
+                source,
+                f"{where} ({name}): values must be a non-empty list (or {EACH_ROTOR!r} on "
+                "fault.rotors)",
+            )
         return Axis(name, tuple(values))
     if sampling == "grid":
         _fail(source, f"{where} ({name}): a grid axis needs a list of values")
@@ -626,7 +639,7 @@ def parse_sweep(
     axes_doc = doc.get("axes", [])
     if not isinstance(axes_doc, list):
         _fail(source, "axes must be [[axes]] tables")
-    axes = tuple(_axis(source, i, a, sampling) for i, a in enumerate(axes_doc))
+    axes = tuple(_axis(source, i, a, sampling, robot.n_rotors) for i, a in enumerate(axes_doc))
     names = [a.name for a in axes]
     if len(set(names)) != len(names):
         _fail(source, f"an axis is given twice: {names}")

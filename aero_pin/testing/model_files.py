@@ -20,7 +20,7 @@ from aero_pin.robot.loader import (
     default_sidecar_path,
     quiet_urdfdom,
 )
-from aero_pin.robot.sidecar import N_ROTORS, RotorSidecar, read_sidecar
+from aero_pin.robot.sidecar import RotorSidecar, read_sidecar
 from aero_pin.robot.urdf_generator import default_sidecar, generate_urdf
 from aero_pin.testing.result import CheckResult, asserting
 
@@ -86,7 +86,7 @@ def check_sidecar_matches_urdf(
     checked = (
         "the sidecar's base link is the URDF's root (the free-flyer's link), its arm joints are "
         "the URDF's movable 1-DOF joints, each rotor frame exists on the airframe, "
-        f"and it lists {N_ROTORS} rotors"
+        "and the loaded robot has one rotor column per rotor the sidecar lists"
     )
     try:
         with quiet_urdfdom():
@@ -162,10 +162,6 @@ def check_sidecar_matches_urdf(
                     f"{where}: its parent_link {rotor.parent_link!r} is not fixed to the airframe",
                 )
             )
-    if len(sidecar.rotors) != N_ROTORS:  # the sidecar reader refuses this already
-        problems.append(
-            (sidecar.robot, f"the sidecar lists {len(sidecar.rotors)} rotors, not {N_ROTORS}")
-        )
     if robot is not None:
         n_cols = robot.allocation.shape[1]
         if len(robot.rotor_frame_ids) != len(sidecar.rotors) or n_cols != len(sidecar.rotors):
