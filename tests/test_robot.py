@@ -17,9 +17,18 @@ from aero_pin.testing import assert_allocation_matches_rotor_frames, assert_yaw_
 REPO = Path(__file__).resolve().parent.parent
 
 
-def test_committed_urdf_and_sidecar_equal_the_generator():
-    assert (REPO / "urdf/aero_pin_hexarotor.urdf").read_text() == generate_urdf()
-    assert (REPO / "urdf/aero_pin_hexarotor.rotors.toml").read_text() == generate_sidecar()
+@pytest.mark.parametrize(
+    "name, params",
+    [
+        ("aero_pin_hexarotor", None),
+        ("aero_pin_quadrotor", VehicleParams(rotor_count=4)),
+        ("aero_pin_octorotor", VehicleParams(rotor_count=8)),
+        ("aero_pin_coaxial_8", VehicleParams(rotor_count=8, coaxial=True)),
+    ],
+)
+def test_committed_urdf_and_sidecar_equal_the_generator(name, params):
+    assert (REPO / f"urdf/{name}.urdf").read_text() == generate_urdf(params)
+    assert (REPO / f"urdf/{name}.rotors.toml").read_text() == generate_sidecar(params)
 
 
 def test_default_robot_has_table1_masses_and_inertia(robot):

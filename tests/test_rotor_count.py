@@ -181,3 +181,29 @@ def test_schedules_of_different_entry_counts_do_not_multiply():
 def test_a_channel_fault_needs_six_entries():
     with pytest.raises(ConfigError, match="needs six entries"):
         FaultModel(StepEffectiveness(1.0, (0.5,) * 8), acts_on="channels")
+
+
+@pytest.mark.parametrize("name", ("quadrotor", "octorotor"))
+def test_a_quadrotor_and_an_octorotor_fly_paper_exp1_on_multibody(name):
+    from aero_pin.scenarios import load_scenario
+    from aero_pin.sim import run, run_spec
+
+    robot = resolve_robot(name)
+    scenario = load_scenario("paper-exp1")
+    result = run(run_spec(scenario, "multibody", "nftsmc", "fto", robot=robot)).result
+    assert result.complete
+    final = result.x[-1, 0]
+    np.testing.assert_allclose(final[:3], scenario.target(1)[0, :3], atol=0.01)  # [m]
+    assert np.max(np.abs(result.x[:, 0, 3:5])) < 0.35  # roll and pitch stay small [rad]
+    # hovering at the end, after the 10 % loss on every rotor and with the arm at rest at
+    # q_f: the rotors carry the weight m_T g and cancel the weight's torque about the
+    # airframe CoM, r x (0, 0, m_T g) with r the system CoM from the airframe's
+    late = result.t_s > 15.0
+    applied = result.extra["rotor_thrust_n"][late, 0]
+    weight = robot.total_mass_kg * robot.gravity_m_s2
+    np.testing.assert_allclose(applied.sum(axis=1).mean(), weight, rtol=0.01)
+    q_end = robot.configuration(q_arm_rad=result.extra["q_arm_rad"][-1, 0])
+    r = pin.centerOfMass(robot.model, robot.model.createData(), q_end) - robot.airframe_com_m
+    torque = robot.allocation[3:6] @ applied.mean(axis=0)
+    np.testing.assert_allclose(torque[:2], np.cross(r, [0.0, 0.0, weight])[:2], atol=0.02)
+    np.testing.assert_array_equal(result.extra["rotor_effectiveness"][late, 0], 0.9)

@@ -15,12 +15,13 @@ from pathlib import Path
 from aero_pin.cli import Command
 from aero_pin.io import atomic_write_json, atomic_write_text
 from aero_pin.robot.loader import BORINOT_ROTORS, borinot_urdf_path
+from aero_pin.robot.source import SHIPPED_ROBOTS, resolve_robot
 from aero_pin.testing.report import validate
 
 EXIT_CHECK_FAILED = 4
 """Exit status when at least one check fails."""
 
-ROBOTS = ("default", "borinot")
+ROBOTS = tuple(SHIPPED_ROBOTS)
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -49,13 +50,16 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    urdf, rotors = args.urdf, args.rotors
+    urdf, rotors, robot = args.urdf, args.rotors, None
     if args.robot == "borinot":
         urdf = borinot_urdf_path()
         rotors = rotors if rotors is not None else BORINOT_ROTORS
+    elif args.robot not in (None, "default"):  # generated from parameters: no files to read
+        robot = resolve_robot(args.robot)
     report = validate(
         urdf,
         rotors,
+        robot=robot,
         seed=args.seed,
         hover_margin=args.hover_margin,
         max_fatal_rotor_losses=0 if args.require_rotor_loss_tolerance else None,
