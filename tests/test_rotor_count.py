@@ -116,9 +116,7 @@ def test_a_layout_without_independent_yaw_is_refused_naming_the_rank():
 
 def test_a_sidecar_with_three_rotors_is_refused_naming_the_rank():
     params = VehicleParams(rotor_count=4)
-    three = dataclasses.replace(
-        default_sidecar(params), rotors=default_sidecar(params).rotors[:3]
-    )
+    three = dataclasses.replace(default_sidecar(params), rotors=default_sidecar(params).rotors[:3])
     with pytest.raises(RobotModelError, match="3 rotors' allocation has rank 3"):
         build(params, three)
 

@@ -261,8 +261,11 @@ def test_another_robot_gives_the_same_bits_in_both_loops(plant_name, robot_name)
     assert diverged_a == diverged_b
     assert a.extra["rotor_thrust_n"].shape[2] == other.n_rotors
     assert a.extra["rotor_effectiveness"].shape[2] == other.n_rotors
+    if robot_name != "borinot":
+        return
     # a batch with noise on a robot whose airframe CoM is off its base-link origin (the arm
     # reaction is moved to the CoM), across a chunk edge (500 samples)
+    borinot = other
     scenario = early("paper-exp1", duration_s=0.6)
     seeds = (3, 4, 5)
     a, _ = run(borinot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "compiled", seeds)
@@ -416,8 +419,8 @@ def test_one_member_reads_pinocchios_output_in_place_and_a_batch_copies(robot):
     assert np.array_equal(single["ddq"][0][0], returned)
     minv = pin.computeMinverse(model, data)  # the whole symmetric matrix, in place too
     assert np.array_equal(single["Minv"][0][0], minv) and np.array_equal(minv, minv.T)
-    plant._point_at(q, v, returned)
-    assert np.array_equal(single["vcom"][0][0], plant._com_data.vcom[0])
+    data = plant.point_at(q, v, returned)
+    assert np.array_equal(single["vcom"][0][0], data.vcom[0])
     assert np.any(single["vcom"][0][0] != 0.0)
 
     batch = _outputs(make_plant("multibody", scenario, [0, 1, 2], robot=robot), MULTIBODY, 3)

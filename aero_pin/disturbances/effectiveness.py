@@ -150,9 +150,7 @@ class StepEffectiveness(EffectivenessSchedule):
         width = entry_count(
             "StepEffectiveness", rho_after=self.rho_after, rho_before=self.rho_before
         )
-        after = channel_vector(
-            self.rho_after, "StepEffectiveness.rho_after", **_UNIT, width=width
-        )
+        after = channel_vector(self.rho_after, "StepEffectiveness.rho_after", **_UNIT, width=width)
         before = channel_vector(
             self.rho_before, "StepEffectiveness.rho_before", **_UNIT, width=width
         )

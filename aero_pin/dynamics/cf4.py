@@ -38,6 +38,11 @@ class CommutatorFreeRK4:
         self._moves = (w[MOVE], w[MOVE + 1])
         self._v_next = w[V_NEXT]
 
+    @property
+    def constants(self) -> np.ndarray:
+        """The stage combinations' constants at this step (:func:`lie_group.constants`)."""
+        return self._c
+
     def step(self, q: np.ndarray, v: np.ndarray, accel, a1: np.ndarray | None = None):
         """(q, v) one step later; ``a1`` is the first-stage acceleration if already known."""
         model, c, w, stage = self.model, self._c, self._w, lie_group.stage

@@ -44,6 +44,12 @@ TY = 4
 """Index of the body-y torque in a wrench."""
 
 
+RIGID, RIGID_EXACT, MULTIBODY = 0, 1, 2
+"""Rotorcraft plant kinds: what the stage accelerations are made of. ``RIGID``: ABA with the
+stage wrench. ``RIGID_EXACT``: ABA with the stage wrench plus the arm's reaction from an RNEA
+on the full model. ``MULTIBODY``: ABA and Minv of the full model, then the arm servo."""
+
+
 @njit(cache=True)
 def channels_batch(Q, V, com, com_is_origin, poses, x1, x2):
     """Poses (N, 13) and channels of the states ``Q`` (N, nq), ``V`` (N, nv).

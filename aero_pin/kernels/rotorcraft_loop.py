@@ -32,9 +32,9 @@ Arrays:
   stage of a logged sample, from the driver (for one member, Pinocchio's own ``com[0]``,
   ``vcom[0]``, ``acom[0]``, read in place);
 * ``ref`` (3, N, 2): the attitude-reference filter's value, rate and acceleration;
-* ``ic``: integers (:data:`OBS_CODE` .. :data:`COL_AREF`, then from :data:`ARM_Q` the arm's
-  q indices and its v indices); ``pc``: floats (:data:`GRAVITY` .. :data:`TO_COM`, then the
-  rotor limits from :data:`LIMITS`, see :func:`float_count`);
+* ``ic``, ``pc``: the plant's :class:`~aero_pin.plants.rotorcraft.RotorcraftModel` packed by
+  :func:`pack_model`: integers (:data:`OBS_CODE` .. :data:`COL_AREF`, then from
+  :data:`ARM_Q` the arm's q indices and its v indices) and floats (:data:`FLOAT_LAYOUT`);
 * ``W`` (N, :data:`WORK_ROWS`, nv): each member's CF4 workspace
   (:mod:`aero_pin.kernels.lie_group`), then the rigid-exact stage wrench (:data:`TOTAL`);
 * ``raw`` (N, nv): what the stage's ABA returned (for one member, Pinocchio's own output
@@ -62,6 +62,9 @@ from aero_pin.kernels.lie_group import ACC, V_NEXT, VEL, stage
 from aero_pin.kernels.observers import observer_into
 from aero_pin.kernels.paper_loop import drift_batch
 from aero_pin.kernels.rotorcraft import (
+    MULTIBODY,
+    RIGID,
+    RIGID_EXACT,
     base_position_batch,
     channels_batch,
     prepare_batch,
@@ -89,29 +92,98 @@ first columns in ``log_extra`` of the rotor thrusts, their effectiveness, the ar
 the attitude reference (:func:`extra_columns`); from :data:`ARM_Q` the arm's q indices
 (n_arm), then its v indices (n_arm)."""
 
-RIGID, RIGID_EXACT, MULTIBODY = 0, 1, 2
-"""Plant kinds: what the stage accelerations are made of. ``RIGID``: ABA with the stage
-wrench. ``RIGID_EXACT``: ABA with the stage wrench plus the arm's reaction from an RNEA on
-the full model. ``MULTIBODY``: ABA and Minv of the full model, then the servo."""
-
 CF4_CONSTANTS = lie_group.CONSTANTS
-GRAVITY, MASS, KP, KD = 0, 1, 2, 3
-GAIN, GYRO, COM, AIRFRAME_COM = 4, 10, 16, 19
-C4 = 22
-TO_BASE = C4 + CF4_CONSTANTS
-TO_COM = TO_BASE + 36
-LIMITS = TO_COM + 36
-"""Float constants: gravity [m/s^2], the rigid body's mass [kg], the servo's k_p [1/s^2] and
-k_d [1/s], the nominal input gains and Euler coefficients (6 each), the channel point and the
-airframe CoM in the base frame (3 each) [m], the CF4 constants
-(:func:`aero_pin.kernels.lie_group.constants`), the rigid-exact plant's twist and wrench maps
-(6 x 6 each, row-major), and from :data:`LIMITS` the rotors' minimum then maximum thrusts
-(n each) [N]."""
+
+FLOAT_LAYOUT = (
+    ("gravity_m_s2", 1),
+    ("mass_kg", 1),
+    ("servo_kp", 1),
+    ("servo_kd", 1),
+    ("input_gain", 6),
+    ("gyro_coeff", 6),
+    ("channel_point_m", 3),
+    ("base_offset_m", 3),
+    ("cf4_constants", CF4_CONSTANTS),
+    ("twist_to_base", 36),
+    ("reaction_to_com", 36),
+    ("thrust_min_n", -1),
+    ("thrust_max_n", -1),
+)
+"""``pc``: the float fields of :class:`aero_pin.plants.rotorcraft.RotorcraftModel` the
+kernels read, in order, with their widths (-1: one per rotor, last; a field the plant does
+not have is zeros): gravity [m/s^2], the rigid body's mass [kg], the servo's k_p [1/s^2] and
+k_d [1/s], the nominal input gains and Euler coefficients, the channel point and the rigid
+body's base offset in the base frame [m], the CF4 constants, the rigid-exact twist map and
+the arm reaction's wrench map (6 x 6 each, row-major), and the rotor limits [N]."""
+
+
+def _float_offsets() -> dict[str, int]:
+    out, start = {}, 0
+    for name, width in FLOAT_LAYOUT:
+        out[name] = start
+        start += max(width, 0)
+    return out
+
+
+_OFFSETS = _float_offsets()
+GRAVITY, MASS = _OFFSETS["gravity_m_s2"], _OFFSETS["mass_kg"]
+KP, KD = _OFFSETS["servo_kp"], _OFFSETS["servo_kd"]
+GAIN, GYRO = _OFFSETS["input_gain"], _OFFSETS["gyro_coeff"]
+COM, AIRFRAME_COM = _OFFSETS["channel_point_m"], _OFFSETS["base_offset_m"]
+C4, TO_BASE = _OFFSETS["cf4_constants"], _OFFSETS["twist_to_base"]
+TO_COM = _OFFSETS["reaction_to_com"]
+LIMITS = _OFFSETS["thrust_min_n"]
+"""Offsets into ``pc`` (:data:`FLOAT_LAYOUT`); the maximum thrusts start at LIMITS + n."""
 
 
 def float_count(n_rotors: int) -> int:
     """The length of ``pc`` for ``n_rotors`` rotors."""
-    return LIMITS + 2 * n_rotors
+    return sum(n_rotors if width < 0 else width for _, width in FLOAT_LAYOUT)
+
+
+def pack_model(model, obs_code: int, law_code: int, has_ff: bool) -> tuple[np.ndarray, np.ndarray]:
+    """``(ic, pc)``: a :class:`aero_pin.plants.rotorcraft.RotorcraftModel` and the codes of the
+    law and the observer as the kernels read them (:data:`FLOAT_LAYOUT` and the integer
+    constants :data:`OBS_CODE` .. :data:`ARM_Q`).
+
+    Args:
+        model: the plant's loop model. obs_code, law_code: the observer's and the channel
+            law's kernel codes. has_ff: the law has a feed-forward to call at every sample.
+    """
+    n_arm, n_rotors = model.n_arm, model.n_rotors
+    ic = np.zeros(ARM_Q + 2 * n_arm, dtype=np.int64)
+    ic[OBS_CODE], ic[LAW_CODE] = obs_code, law_code
+    ic[FOLD] = model.fold_mode
+    ic[COM_IS_ORIGIN] = model.channel_point_is_origin
+    ic[BASE_OFFSET] = model.base_offset_m is not None
+    ic[ARM_FROM_STATE] = model.arm_from_state
+    ic[N_ARM] = n_arm
+    ic[KIND] = model.kind
+    ic[HAS_EXTRA] = model.has_extra
+    ic[CLOSED_FORM] = model.servo_closed_form
+    ic[COM_OFFSET] = model.reaction is not None and model.reaction.has_offset
+    ic[HAS_FF] = has_ff  # ic[FF_ON]: the driver's, at each FEEDFORWARD pause
+    ic[N_ROTORS] = n_rotors
+    columns = extra_columns(n_arm, n_rotors)
+    ic[COL_THRUST] = columns["rotor_thrust_n"].start
+    ic[COL_RHO] = columns["rotor_effectiveness"].start
+    ic[COL_WRENCH] = columns["arm_wrench_body"].start
+    ic[COL_AREF] = columns["attitude_reference_rad"].start
+    ic[ARM_Q : ARM_Q + n_arm] = model.arm_q_idx
+    ic[ARM_Q + n_arm :] = model.arm_v_idx
+    values = {
+        "reaction_to_com": None if model.reaction is None else model.reaction.to_com,
+        **{name: getattr(model, name) for name, _ in FLOAT_LAYOUT if name != "reaction_to_com"},
+    }
+    pc = np.zeros(float_count(n_rotors))
+    start = 0
+    for name, width in FLOAT_LAYOUT:
+        width = n_rotors if width < 0 else width
+        if values[name] is not None:
+            pc[start : start + width] = np.ravel(values[name])
+        start += width
+    return ic, pc
+
 
 TOTAL = lie_group.ROWS
 WORK_ROWS = lie_group.ROWS + 1

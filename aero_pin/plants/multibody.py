@@ -44,6 +44,7 @@ The reported arm wrench is the reaction of
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -54,7 +55,7 @@ from aero_pin.disturbances import Disturbance, FaultModel
 from aero_pin.dynamics.cf4 import CommutatorFreeRK4
 from aero_pin.dynamics.lie_rk4 import lie_rk4_step
 from aero_pin.exceptions import ConfigError
-from aero_pin.kernels.rotorcraft import servo_accel
+from aero_pin.kernels.rotorcraft import MULTIBODY, servo_accel
 from aero_pin.params import VehicleParams
 from aero_pin.plants.rotorcraft import (
     RotorcraftPlant,
@@ -144,7 +145,7 @@ class MultibodyPlant(RotorcraftPlant):
         self._arm_v_array = np.asarray(robot.arm_v_idx, dtype=np.int64)
         self._no_extra = np.zeros(6)
         self._com_data = robot.model.createData()
-        self._reaction = ArmReaction(robot)
+        self.reaction = ArmReaction(robot)
         kp, kd, motion = self.kp, self.kd, self.arm_motion
         last = self.timing.n_steps
 
@@ -170,7 +171,7 @@ class MultibodyPlant(RotorcraftPlant):
             self._point_accel_into(Q[b], V[b], a1[b], out[b])
         return out
 
-    def _point_at(self, q, v, a=None) -> pin.Data:
+    def point_at(self, q, v, a=None) -> pin.Data:
         """Pinocchio's centre-of-mass call for one member at (q, v) (and a): the data whose
         ``com[0]``, ``vcom[0]`` (and ``acom[0]``) are then the system CoM, its velocity
         (and acceleration) [m, m/s, m/s^2] (the compiled loop's driver reads them there)."""
@@ -183,13 +184,24 @@ class MultibodyPlant(RotorcraftPlant):
     def _point_into(self, q, v, position, velocity) -> None:
         """One member's system CoM and its velocity at (q, v) into ``position``,
         ``velocity`` (3,) [m, m/s]."""
-        data = self._point_at(q, v)
+        data = self.point_at(q, v)
         position[...] = data.com[0]
         velocity[...] = data.vcom[0]
 
     def _point_accel_into(self, q, v, a, out) -> None:
         """One member's system CoM acceleration at (q, v, a) into ``out`` (3,) [m/s^2]."""
-        out[...] = self._point_at(q, v, a).acom[0]
+        out[...] = self.point_at(q, v, a).acom[0]
+
+    def _model_fields(self) -> dict[str, Any]:
+        return {
+            **super()._model_fields(),
+            "kind": MULTIBODY,
+            "arm_from_state": True,
+            "servo_kp": self.kp,
+            "servo_kd": self.kd,
+            "servo_closed_form": bool(self._closed_form),
+            "reaction": self.reaction,
+        }
 
     def _arm_start(self) -> tuple[list[float], list[float]]:
         q0 = [float(x) for x in self.arm_motion.q0_rad]
@@ -226,7 +238,7 @@ class MultibodyPlant(RotorcraftPlant):
 
     def _arm_wrench(self, state, inputs, a1):
         Q, V = state
-        return np.array([self._reaction(Q[b], V[b], a1[b]) for b in range(len(Q))])
+        return np.array([self.reaction(Q[b], V[b], a1[b]) for b in range(len(Q))])
 
 
 def bare_loop_seconds(

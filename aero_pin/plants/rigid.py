@@ -22,19 +22,27 @@ airframe CoM; rotor effectiveness, limits and additive accelerations are those o
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pinocchio as pin
 
 from aero_pin.coupling.arm_motion import CycloidMotion
 from aero_pin.coupling.reaction import ArmReaction
 from aero_pin.disturbances import Disturbance, FaultModel, LumpedArmTerm
-from aero_pin.kernels.rotorcraft import FOLD_RIGID, base_position_batch, twist_at_base
+from aero_pin.kernels.rotorcraft import (
+    FOLD_RIGID,
+    RIGID_EXACT,
+    base_position_batch,
+    twist_at_base,
+)
 from aero_pin.params import CHANNELS, VehicleParams
 from aero_pin.plants.rotorcraft import (
     RotorcraftPlant,
     RotorcraftState,
     StepInputs,
     contiguous_index,
+    read_only,
 )
 from aero_pin.plants.time_table import StageTable
 from aero_pin.robot.loader import AerialRobot
@@ -100,6 +108,15 @@ class _RigidPlant(RotorcraftPlant):
         self._inertia = np.ascontiguousarray(inertia_kg_m2, dtype=float)
         self._airframe_com = np.ascontiguousarray(robot.airframe_com_m, dtype=float)
         self._airframe_com_is_origin = not np.any(self._airframe_com)
+
+    def _model_fields(self) -> dict[str, Any]:
+        offset = None if self._airframe_com_is_origin else read_only(self._airframe_com)
+        return {
+            **super()._model_fields(),
+            "mass_kg": self._mass,
+            "inertia_kg_m2": read_only(self._inertia),
+            "base_offset_m": offset,
+        }
 
     def _stage_accel(self, inputs: StepInputs, b: int, j: int, q: np.ndarray, v: np.ndarray):
         return pin.aba(self.model, self.data, q, v, inputs.wrench[b][j], pin.Convention.WORLD)
@@ -207,19 +224,27 @@ class RigidExactPlant(_RigidPlant):
             dt_s,
             duration_s,
         )
-        self._reaction = ArmReaction(robot)
+        self.reaction = ArmReaction(robot)
         full = robot.model
         self._q_full = pin.neutral(full)
         self._v_full = np.zeros(full.nv)
         self._a_full = np.zeros(full.nv)
         com = robot.airframe_com_m
         # twist at the CoM -> twist at the base-link origin (same axes), used when the CoM is
-        # off that origin (self._reaction.has_offset)
+        # off that origin (self.reaction.has_offset)
         self._twist_to_base = np.ascontiguousarray(pin.SE3(np.eye(3), com).toActionMatrix())
         n = robot.n_arm
         self._arm_slices = (slice(0, n), slice(n, 2 * n), slice(2 * n, 3 * n))
         self._aq = contiguous_index(robot.arm_q_idx)
         self._av = contiguous_index(robot.arm_v_idx)
+
+    def _model_fields(self) -> dict[str, Any]:
+        return {
+            **super()._model_fields(),
+            "kind": RIGID_EXACT,
+            "twist_to_base": read_only(self._twist_to_base),
+            "reaction": self.reaction,
+        }
 
     def arm_reaction(self, j_arm: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The arm's wrench on the airframe (6,) [N, N m] for the body state (q, v).
@@ -232,10 +257,10 @@ class RigidExactPlant(_RigidPlant):
         q_full, v_full, a_full = self._q_full, self._v_full, self._a_full
         q_full[3:7] = q[3:7]
         q_full[self._aq] = j_arm[sq]
-        twist_at_base(self._twist_to_base, self._reaction.has_offset, v, v_full)
+        twist_at_base(self._twist_to_base, self.reaction.has_offset, v, v_full)
         v_full[self._av] = j_arm[sv]
         a_full[self._av] = j_arm[sa]
-        return self._reaction(q_full, v_full, a_full)
+        return self.reaction(q_full, v_full, a_full)
 
     def _stage_accel(self, inputs: StepInputs, b: int, j: int, q: np.ndarray, v: np.ndarray):
         wrench = inputs.wrench[b][j] + self.arm_reaction(inputs.arm[j], q, v)

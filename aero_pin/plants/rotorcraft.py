@@ -17,9 +17,9 @@ makes rho times what it is asked for), then the limits (no rotor makes more than
 damaged or not). ``rho(t)`` is the effectiveness per rotor: entry k - 1 of the (n,) schedule
 is rotor k when the fault acts on rotors; a fault given on channels, or with another number
 of entries, is accepted only when it is the same on all its entries (then it is the same loss
-on every rotor; the paper scenarios' 10 % is), see :mod:`aero_pin.disturbances.targets`. An additive-reading
-:class:`~aero_pin.disturbances.FaultModel` leaves the rotors healthy and adds its
-``additive_accel(t)`` to the channel accelerations, as the paper plant does.
+on every rotor; the paper scenarios' 10 % is), see :mod:`aero_pin.disturbances.targets`.
+An additive-reading :class:`~aero_pin.disturbances.FaultModel` leaves the rotors healthy and
+adds its ``additive_accel(t)`` to the channel accelerations, as the paper plant does.
 
 Additive channel accelerations (noise d, additive fault): ``d_i`` is an acceleration on
 channel i. The linear part is added to the world-frame acceleration of the airframe CoM, the
@@ -32,12 +32,14 @@ held conversion is off by O(h |omega|) ~ 1e-3 of d inside a 1 ms period).
 from __future__ import annotations
 
 from abc import abstractmethod
-from typing import NamedTuple
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
 from aero_pin.coupling.arm_motion import CycloidMotion
+from aero_pin.coupling.reaction import ArmReaction
 from aero_pin.disturbances import (
     Disturbance,
     FaultModel,
@@ -51,6 +53,7 @@ from aero_pin.dynamics.cf4 import CommutatorFreeRK4
 from aero_pin.exceptions import DimensionError
 from aero_pin.kernels import rotorcraft as kernels
 from aero_pin.kernels.pose import POSE_SIZE, poses_of
+from aero_pin.kernels.rotorcraft import RIGID
 from aero_pin.params import VehicleParams
 from aero_pin.plants.base import ChannelModel, Plant
 from aero_pin.plants.time_table import StageTable
@@ -71,6 +74,93 @@ def contiguous_index(indices: np.ndarray) -> slice | np.ndarray:
     if idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
         return slice(int(idx[0]), int(idx[0]) + idx.size)
     return idx
+
+
+def read_only(array: Any) -> np.ndarray:
+    """A read-only float64 copy of ``array``."""
+    out = np.array(array, dtype=float)
+    out.setflags(write=False)
+    return out
+
+
+def _read_only_indices(indices: Any) -> np.ndarray:
+    out = np.array(indices, dtype=np.int64)
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class RotorcraftModel:
+    """The constants of one rotorcraft run, sized from the robot (after MuJoCo's model / data
+    split: this is the model; the state and the loop's work arrays are the data).
+
+    Each plant builds its own (:meth:`RotorcraftPlant.loop_model`) from the physics it
+    implements; the compiled loop packs it for its kernels
+    (:func:`aero_pin.kernels.rotorcraft_loop.pack_model`) and reads nothing else of the
+    plant but its public Pinocchio calls. Arrays are read-only.
+
+    Attributes:
+        kind: :data:`~aero_pin.kernels.rotorcraft.RIGID`, ``RIGID_EXACT`` or ``MULTIBODY``.
+        n_rotors: rotors of the robot; every rotor array is this wide.
+        arm_q_idx, arm_v_idx: the arm joints' indices in the plant's q and v (empty arrays
+            for a rigid body: then they index the full robot's model).
+        gravity_m_s2: |g| of the nominal model [m/s^2].
+        input_gain, gyro_coeff: the nominal channel model's g and Euler coefficients (6,).
+        channel_point_m: the point the position channels measure, in the base frame (3,)
+            [m] (the system CoM at the arm's start on multibody, else the airframe CoM).
+        thrust_min_n, thrust_max_n: rotor limits (n,) [N].
+        allocation_t: thrusts -> generalised force on the plant's model (n, nv).
+        torque_allocation: thrusts -> body torques about the airframe CoM (3, n).
+        cf4_constants: the integrator's constants (:mod:`aero_pin.kernels.lie_group`).
+        fold_mode: what the additive accelerations become
+            (:data:`aero_pin.kernels.rotorcraft.FOLD_EXTRA` or ``FOLD_RIGID``).
+        has_extra: additive accelerations are kept as base accelerations (FOLD_EXTRA with
+            some additive term).
+        mass_kg, inertia_kg_m2: a rigid body's mass [kg] and inertia (3, 3) [kg m^2].
+        base_offset_m: a rigid body's airframe CoM in the base-link frame (3,) [m] when it is
+            off the origin (the logged base position is then ``Q - R c``), else None.
+        arm_from_state: the logged arm angles are the state's (multibody), else the script's.
+        servo_kp, servo_kd: the multibody arm servo's gains [1/s^2], [1/s].
+        servo_closed_form: solve the servo for one or two joints in closed form.
+        twist_to_base: rigid-exact: the airframe twist at its CoM -> at the base-link
+            origin (6, 6), else None.
+        reaction: the arm's reaction wrench model (rigid-exact, multibody), else None.
+    """
+
+    kind: int
+    n_rotors: int
+    arm_q_idx: np.ndarray
+    arm_v_idx: np.ndarray
+    gravity_m_s2: float
+    input_gain: np.ndarray
+    gyro_coeff: np.ndarray
+    channel_point_m: np.ndarray
+    thrust_min_n: np.ndarray
+    thrust_max_n: np.ndarray
+    allocation_t: np.ndarray
+    torque_allocation: np.ndarray
+    cf4_constants: np.ndarray
+    fold_mode: int
+    has_extra: bool
+    mass_kg: float = 0.0
+    inertia_kg_m2: np.ndarray = field(default_factory=lambda: read_only(np.zeros((3, 3))))
+    base_offset_m: np.ndarray | None = None
+    arm_from_state: bool = False
+    servo_kp: float = 0.0
+    servo_kd: float = 0.0
+    servo_closed_form: bool = True
+    twist_to_base: np.ndarray | None = None
+    reaction: ArmReaction | None = None
+
+    @property
+    def n_arm(self) -> int:
+        """Number of arm joints."""
+        return len(self.arm_q_idx)
+
+    @property
+    def channel_point_is_origin(self) -> bool:
+        """The position channels measure the base-link origin itself."""
+        return not np.any(self.channel_point_m)
 
 
 class StepInputs(NamedTuple):
@@ -263,11 +353,43 @@ class RotorcraftPlant(Plant):
         """The multibody servo's time-only terms of period k (:attr:`_servo_table`), or None."""
         return None if self._servo_table is None else self._servo_table.stages(k)
 
-    def _time_tables(self) -> dict[str, StageTable | None]:
+    reaction: ArmReaction | None = None
+    """The arm's reaction wrench model, on the plants that compute it (rigid-exact,
+    multibody); its Pinocchio model and data are the ones the plant's RNEA runs on."""
+
+    def loop_model(self) -> RotorcraftModel:
+        """The run's constants as a :class:`RotorcraftModel` (built afresh: a test may change
+        a plant's option after construction)."""
+        return RotorcraftModel(**self._model_fields())
+
+    def _model_fields(self) -> dict[str, Any]:
+        """The :class:`RotorcraftModel` fields every rotorcraft plant shares; a subclass adds
+        its own."""
+        robot = self.robot
+        return {
+            "kind": RIGID,
+            "n_rotors": self.n_rotors,
+            "arm_q_idx": _read_only_indices(robot.arm_q_idx),
+            "arm_v_idx": _read_only_indices(robot.arm_v_idx),
+            "gravity_m_s2": float(self.nominal.gravity_m_s2),
+            "input_gain": read_only(self._gain),
+            "gyro_coeff": read_only(self._gyro),
+            "channel_point_m": read_only(self._com_array),
+            "thrust_min_n": read_only(np.broadcast_to(self._thrust_min, (self.n_rotors,))),
+            "thrust_max_n": read_only(np.broadcast_to(self._thrust_max, (self.n_rotors,))),
+            "allocation_t": read_only(self._allocation_t),
+            "torque_allocation": read_only(self._torque_allocation),
+            "cf4_constants": read_only(self._cf4.constants),
+            "fold_mode": self._fold_mode,
+            "has_extra": self._additive is not None and self._fold_mode == kernels.FOLD_EXTRA,
+        }
+
+    def stage_tables(self) -> dict[str, StageTable | None]:
         """The plant's time-only stage tables: effectiveness ``rho``, ``additive``
         accelerations, scripted ``arm`` motion, the rigid body's ``torque`` and the
         multibody ``servo`` reference (None for one the plant does not have). Their rows are
-        what :meth:`_prepare` reads for a period."""
+        what :meth:`_prepare` reads for a period (and the compiled loop reads a chunk at a
+        time)."""
         return {
             "rho": self._rho,
             "additive": self._additive,

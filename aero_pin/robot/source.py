@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from aero_pin.exceptions import ConfigError, ModelFileNotFoundError, UnknownNameError
+from aero_pin.params import VehicleParams
 from aero_pin.robot.loader import (
     AerialRobot,
     borinot_urdf_path,
@@ -22,7 +23,6 @@ from aero_pin.robot.loader import (
     load_robot,
     load_robot_from_text,
 )
-from aero_pin.params import VehicleParams
 from aero_pin.robot.sidecar import format_sidecar, parse_sidecar
 from aero_pin.robot.urdf_generator import default_sidecar, generate_urdf
 

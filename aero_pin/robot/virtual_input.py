@@ -13,6 +13,7 @@ import numpy as np
 
 from aero_pin.exceptions import DimensionError
 
+
 def matvec(matrix: np.ndarray, x: np.ndarray) -> np.ndarray:
     """``matrix @ x`` over leading axes, by products and a last-axis sum.
 

@@ -12,7 +12,7 @@ The loop iterates one compiled generator per chunk of the plant's stage tables
 same numbers). The generator pauses wherever the plant needs Pinocchio, and this module
 makes the calls: the CF4 stage configurations (``integrate``), each stage's dynamics
 (:func:`_stage_calls`), the configuration's final move, the multibody channel point and the
-logged sample's centre-of-mass acceleration (the plant's own ``_point_at``) and arm
+logged sample's centre-of-mass acceleration (the plant's own ``point_at``) and arm
 reaction's RNEA (:func:`_multibody_point_calls`), the law's feed-forward, and the envelope
 check. A single run reads the calls' results where Pinocchio wrote them, in the plant's
 ``Data`` objects (:func:`_outputs`); nothing else calls Pinocchio on those objects during a
@@ -42,7 +42,6 @@ from aero_pin.exceptions import DimensionError
 from aero_pin.kernels import lie_group
 from aero_pin.kernels import rotorcraft_loop as kernels
 from aero_pin.kernels.pose import POSE_SIZE
-from aero_pin.kernels.rotorcraft import FOLD_EXTRA
 from aero_pin.plants.multibody import MultibodyPlant
 from aero_pin.plants.rigid import RigidExactPlant, RigidLumpedPlant, RigidPitchExactPlant
 from aero_pin.sim.compiled import observer_parts
@@ -89,65 +88,12 @@ def rotorcraft_parts(plant, law, observer, law_state, obs_state, dt_s: float):
     )
 
 
-def _constants(plant, parts: RotorcraftParts) -> tuple[np.ndarray, np.ndarray]:
-    """The integer and float constants of the kernels (:mod:`aero_pin.kernels.rotorcraft_loop`)."""
-    k = kernels
-    robot, nominal = plant.robot, plant.nominal
-    multibody = isinstance(plant, MultibodyPlant)
-    ints = np.zeros(k.ARM_Q + 2 * robot.n_arm, dtype=np.int64)
-    ints[k.OBS_CODE], ints[k.LAW_CODE] = parts.obs_code, parts.law_code
-    ints[k.FOLD] = plant._fold_mode
-    ints[k.COM_IS_ORIGIN] = plant._com_is_origin
-    rigid_offset = not multibody and not plant._airframe_com_is_origin
-    ints[k.BASE_OFFSET] = rigid_offset
-    ints[k.ARM_FROM_STATE] = multibody
-    ints[k.N_ARM] = robot.n_arm
-    ints[k.KIND] = (
-        k.MULTIBODY
-        if multibody
-        else k.RIGID_EXACT
-        if isinstance(plant, RigidExactPlant)
-        else k.RIGID
-    )
-    ints[k.HAS_EXTRA] = plant._additive is not None and plant._fold_mode == FOLD_EXTRA
-    ints[k.CLOSED_FORM] = getattr(plant, "_closed_form", True)
-    ints[k.HAS_FF] = type(parts.feedforward) is not FeedForward  # ints[FF_ON]: the loop's
-    n_rotors = plant.n_rotors
-    ints[k.N_ROTORS] = n_rotors
-    columns = k.extra_columns(robot.n_arm, n_rotors)
-    ints[k.COL_THRUST] = columns["rotor_thrust_n"].start
-    ints[k.COL_RHO] = columns["rotor_effectiveness"].start
-    ints[k.COL_WRENCH] = columns["arm_wrench_body"].start
-    ints[k.COL_AREF] = columns["attitude_reference_rad"].start
-    ints[k.ARM_Q : k.ARM_Q + robot.n_arm] = robot.arm_q_idx
-    ints[k.ARM_Q + robot.n_arm :] = robot.arm_v_idx
-    floats = np.zeros(k.float_count(n_rotors))
-    floats[k.GRAVITY] = nominal.gravity_m_s2
-    floats[k.MASS] = plant._mass
-    floats[k.KP], floats[k.KD] = getattr(plant, "kp", 0.0), getattr(plant, "kd", 0.0)
-    floats[k.GAIN : k.GAIN + 6] = nominal.input_gain
-    floats[k.GYRO : k.GYRO + 6] = nominal.gyro_coeff
-    floats[k.COM : k.COM + 3] = plant._com_array
-    if rigid_offset:
-        floats[k.AIRFRAME_COM : k.AIRFRAME_COM + 3] = plant._airframe_com
-    limits = k.LIMITS
-    floats[limits : limits + n_rotors] = np.broadcast_to(plant._thrust_min, (n_rotors,))
-    floats[limits + n_rotors :] = np.broadcast_to(plant._thrust_max, (n_rotors,))
-    floats[k.C4 : k.C4 + k.CF4_CONSTANTS] = plant._cf4._c
-    if isinstance(plant, RigidExactPlant):
-        floats[k.TO_BASE : k.TO_BASE + 36] = plant._twist_to_base.ravel()
-    if isinstance(plant, RigidExactPlant | MultibodyPlant):  # the arm reaction's RNEA
-        ints[k.COM_OFFSET] = plant._reaction.has_offset
-        floats[k.TO_COM : k.TO_COM + 36] = plant._reaction.to_com.ravel()
-    return ints, floats
-
-
 class _Chunks:
     """The plant's time-only stage tables a chunk at a time, with stand-ins for the tables
     it does not have (healthy rotors, no additive terms, no torque, no servo)."""
 
     def __init__(self, plant, n_batch: int) -> None:
-        self.tables = plant._time_tables()
+        self.tables = plant.stage_tables()
         self.size = self.tables["arm"].chunk_steps
         if any(t is not None and t.chunk_steps != self.size for t in self.tables.values()):
             raise ValueError("the plant's stage tables have different chunk sizes")
@@ -200,9 +146,11 @@ def run_rotorcraft(
     V = np.array(state[1], dtype=float)
     n_batch, nv = V.shape
     n, every = timing.n_steps, timing.log_every
-    ints, floats = _constants(plant, parts)
-    kind = ints[kernels.KIND]
-    n_arm, n_rotors = plant.robot.n_arm, plant.n_rotors
+    constants = plant.loop_model()
+    has_ff = type(parts.feedforward) is not FeedForward
+    ints, floats = kernels.pack_model(constants, parts.obs_code, parts.law_code, has_ff)
+    kind = constants.kind
+    n_arm, n_rotors = constants.n_arm, constants.n_rotors
     extra_log = np.empty((log.buffer.shape[0], n_batch, kernels.extra_width(n_arm, n_rotors)))
     for name, columns in kernels.extra_columns(n_arm, n_rotors).items():
         log.extra[name] = extra_log[:, :, columns]
@@ -244,9 +192,10 @@ def run_rotorcraft(
         for event in kernels.run_chunk(
             k0, k_stop, n, every, check_every, ints, floats, Q, V, sig, command, ref, poses,
             parts.obs_constants, parts.obs_state, parts.law_params, parts.cascade_constants,
-            plant._allocation_t, plant._inertia, rho, additive, torque, arm, servo, thrust,
+            constants.allocation_t, constants.inertia_kg_m2, rho, additive, torque, arm, servo,
+            thrust,
             wrench, extra, W, raw, minv, qs, vf, af, qf, rf, *(p[0] for p in points),
-            plant._torque_allocation, log.buffer, extra_log,
+            constants.torque_allocation, log.buffer, extra_log,
         ):  # fmt: skip
             if event < LOG or event >= RNEA:  # a stage's Pinocchio calls
                 stage_calls[event]()
@@ -294,7 +243,7 @@ def _outputs(plant, kind: int, n_batch: int) -> dict[str, tuple[np.ndarray, list
         return pin.computeMinverse(model, data)
 
     def point():  # writes com[0], vcom[0], acom[0]; None: the checks read them afresh
-        plant._point_at(q, v, a)
+        plant.point_at(q, v, a)
 
     checks = {"ddq": (lambda: data.ddq, aba)}
     empty = {
@@ -304,11 +253,11 @@ def _outputs(plant, kind: int, n_batch: int) -> dict[str, tuple[np.ndarray, list
     }
     if kind == kernels.MULTIBODY:
         checks["Minv"] = (lambda: data.Minv, minverse)
-        com_data = plant._com_data
+        com_data = plant.point_at(q, v)
         for name in ("com", "vcom", "acom"):
             checks[name] = (lambda name=name: getattr(com_data, name)[0], point)
     if kind in (kernels.MULTIBODY, kernels.RIGID_EXACT):
-        reaction = plant._reaction
+        reaction = plant.reaction
         rq, rv = pin.neutral(reaction.model), np.linspace(0.1, 0.6, reaction.model.nv)
 
         def rnea():
@@ -428,7 +377,7 @@ def _stage_calls(plant, kind, Q, V, W, raw_rows, minv_rows, qs, qf, vf, af, rf_r
 
     def exact_rnea(s):
         o, rnea = origin[s], pin.rnea
-        reaction_model, reaction_data = plant._reaction.model, plant._reaction.data
+        reaction_model, reaction_data = plant.reaction.model, plant.reaction.data
         at = [
             (m.configs, m.move, qf[b, 3:7], rf_rows[b], (qf[b], vf[b], af[b]))
             for b, m in enumerate(rows(s))
@@ -469,12 +418,12 @@ def _stage_calls(plant, kind, Q, V, W, raw_rows, minv_rows, qs, qf, vf, af, rf_r
 
 def _multibody_point_calls(plant, Q, V, W, points, rf_rows):
     """``(move_point, log_point)``: the multibody plant's Pinocchio calls for its channel
-    point, the system CoM (the plant's own ``_point_at``), after each move (its position and
+    point, the system CoM (the plant's own ``point_at``), after each move (its position and
     velocity) and for a logged sample after the first stage (its acceleration, and the RNEA
     of ``_arm_wrench``, whose reaction the generator computes). ``points`` are the
     :func:`_result_rows` of the CoM's position, velocity and acceleration, ``rf_rows`` the
     RNEA's."""
-    point_at, reaction, rnea = plant._point_at, plant._reaction, pin.rnea
+    point_at, reaction, rnea = plant.point_at, plant.reaction, pin.rnea
     members = range(Q.shape[0])
     (_, position), (_, velocity), (_, accel) = points
     a1, rows = W[:, lie_group.ACC], list(zip(Q, V, strict=True))

@@ -199,7 +199,9 @@ def run_sweep(
     study_options(sweep)
     planned = plan_points(sweep, points)
     store = PointStore(out_dir)
-    store.claim(sweep.name, sweep_digest(sweep, planned), len(points), sweep.text)
+    store.claim(
+        sweep.name, sweep_digest(sweep, planned), len(points), sweep.text, sweep.robot_files()
+    )
     outcome = SweepOutcome(out_dir, len(points))
     outcome.foreign = store.foreign([key for _, _, key, _ in planned])
     if outcome.foreign:

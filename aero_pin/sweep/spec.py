@@ -46,11 +46,13 @@ rotors, acting on rotors), ``controller.options.<key>...`` / ``observer.options.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import itertools
 import json
 import math
 import os
+import re
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -130,12 +132,17 @@ def pair_text(pair: tuple[str, str]) -> str:
 
 @dataclass(frozen=True)
 class Axis:
-    """One axis: a dotted name and its values (grid / choice) or a uniform range."""
+    """One axis: a dotted name and its values (grid / choice) or a uniform range.
+
+    ``each_rotor``: the ``fault.rotors`` axis given as ``values = "each"``, every rotor of
+    the sweep's robot (:meth:`SweepSpec.axis_values`), so it follows the robot it flies.
+    """
 
     name: str
     values: tuple[Any, ...] = ()
     low: float | None = None
     high: float | None = None
+    each_rotor: bool = False
 
 
 @dataclass(frozen=True)
@@ -189,20 +196,28 @@ class SweepSpec:
     def points(self) -> list[Point]:
         """Every point, in a fixed order (grid: first axis slowest; random: draw order)."""
         names = [a.name for a in self.axes]
+        values_of = {a.name: self.axis_values(a) for a in self.axes}
         if self.sampling == "grid":
-            combos = itertools.product(*(a.values for a in self.axes))
+            combos = itertools.product(*(values_of[a.name] for a in self.axes))
             return [Point(i, dict(zip(names, c, strict=True))) for i, c in enumerate(combos)]
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x5EED]))
         out = []
         for i in range(self.n_random):
             values = {}
             for axis in self.axes:
-                if axis.values:
-                    values[axis.name] = axis.values[int(rng.integers(len(axis.values)))]
+                choices = values_of[axis.name]
+                if choices:
+                    values[axis.name] = choices[int(rng.integers(len(choices)))]
                 else:
                     values[axis.name] = float(rng.uniform(axis.low, axis.high))
             out.append(Point(i, values))
         return out
+
+    def axis_values(self, axis: Axis) -> tuple[Any, ...]:
+        """The values of ``axis`` (``each_rotor``: rotors 1 to n of :attr:`robot`)."""
+        if axis.each_rotor:
+            return tuple(range(1, self.robot.n_rotors + 1))
+        return axis.values
 
     def point_values(self, point: Point) -> dict[str, Any]:
         """The fixed values overlaid with the point's axis values."""
@@ -218,6 +233,59 @@ class SweepSpec:
         """What decides the sweep's numbers apart from its points (hashed into the folder's
         digest with the points' keys)."""
         return {"format": SWEEP_FORMAT, "kind": self.kind, "study": dict(self.study)}
+
+    def flying(self, robot: RobotSource) -> SweepSpec:
+        """This sweep on ``robot`` instead of its base robot, its :attr:`text` saying so: the
+        ``[base] robot`` entry names a shipped robot by name, any other by the files
+        :data:`ROBOT_FILES` that the sweep folder then holds (:meth:`robot_files`), so that
+        the folder's ``sweep.toml`` reruns this very robot.
+
+        Raises:
+            ConfigError: the text has no ``[base]`` table the entry can be set in.
+        """
+        shipped = robot.origin in SHIPPED_ROBOTS
+        entry = f'"{robot.origin}"' if shipped else _files_entry()
+        text = _with_base_robot(self.text, entry, self.source) if self.text else ""
+        return dataclasses.replace(self, robot=robot, text=text)
+
+    def robot_files(self) -> dict[str, str]:
+        """The files (name -> text) the sweep folder holds beside ``sweep.toml`` for the
+        robot its text names by files (none for a shipped robot)."""
+        if self.robot.origin in SHIPPED_ROBOTS:
+            return {}
+        urdf, rotors = ROBOT_FILES
+        return {urdf: self.robot.urdf_xml, rotors: self.robot.sidecar_toml}
+
+
+ROBOT_FILES = ("robot.urdf", "robot.rotors.toml")
+"""The robot's URDF and sidecar in a sweep folder whose robot is not a shipped one."""
+
+
+def _files_entry() -> str:
+    urdf, rotors = ROBOT_FILES
+    return f'{{ urdf = "{urdf}", rotors = "{rotors}" }}'
+
+
+def _with_base_robot(text: str, entry: str, source: str) -> str:
+    """``text`` with its ``[base]`` table's ``robot`` set to the TOML value ``entry``."""
+    lines = text.splitlines()
+    try:
+        start = next(i for i, line in enumerate(lines) if line.strip() == "[base]")
+    except StopIteration:
+        raise ConfigError(f"{source}: no [base] table to record the robot in") from None
+    end = next(
+        (i for i in range(start + 1, len(lines)) if lines[i].lstrip().startswith("[")),
+        len(lines),
+    )
+    at = next((i for i in range(start + 1, end) if re.match(r"\s*robot\s*=", lines[i])), None)
+    if at is None:
+        lines.insert(start + 1, f"robot = {entry}")
+    else:
+        lines[at] = f"robot = {entry}"
+    out = "\n".join(lines) + "\n"
+    if tomllib.loads(out).get("base", {}).get("robot") is None:
+        raise ConfigError(f"{source}: could not record the robot in its [base] table")
+    return out
 
 
 # -- applying dotted names -----------------------------------------------------------------
@@ -553,7 +621,7 @@ EACH_ROTOR = "each"
 """``values = "each"`` on the ``fault.rotors`` axis: every rotor of the base robot, 1 to n."""
 
 
-def _axis(source: str, i: int, table: Any, sampling: str, n_rotors: int) -> Axis:
+def _axis(source: str, i: int, table: Any, sampling: str) -> Axis:
     where = f"[[axes]] entry {i + 1}"
     if not isinstance(table, Mapping):
         _fail(source, f"{where} must be a table")
@@ -564,7 +632,9 @@ def _axis(source: str, i: int, table: Any, sampling: str, n_rotors: int) -> Axis
     values = table.get("values")
     low, high = table.get("low"), table.get("high")
     if name == "fault.rotors" and values == EACH_ROTOR:
-        values = list(range(1, n_rotors + 1))
+        if low is not None or high is not None:
+            _fail(source, f"{where} ({name}): give values or low/high, not both")
+        return Axis(name, each_rotor=True)
     if values is not None:
         if low is not None or high is not None:
             _fail(source, f"{where} ({name}): give values or low/high, not both")
@@ -639,7 +709,7 @@ def parse_sweep(
     axes_doc = doc.get("axes", [])
     if not isinstance(axes_doc, list):
         _fail(source, "axes must be [[axes]] tables")
-    axes = tuple(_axis(source, i, a, sampling, robot.n_rotors) for i, a in enumerate(axes_doc))
+    axes = tuple(_axis(source, i, a, sampling) for i, a in enumerate(axes_doc))
     names = [a.name for a in axes]
     if len(set(names)) != len(names):
         _fail(source, f"an axis is given twice: {names}")

@@ -43,8 +43,17 @@ class PointStore:
         self.folder = Path(folder)
         self.points_dir = self.folder / "points"
 
-    def claim(self, name: str, sweep_digest: str, n_points: int, spec_text: str) -> None:
-        """Make the folder this sweep's, or refuse a folder that holds another sweep.
+    def claim(
+        self,
+        name: str,
+        sweep_digest: str,
+        n_points: int,
+        spec_text: str,
+        files: Mapping[str, str] | None = None,
+    ) -> None:
+        """Make the folder this sweep's, or refuse a folder that holds another sweep; write
+        its ``sweep.toml`` (``spec_text``) and the ``files`` (name -> text) the spec names
+        (the robot's, :meth:`aero_pin.sweep.spec.SweepSpec.robot_files`).
 
         Raises:
             ConfigError: the folder holds points of a different sweep spec, or is not a
@@ -77,6 +86,8 @@ class PointStore:
             "points": n_points,
         }
         atomic_write_text(marker, json.dumps(document, indent=2) + "\n")
+        for file_name, text in (files or {}).items():
+            atomic_write_text(self.folder / file_name, text)
         atomic_write_text(self.folder / "sweep.toml", spec_text)
 
     def path(self, key: str) -> Path:
