@@ -40,6 +40,7 @@ from aero_pin.disturbances import FaultReading
 from aero_pin.disturbances.targets import rotors_from_channels
 from aero_pin.exceptions import AeroPinError, DimensionError, ResultFileError
 from aero_pin.params import CHANNELS, VehicleParams
+from aero_pin.plants.signals import ROTORCRAFT_SIGNALS
 from aero_pin.robot import AerialRobot
 from aero_pin.robot.source import RobotSource
 from aero_pin.sim.result import SimResult
@@ -47,14 +48,9 @@ from aero_pin.sim.result import SimResult
 THRUST_CHANNELS = (2, 3, 4, 5)
 """Channels whose inputs the rotors make: z (U3), roll, pitch and yaw torques."""
 PITCH = CHANNELS.index("theta")
-SIGNALS = (
-    "base_position_m",
-    "base_quaternion_xyzw",
-    "q_arm_rad",
-    "rotor_thrust_n",
-    "rotor_effectiveness",
-    "arm_wrench_body",
-)
+DRAWN = {s.name: s for s in ROTORCRAFT_SIGNALS if s.name != "attitude_reference_rad"}
+"""The rotorcraft signals (:mod:`aero_pin.plants.signals`) the viewer draws."""
+SIGNALS = tuple(DRAWN)
 """The ``SimResult.extra`` names the viewer reads (``Plant.log_extra``)."""
 
 
@@ -154,20 +150,15 @@ class Trajectory:
             raise DimensionError(
                 f"Trajectory.t_s has shape {t.shape}; need (n,) finite, increasing, n >= 1"
             )
-        rotors = np.shape(self.rotor_thrust_n)[-1]
-        widths = {
-            "base_position_m": 3,
-            "base_quaternion_xyzw": 4,
-            "q_arm_rad": None,
-            "rotor_thrust_n": None,
-            "rotor_effectiveness": rotors,
-            "arm_wrench_body": 6,
-        }
+        n_arm, n_rotors = (
+            np.shape(a)[-1] if np.ndim(a) else 0 for a in (self.q_arm_rad, self.rotor_thrust_n)
+        )
+        widths = {name: signal.size(n_arm, n_rotors) for name, signal in DRAWN.items()}
         object.__setattr__(self, "t_s", t)
         for name, width in widths.items():
             arr = np.asarray(getattr(self, name), dtype=float)
-            if arr.ndim != 2 or arr.shape[0] != n or (width is not None and arr.shape[1] != width):
-                want = f"({n}, {width if width is not None else 'n_arm'})"
+            if arr.ndim != 2 or arr.shape[0] != n or arr.shape[1] != width:
+                want = f"({n}, {width})"
                 raise DimensionError(f"Trajectory.{name} has shape {arr.shape}; need {want}")
             if not np.all(np.isfinite(arr)):
                 raise ResultFileError(

@@ -46,8 +46,8 @@ Arrays:
   multibody plant's logged arm reaction's RNEA comes back in ``rf`` too; for one member, the
   RNEA's own output ``data.tau``);
 * ``log`` (samples, N, 36): x, v, u, s, gamma_hat, gamma_true;
-* ``log_extra`` (samples, N, :func:`extra_width`): the plant's logged signals in the order of
-  :data:`EXTRA_SIGNALS`.
+* ``log_extra`` (samples, N, m): the plant's and the cascade's logged signals
+  (:mod:`aero_pin.plants.signals`), at the columns ``ic`` gives.
 """
 
 from __future__ import annotations
@@ -79,8 +79,8 @@ SIGNALS = 9
 
 (OBS_CODE, LAW_CODE, FOLD, COM_IS_ORIGIN, BASE_OFFSET, ARM_FROM_STATE, N_ARM, KIND) = range(8)
 (HAS_EXTRA, CLOSED_FORM, COM_OFFSET, HAS_FF, FF_ON, N_ROTORS) = range(8, 14)
-(COL_THRUST, COL_RHO, COL_WRENCH, COL_AREF) = range(14, 18)
-ARM_Q = 18
+(COL_BASE, COL_QUAT, COL_Q_ARM, COL_THRUST, COL_RHO, COL_WRENCH, COL_AREF) = range(14, 21)
+ARM_Q = 21
 """Integer constants: the observer's and the law's codes, the fold mode, whether the channel
 point is the base origin, whether the logged base position is ``Q - R c_airframe`` (rigid
 bodies with an offset CoM), whether the logged arm angles come from the state (else from the
@@ -88,9 +88,10 @@ scripted motion), the number of arm joints, the plant's :data:`KIND`, whether th
 servo adds base accelerations and solves in closed form, whether the arm reaction's airframe
 CoM is off its base-link origin, whether the law has a feed-forward and (written by the
 driver at each :data:`FEEDFORWARD` pause) whether it returned one, the number of rotors, the
-first columns in ``log_extra`` of the rotor thrusts, their effectiveness, the arm wrench and
-the attitude reference (:func:`extra_columns`); from :data:`ARM_Q` the arm's q indices
-(n_arm), then its v indices (n_arm)."""
+first column in ``log_extra`` of each logged signal (the base position and attitude, the arm
+angles, the rotor thrusts and effectiveness, the arm wrench, the attitude reference: the
+schema :mod:`aero_pin.plants.signals`); from :data:`ARM_Q` the arm's q indices (n_arm), then
+its v indices (n_arm)."""
 
 CF4_CONSTANTS = lie_group.CONSTANTS
 
@@ -141,14 +142,18 @@ def float_count(n_rotors: int) -> int:
     return sum(n_rotors if width < 0 else width for _, width in FLOAT_LAYOUT)
 
 
-def pack_model(model, obs_code: int, law_code: int, has_ff: bool) -> tuple[np.ndarray, np.ndarray]:
-    """``(ic, pc)``: a :class:`aero_pin.plants.rotorcraft.RotorcraftModel` and the codes of the
-    law and the observer as the kernels read them (:data:`FLOAT_LAYOUT` and the integer
-    constants :data:`OBS_CODE` .. :data:`ARM_Q`).
+def pack_model(
+    model, columns: dict[str, slice], obs_code: int, law_code: int, has_ff: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(ic, pc)``: a :class:`aero_pin.plants.rotorcraft.RotorcraftModel`, the log's layout
+    and the codes of the law and the observer as the kernels read them (:data:`FLOAT_LAYOUT`
+    and the integer constants :data:`OBS_CODE` .. :data:`ARM_Q`).
 
     Args:
-        model: the plant's loop model. obs_code, law_code: the observer's and the channel
-            law's kernel codes. has_ff: the law has a feed-forward to call at every sample.
+        model: the plant's loop model. columns: each logged signal's columns in
+            ``log_extra`` (:func:`aero_pin.plants.signals.columns`). obs_code, law_code: the
+            observer's and the channel law's kernel codes. has_ff: the law has a
+            feed-forward to call at every sample.
     """
     n_arm, n_rotors = model.n_arm, model.n_rotors
     ic = np.zeros(ARM_Q + 2 * n_arm, dtype=np.int64)
@@ -164,7 +169,9 @@ def pack_model(model, obs_code: int, law_code: int, has_ff: bool) -> tuple[np.nd
     ic[COM_OFFSET] = model.reaction is not None and model.reaction.has_offset
     ic[HAS_FF] = has_ff  # ic[FF_ON]: the driver's, at each FEEDFORWARD pause
     ic[N_ROTORS] = n_rotors
-    columns = extra_columns(n_arm, n_rotors)
+    ic[COL_BASE] = columns["base_position_m"].start
+    ic[COL_QUAT] = columns["base_quaternion_xyzw"].start
+    ic[COL_Q_ARM] = columns["q_arm_rad"].start
     ic[COL_THRUST] = columns["rotor_thrust_n"].start
     ic[COL_RHO] = columns["rotor_effectiveness"].start
     ic[COL_WRENCH] = columns["arm_wrench_body"].start
@@ -189,46 +196,6 @@ TOTAL = lie_group.ROWS
 WORK_ROWS = lie_group.ROWS + 1
 """The loop's row of a member's workspace ``W`` after the CF4 ones: the rigid-exact stage
 wrench the stage's ABA is given (:data:`TOTAL`)."""
-
-PER_ARM_JOINT, PER_ROTOR = -1, -2
-EXTRA_SIGNALS = (
-    ("base_position_m", 3),
-    ("base_quaternion_xyzw", 4),
-    ("q_arm_rad", PER_ARM_JOINT),
-    ("rotor_thrust_n", PER_ROTOR),
-    ("rotor_effectiveness", PER_ROTOR),
-    ("arm_wrench_body", 6),
-    ("attitude_reference_rad", 3),
-)
-"""The plant's and the cascade's logged signals and their widths (:data:`PER_ARM_JOINT`: one
-per arm joint, :data:`PER_ROTOR`: one per rotor), in the Python loop's order."""
-
-
-def _width(width: int, n_arm: int, n_rotors: int) -> int:
-    return n_arm if width == PER_ARM_JOINT else n_rotors if width == PER_ROTOR else width
-
-
-def extra_columns(n_arm: int, n_rotors: int) -> dict[str, slice]:
-    """The columns of each signal of :data:`EXTRA_SIGNALS` in ``log_extra``."""
-    out, start = {}, 0
-    for name, width in EXTRA_SIGNALS:
-        width = _width(width, n_arm, n_rotors)
-        out[name] = slice(start, start + width)
-        start += width
-    return out
-
-
-def extra_width(n_arm: int, n_rotors: int) -> int:
-    """Floats per sample and member of ``log_extra``."""
-    return sum(_width(width, n_arm, n_rotors) for _, width in EXTRA_SIGNALS)
-
-
-_FIXED = extra_columns(0, 0)
-_BASE = _FIXED["base_position_m"].start
-_QUAT = _FIXED["base_quaternion_xyzw"].start
-_Q_ARM = _FIXED["q_arm_rad"].start
-"""The columns of ``log_extra`` that come before any variable-width signal (the others are
-in ``ic``, from :func:`extra_columns`)."""
 
 
 @njit(cache=True, inline="always")
@@ -329,14 +296,14 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, thrust, log, log_extra):
     rotor, rho_at = ic[COL_THRUST], ic[COL_RHO]
     for b in range(n):
         for c in range(3):
-            log_extra[row, b, _BASE + c] = base[b, c]
+            log_extra[row, b, ic[COL_BASE] + c] = base[b, c]
         for c in range(4):
-            log_extra[row, b, _QUAT + c] = Q[b, 3 + c]
+            log_extra[row, b, ic[COL_QUAT] + c] = Q[b, 3 + c]
         for j in range(n_arm):
             if ic[ARM_FROM_STATE] != 0:
-                log_extra[row, b, _Q_ARM + j] = Q[b, ic[ARM_Q + j]]
+                log_extra[row, b, ic[COL_Q_ARM] + j] = Q[b, ic[ARM_Q + j]]
             else:
-                log_extra[row, b, _Q_ARM + j] = arm[i, 0, j]
+                log_extra[row, b, ic[COL_Q_ARM] + j] = arm[i, 0, j]
         for c in range(ic[N_ROTORS]):
             log_extra[row, b, rotor + c] = thrust[b, 0, c]
             log_extra[row, b, rho_at + c] = rho[i, 0, c]

@@ -123,9 +123,7 @@ class Plant(ABC):
     def log_extra(self, state, k: int, u: np.ndarray) -> dict[str, np.ndarray]:
         """Plant-specific signals to log at sample ``k``: name -> (N, m) array.
 
-        Names the toolkit uses: ``base_position_m`` (N, 3), ``base_quaternion_xyzw`` (N, 4),
-        ``q_arm_rad`` (N, n_arm), ``rotor_thrust_n`` (N, 6) as applied,
-        ``rotor_effectiveness`` (N, 6), ``arm_wrench_body`` (N, 6) [N, N m] (the arm's
-        reaction on the airframe, body frame, about its CoM). The default logs nothing.
+        The rotorcraft plants log the signals of :mod:`aero_pin.plants.signals` (names,
+        widths and units declared there). The default logs nothing.
         """
         return {}

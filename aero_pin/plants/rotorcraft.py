@@ -530,6 +530,8 @@ class RotorcraftPlant(Plant):
         return state[0][:, :3]
 
     def log_extra(self, state: RotorcraftState, k: int, u: np.ndarray) -> dict[str, np.ndarray]:
+        """The plant's signals of :data:`aero_pin.plants.signals.ROTORCRAFT_SIGNALS` (all but
+        the cascade's attitude reference) at sample ``k``."""
         inputs, a1 = self._first_stage(state, k, u)
         return {
             "base_position_m": self._base_position(state),

@@ -30,6 +30,7 @@ from aero_pin.exceptions import ConfigError, RunTooLarge, SimulationDiverged
 from aero_pin.kernels.observers import observer_batch
 from aero_pin.params import CHANNELS as CHANNEL_NAMES
 from aero_pin.plants import Plant
+from aero_pin.plants.signals import extra_floats
 from aero_pin.scenarios import Scenario
 from aero_pin.sim.compiled import COMPILED_OBSERVERS, compiled_parts, run_compiled
 from aero_pin.sim.result import SimResult
@@ -94,10 +95,6 @@ LOGGED = ("x", "v", "u", "s", "gamma_hat", "gamma_true")
 
 FLOATS_PER_SAMPLE = 6 * len(LOGGED)
 """Floats logged per kept sample and batch member (36), before a plant's own signals."""
-ROTORCRAFT_EXTRA_FLOATS = 3 + 4 + 6 + 6 + 6 + 3
-"""Floats a rotorcraft plant and its cascade add per sample and member (base position and
-quaternion, rotor thrusts and effectiveness, arm wrench, attitude reference), plus one per arm
-joint."""
 LOG_MEMORY_LIMIT_BYTES = 4 * 2**30
 """The most memory a run's logs (and its noise table) may need: 4 GiB. A larger run is
 refused before it starts (:func:`check_run_memory`)."""
@@ -112,10 +109,12 @@ def log_memory_bytes(
     return 8 * n_batch * (kept * (FLOATS_PER_SAMPLE + extra_floats) + noise_samples * 6)
 
 
-def _scenario_bytes(scenario: Scenario, plant: str, n_batch: int, log_every: int) -> int:
+def _scenario_bytes(
+    scenario: Scenario, plant: str, n_batch: int, log_every: int, n_rotors: int
+) -> int:
     extra = 0
-    if plant != "paper":
-        extra = ROTORCRAFT_EXTRA_FLOATS + len(scenario.arm_motion.q0_rad)
+    if plant != "paper":  # the rotorcraft signals (aero_pin.plants.signals)
+        extra = extra_floats(len(scenario.arm_motion.q0_rad), n_rotors)
     noise = 0
     if any(scenario.noise_bound):
         noise = math.floor(scenario.duration_s * scenario.noise_rate_hz) + 2
@@ -144,7 +143,9 @@ def check_run_memory(spec: RunSpec) -> int:
         RunTooLarge: naming duration_s, control_rate_hz and the estimate.
     """
     n_batch = len(spec.seeds)
-    needed = _scenario_bytes(spec.scenario, spec.plant, n_batch, spec.log_every)
+    needed = _scenario_bytes(
+        spec.scenario, spec.plant, n_batch, spec.log_every, spec.robot.n_rotors
+    )
     _refuse_above_limit(spec.scenario, needed, n_batch, spec.log_every)
     return needed
 
@@ -155,9 +156,11 @@ def check_scenario_memory(
     plant: str = "multibody",
     n_batch: int = 1,
     log_every: int = 1,
+    n_rotors: int = 6,
 ) -> int:
     """:func:`check_run_memory` for ``scenario`` (with ``duration_s`` if given, validated) on
-    ``plant`` before any spec is built; returns the estimate [bytes].
+    ``plant`` and a robot of ``n_rotors`` rotors before any spec is built; returns the
+    estimate [bytes].
 
     Raises:
         ConfigError: ``duration_s`` is not a valid run length for the scenario.
@@ -165,7 +168,7 @@ def check_scenario_memory(
     """
     if duration_s is not None:
         scenario = dataclasses.replace(scenario, duration_s=duration_s)
-    needed = _scenario_bytes(scenario, plant, n_batch, log_every)
+    needed = _scenario_bytes(scenario, plant, n_batch, log_every, n_rotors)
     _refuse_above_limit(scenario, needed, n_batch, log_every)
     return needed
 
@@ -340,7 +343,8 @@ def run_closed_loop(
         )
     dt, n = timing.dt_s, timing.n_steps
     n_batch = np.shape(x0)[0] if np.ndim(x0) == 2 else 1
-    extra = 0 if plant.robot is None else ROTORCRAFT_EXTRA_FLOATS + plant.robot.n_arm
+    robot = plant.robot
+    extra = 0 if robot is None else extra_floats(robot.n_arm, robot.n_rotors)
     needed = log_memory_bytes(n, n_batch, timing.log_every, extra)
     if needed > LOG_MEMORY_LIMIT_BYTES:
         raise RunTooLarge(

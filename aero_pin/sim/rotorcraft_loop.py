@@ -42,6 +42,7 @@ from aero_pin.exceptions import DimensionError
 from aero_pin.kernels import lie_group
 from aero_pin.kernels import rotorcraft_loop as kernels
 from aero_pin.kernels.pose import POSE_SIZE
+from aero_pin.plants import signals
 from aero_pin.plants.multibody import MultibodyPlant
 from aero_pin.plants.rigid import RigidExactPlant, RigidLumpedPlant, RigidPitchExactPlant
 from aero_pin.sim.compiled import observer_parts
@@ -148,12 +149,13 @@ def run_rotorcraft(
     n, every = timing.n_steps, timing.log_every
     constants = plant.loop_model()
     has_ff = type(parts.feedforward) is not FeedForward
-    ints, floats = kernels.pack_model(constants, parts.obs_code, parts.law_code, has_ff)
-    kind = constants.kind
     n_arm, n_rotors = constants.n_arm, constants.n_rotors
-    extra_log = np.empty((log.buffer.shape[0], n_batch, kernels.extra_width(n_arm, n_rotors)))
-    for name, columns in kernels.extra_columns(n_arm, n_rotors).items():
-        log.extra[name] = extra_log[:, :, columns]
+    columns = signals.columns(n_arm, n_rotors)
+    ints, floats = kernels.pack_model(constants, columns, parts.obs_code, parts.law_code, has_ff)
+    kind = constants.kind
+    extra_log = np.empty((log.buffer.shape[0], n_batch, signals.extra_floats(n_arm, n_rotors)))
+    for name, where in columns.items():
+        log.extra[name] = extra_log[:, :, where]
     sig = np.zeros((kernels.SIGNALS, n_batch, 6))
     sig[kernels.TARGET] = target
     command = np.zeros((n_batch, n_rotors))
