@@ -41,6 +41,10 @@ ONES = readonly(np.ones(N_CHANNELS))
 """A read-only ``(6,)`` row of ones, the healthy effectiveness."""
 
 
+MIN_ROTORS = 4
+"""The fewest rotors a multirotor with independent thrust, roll, pitch and yaw has."""
+
+
 def entry_count(owner: str, **values: object) -> int:
     """The number of entries of a schedule whose fields are ``values``: the length of the
     fields given as sequences (they must agree), or six (the channels) when all are scalars.
@@ -50,18 +54,26 @@ def entry_count(owner: str, **values: object) -> int:
     the plant that applies it checks the count against its inputs.
 
     Raises:
-        ConfigError: two fields give different counts, or a field is an empty sequence.
+        ConfigError: two fields give different counts, or fewer than :data:`MIN_ROTORS`.
     """
     counts = {
         name: len(value)
         for name, value in values.items()
         if isinstance(value, Sequence | np.ndarray) and not isinstance(value, str)
     }
-    if any(count == 0 for count in counts.values()) or len(set(counts.values())) > 1:
+    if len(set(counts.values())) > 1:
         given = ", ".join(f"{name} has {count}" for name, count in counts.items())
         raise ConfigError(
             f"{owner}: {given} entries; give one number or the same count for each (six "
             f"channels {', '.join(CHANNELS)}, or one per rotor)"
+        )
+    few = {name: count for name, count in counts.items() if count < MIN_ROTORS}
+    if few:
+        name, count = next(iter(few.items()))
+        raise ConfigError(
+            f"{owner}.{name} = {values[name]!r} ({count} entries) is not allowed: give one "
+            f"number or {N_CHANNELS} (channels {', '.join(CHANNELS)}), or one per rotor "
+            f"({MIN_ROTORS} or more)"
         )
     return next(iter(counts.values()), N_CHANNELS)
 
