@@ -55,11 +55,20 @@ def test_sidecar_naming_an_unknown_arm_joint(robot_dir):
         load_robot(robot_dir / "r.urdf")
 
 
-def test_wrong_rotor_count(robot_dir):
+def test_a_rotor_count_is_refused_only_when_the_rotors_cannot_control_the_vehicle(robot_dir):
+    # any count loads whose allocation has rank 4 on thrust and the torques: five of the
+    # hexarotor's six rotors do; three cannot
     sidecar = robot_dir / "r.rotors.toml"
     text = sidecar.read_text()
     sidecar.write_text(text[: text.rindex("[[rotors]]")])
-    with pytest.raises(RobotModelError, match="lists 5 rotors; .* needs exactly 6"):
+    assert load_robot(robot_dir / "r.urdf").n_rotors == 5
+    for _ in range(2):
+        text = sidecar.read_text()
+        sidecar.write_text(text[: text.rindex("[[rotors]]")])
+    with pytest.raises(RobotModelError, match="the 3 rotors' allocation has rank 3"):
+        load_robot(robot_dir / "r.urdf")
+    sidecar.write_text(text[: text.index("[[rotors]]")] + "rotors = []\n")
+    with pytest.raises(RobotModelError, match="lists no rotors"):
         load_robot(robot_dir / "r.urdf")
 
 

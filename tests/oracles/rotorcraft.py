@@ -77,7 +77,7 @@ class PythonGlue:
         return wrench, (None if extra is None else np.array(extra))
 
     def _prepare(self, state: RotorcraftState, k: int, u: np.ndarray) -> StepInputs:
-        thrust_cmd = as_thrusts(u)
+        thrust_cmd = as_thrusts(u, self.n_rotors)
         n = state[0].shape[0]
         if thrust_cmd.shape[0] != n:
             raise DimensionError(f"u has {thrust_cmd.shape[0]} rows but the state has {n} members")
