@@ -3,18 +3,42 @@
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from contextlib import ExitStack
 from pathlib import Path
 
 from aero_pin.analysis.sweep_report import write_study_outputs
 from aero_pin.robot import AerialRobot
-from aero_pin.robot.source import RobotSource
+from aero_pin.robot.source import RobotSource, resolve_robot
 from aero_pin.sweep import SweepSpec, load_sweep, run_sweep
 from aero_pin.sweep.runner import SweepOutcome, local_client
 
 COARSE_SWEEPS = ("validity-map-coarse", "fault-envelope-coarse")
 """The coarse sweeps of the main job, in the report's order."""
+
+COMPARED_ROBOT = "octorotor"
+"""The robot whose coarse fault envelope the report sets beside the robot's own (the default
+hexarotor's when the robot is this one): the same airframe and arm with eight rotors."""
+
+
+def compared_robot(robot: AerialRobot | None) -> AerialRobot:
+    """The robot the fault envelope is compared with (:data:`COMPARED_ROBOT`, or the default
+    hexarotor when ``robot`` is it)."""
+    own = "default" if robot is None else robot.source
+    return resolve_robot("default" if own == COMPARED_ROBOT else COMPARED_ROBOT)
+
+
+def _studies(robot: AerialRobot | None) -> list[SweepSpec]:
+    """The validity map, the fault envelope on ``robot`` and the one on the compared robot
+    (each recording the robot it flies in its folder's ``sweep.toml``)."""
+    validity, envelope = (load_sweep(name) for name in COARSE_SWEEPS)
+    if robot is not None:
+        envelope = envelope.flying(RobotSource.of(robot))
+    other = compared_robot(robot)
+    compared = dataclasses.replace(
+        envelope.flying(RobotSource.of(other)), name=f"{envelope.name}-{other.source}"
+    )
+    return [validity, envelope, compared]
 
 
 def run_coarse_sweeps(
@@ -23,18 +47,18 @@ def run_coarse_sweeps(
     workers: int | None = None,
     client=None,
 ) -> list[tuple[SweepSpec, SweepOutcome]]:
-    """Compute :data:`COARSE_SWEEPS` into ``out_dir/sweeps/<name>/`` (points and tables, no
-    figures): ``(sweep, outcome)`` each; raises RuntimeError if a point is missing.
+    """Compute :data:`COARSE_SWEEPS` and the compared robot's fault envelope into
+    ``out_dir/sweeps/<name>/`` (points and tables, no figures): ``(sweep, outcome)`` each;
+    raises RuntimeError if a point is missing.
 
     The validity map generates the toolkit's arm for every point, so it always maps the
-    default hexarotor; the fault envelope flies ``robot`` (default: the toolkit's hexarotor).
+    default hexarotor; the fault envelope flies ``robot`` (default: the toolkit's hexarotor)
+    and :func:`compared_robot`.
     ``workers``: local worker processes (default one per core; 0: in this process);
     ``client``: an existing ``distributed.Client`` to run on instead (left open). Nothing
     here draws, so it may run in a thread beside the figures of other studies.
     """
-    studies = [load_sweep(name) for name in COARSE_SWEEPS]
-    if robot is not None:
-        studies[1] = dataclasses.replace(studies[1], robot=RobotSource.of(robot))
+    studies = _studies(robot)
     done = []
     with ExitStack() as stack:
         if client is None:  # a local cluster of its own (None again for workers = 0)
@@ -80,7 +104,13 @@ def coarse_sweeps_section(
             f"sweep {sweep.name}: {outcome.n_points} points, done "
             f"{outcome.wall_time_s:.1f} s after it started"
         )
-    (vm, vm_out, vm_text, vm_images, vm_rel), (fe, fe_out, fe_text, fe_images, fe_rel) = parts
+    (vm, vm_out, vm_text, vm_images, vm_rel), (fe, fe_out, fe_text, fe_images, fe_rel) = parts[:2]
+    (cmp, cmp_out, cmp_text, cmp_images, cmp_rel) = parts[2]
+    own = "the default hexarotor" if robot is None else robot.name
+    other = compared_robot(robot)
+    comparison = envelope_comparison(
+        summary[fe.name], summary[cmp.name], own, f"the {other.source} ({other.name})"
+    )
     robot_note = (
         ""
         if robot is None or robot.source == "default"
@@ -108,5 +138,55 @@ completes, position within 0.25 m, tilt within 0.35 rad, yaw within 0.5 rad, no 
 at a thrust limit for more than 0.5 s. {fe_text}
 
 {fe_images}
+
+**The same envelope on the {other.source}** ({cmp_out.n_points} points; tables in
+`{cmp_rel.as_posix()}/`): the same airframe, arm and controllers with {other.n_rotors}
+rotors. {cmp_text}
+
+{comparison}
+
+{cmp_images}
 """
     return text, summary
+
+
+def _worst_single(entry: Mapping) -> float | None:
+    """The smallest largest-loss-survived over single rotors (None: some rotor survives
+    none)."""
+    values = [v for k, v in entry["largest_loss_survived"].items() if "+" not in k]
+    return None if not values or any(v is None for v in values) else min(values)
+
+
+def _total_losses_survived(entry: Mapping) -> tuple[int, int]:
+    total = {k: v for k, v in entry["total_loss"].items() if "+" not in k}
+    return sum(v["survived"] for v in total.values()), len(total)
+
+
+def envelope_comparison(own: Mapping, other: Mapping, own_name: str, other_name: str) -> str:
+    """Two fault envelopes' summaries side by side in words: per controller and onset, the
+    worst single-rotor loss each survives and how many total single-rotor losses."""
+    rows = []
+    for pair, by_onset in own["pairs"].items():
+        for onset, entry in by_onset.items():
+            theirs = other["pairs"].get(pair, {}).get(onset)
+            if theirs is None:
+                continue
+            mine_worst, their_worst = _worst_single(entry), _worst_single(theirs)
+            mine_total, their_total = _total_losses_survived(entry), _total_losses_survived(theirs)
+            rows.append(
+                f"| {pair} | {onset} | {_pct(mine_worst)} | {mine_total[0]} of {mine_total[1]} | "
+                f"{_pct(their_worst)} | {their_total[0]} of {their_total[1]} |"
+            )
+    if not rows:
+        return ""
+    header = (
+        f"| controller | onset [s] | {own_name}: worst single-rotor loss survived | "
+        f"{own_name}: rotors whose total loss is survived | {other_name}: worst single-rotor "
+        f"loss survived | {other_name}: rotors whose total loss is survived |\n"
+        "|---|---|---|---|---|---|"
+    )
+    return header + "\n" + "\n".join(rows)
+
+
+def _pct(x: float | None) -> str:
+    return "none" if x is None else f"{100 * x:.0f} %"

@@ -84,6 +84,7 @@ def envelope_summary(
             "check": "single_rotor_loss",
             "message": check.message,
             "fatal_rotors": sorted(fatal),
+            "rotors": len(names),
         }
         agree, disagree = [], []
         for pair, by_onset in out["pairs"].items():
@@ -142,10 +143,13 @@ def envelope_text(summary: dict) -> str:
         if not known["fatal_rotors"]:
             expected = "the allocation check finds every single-rotor loss survivable"
         else:
+            fatal = known["fatal_rotors"]
             expected = (
-                f"the allocation check finds full attitude control at hover lost with "
-                f"{len(known['fatal_rotors'])} of the rotors gone (the known result for "
-                "alternating-spin hexarotors)"
+                "the allocation check finds full attitude control at hover lost with any "
+                f"one of the {len(fatal)} rotors gone"
+                if len(fatal) == known["rotors"]
+                else "the allocation check finds full attitude control at hover lost with "
+                f"{', '.join(fatal)} gone"
             )
         verdict = (
             "the envelope agrees at every total single-rotor loss"
