@@ -24,14 +24,15 @@ from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 from aero_pin import __version__
-from aero_pin.analysis.claims import DEPENDS, claims_markdown
+from aero_pin.analysis.claims_markdown import claims_markdown
+from aero_pin.analysis.claims_rules import DEPENDS
 from aero_pin.analysis.coupling_report import write_coupling
 from aero_pin.analysis.describe import arm_text, fault_text, lumped_text, noise_text
 from aero_pin.analysis.fidelity import SCENARIOS as FIDELITY_SCENARIOS
 from aero_pin.analysis.fidelity import fidelity_specs, study_key, write_fidelity
 from aero_pin.analysis.paper_report import write_paper
 from aero_pin.analysis.progress import Progress
-from aero_pin.analysis.sweep import coarse_sweeps_section, run_coarse_sweeps
+from aero_pin.analysis.sweep_coarse import coarse_sweeps_section, run_coarse_sweeps
 from aero_pin.cli import Command
 from aero_pin.io import atomic_write_json, atomic_write_text
 from aero_pin.robot.options import add_robot_arguments, robot_from_args

@@ -24,17 +24,17 @@ Arrays:
 
 * ``sig`` (:data:`SIGNALS`, N, 6): rows :data:`X1`, :data:`X2` (channels), :data:`F` (drift),
   :data:`GAMMA_HAT`, :data:`U` (the virtual input of the last sample, what the observer is
-  told next), :data:`S` (sliding variables), :data:`COMMAND` (commanded thrusts [N]),
-  :data:`TARGET` (set-points), :data:`W_FF` (the feed-forward of this sample) and
-  :data:`ARM_WRENCH` (the logged arm wrench);
+  told next), :data:`S` (sliding variables), :data:`TARGET` (set-points), :data:`W_FF` (the
+  feed-forward of this sample) and :data:`ARM_WRENCH` (the logged arm wrench);
+* ``command`` (N, n): the commanded thrusts of the n rotors [N];
 * ``com``, ``vcom``, ``acom`` (N, 3), on the multibody plant (else no rows): the channel
   point's world position and velocity after each move, and its acceleration at the first
   stage of a logged sample, from the driver (for one member, Pinocchio's own ``com[0]``,
   ``vcom[0]``, ``acom[0]``, read in place);
 * ``ref`` (3, N, 2): the attitude-reference filter's value, rate and acceleration;
-* ``ic``: integers (:data:`OBS_CODE` .. :data:`FF_ON`, then from :data:`ARM_Q` the arm's
-  q indices and its v indices); ``pc``: floats (:data:`GRAVITY` .. :data:`TO_COM`, see
-  :data:`FLOAT_CONSTANTS`);
+* ``ic``, ``pc``: the plant's :class:`~aero_pin.plants.rotorcraft.RotorcraftModel` packed by
+  :func:`pack_model`: integers (:data:`OBS_CODE` .. :data:`COL_AREF`, then from
+  :data:`ARM_Q` the arm's q indices and its v indices) and floats (:data:`FLOAT_LAYOUT`);
 * ``W`` (N, :data:`WORK_ROWS`, nv): each member's CF4 workspace
   (:mod:`aero_pin.kernels.lie_group`), then the rigid-exact stage wrench (:data:`TOTAL`);
 * ``raw`` (N, nv): what the stage's ABA returned (for one member, Pinocchio's own output
@@ -46,8 +46,8 @@ Arrays:
   multibody plant's logged arm reaction's RNEA comes back in ``rf`` too; for one member, the
   RNEA's own output ``data.tau``);
 * ``log`` (samples, N, 36): x, v, u, s, gamma_hat, gamma_true;
-* ``log_extra`` (samples, N, :func:`extra_width`): the plant's logged signals in the order of
-  :data:`EXTRA_SIGNALS`.
+* ``log_extra`` (samples, N, m): the plant's and the cascade's logged signals
+  (:mod:`aero_pin.plants.signals`), at the columns ``ic`` gives.
 """
 
 from __future__ import annotations
@@ -62,6 +62,9 @@ from aero_pin.kernels.lie_group import ACC, V_NEXT, VEL, stage
 from aero_pin.kernels.observers import observer_into
 from aero_pin.kernels.paper_loop import drift_batch
 from aero_pin.kernels.rotorcraft import (
+    MULTIBODY,
+    RIGID,
+    RIGID_EXACT,
     base_position_batch,
     channels_batch,
     prepare_batch,
@@ -71,91 +74,128 @@ from aero_pin.kernels.rotorcraft import (
     twist_at_base,
 )
 
-X1, X2, F, GAMMA_HAT, U, S, COMMAND, TARGET, W_FF = range(9)
-ARM_WRENCH = 9
-SIGNALS = 10
+X1, X2, F, GAMMA_HAT, U, S, TARGET, W_FF, ARM_WRENCH = range(9)
+SIGNALS = 9
 
 (OBS_CODE, LAW_CODE, FOLD, COM_IS_ORIGIN, BASE_OFFSET, ARM_FROM_STATE, N_ARM, KIND) = range(8)
-(HAS_EXTRA, CLOSED_FORM, COM_OFFSET, HAS_FF, FF_ON) = range(8, 13)
-ARM_Q = 13
+(HAS_EXTRA, CLOSED_FORM, COM_OFFSET, HAS_FF, FF_ON, N_ROTORS) = range(8, 14)
+(COL_BASE, COL_QUAT, COL_Q_ARM, COL_THRUST, COL_RHO, COL_WRENCH, COL_AREF) = range(14, 21)
+ARM_Q = 21
 """Integer constants: the observer's and the law's codes, the fold mode, whether the channel
 point is the base origin, whether the logged base position is ``Q - R c_airframe`` (rigid
 bodies with an offset CoM), whether the logged arm angles come from the state (else from the
 scripted motion), the number of arm joints, the plant's :data:`KIND`, whether the multibody
 servo adds base accelerations and solves in closed form, whether the arm reaction's airframe
 CoM is off its base-link origin, whether the law has a feed-forward and (written by the
-driver at each :data:`FEEDFORWARD` pause) whether it returned one; from :data:`ARM_Q` the
-arm's q indices (n_arm), then its v indices (n_arm)."""
+driver at each :data:`FEEDFORWARD` pause) whether it returned one, the number of rotors, the
+first column in ``log_extra`` of each logged signal (the base position and attitude, the arm
+angles, the rotor thrusts and effectiveness, the arm wrench, the attitude reference: the
+schema :mod:`aero_pin.plants.signals`); from :data:`ARM_Q` the arm's q indices (n_arm), then
+its v indices (n_arm)."""
 
-RIGID, RIGID_EXACT, MULTIBODY = 0, 1, 2
-"""Plant kinds: what the stage accelerations are made of. ``RIGID``: ABA with the stage
-wrench. ``RIGID_EXACT``: ABA with the stage wrench plus the arm's reaction from an RNEA on
-the full model. ``MULTIBODY``: ABA and Minv of the full model, then the servo."""
-
-GRAVITY, MASS, KP, KD = 0, 1, 2, 3
-GAIN, GYRO, COM, AIRFRAME_COM, T_MIN, T_MAX = 4, 10, 16, 19, 22, 28
-C4, TO_BASE, TO_COM = 34, 47, 83
-FLOAT_CONSTANTS = 119
-"""Float constants: gravity [m/s^2], the rigid body's mass [kg], the servo's k_p [1/s^2] and
-k_d [1/s], the nominal input gains and Euler coefficients (6 each), the channel point and the
-airframe CoM in the base frame (3 each) [m], the rotor limits (6 each) [N], the CF4
-constants (:func:`aero_pin.kernels.lie_group.constants`), and the rigid-exact plant's twist
-and wrench maps (6 x 6 each, row-major)."""
 CF4_CONSTANTS = lie_group.CONSTANTS
+
+FLOAT_LAYOUT = (
+    ("gravity_m_s2", 1),
+    ("mass_kg", 1),
+    ("servo_kp", 1),
+    ("servo_kd", 1),
+    ("input_gain", 6),
+    ("gyro_coeff", 6),
+    ("channel_point_m", 3),
+    ("base_offset_m", 3),
+    ("cf4_constants", CF4_CONSTANTS),
+    ("twist_to_base", 36),
+    ("reaction_to_com", 36),
+    ("thrust_min_n", -1),
+    ("thrust_max_n", -1),
+)
+"""``pc``: the float fields of :class:`aero_pin.plants.rotorcraft.RotorcraftModel` the
+kernels read, in order, with their widths (-1: one per rotor, last; a field the plant does
+not have is zeros): gravity [m/s^2], the rigid body's mass [kg], the servo's k_p [1/s^2] and
+k_d [1/s], the nominal input gains and Euler coefficients, the channel point and the rigid
+body's base offset in the base frame [m], the CF4 constants, the rigid-exact twist map and
+the arm reaction's wrench map (6 x 6 each, row-major), and the rotor limits [N]."""
+
+
+def _float_offsets() -> dict[str, int]:
+    out, start = {}, 0
+    for name, width in FLOAT_LAYOUT:
+        out[name] = start
+        start += max(width, 0)
+    return out
+
+
+_OFFSETS = _float_offsets()
+GRAVITY, MASS = _OFFSETS["gravity_m_s2"], _OFFSETS["mass_kg"]
+KP, KD = _OFFSETS["servo_kp"], _OFFSETS["servo_kd"]
+GAIN, GYRO = _OFFSETS["input_gain"], _OFFSETS["gyro_coeff"]
+COM, AIRFRAME_COM = _OFFSETS["channel_point_m"], _OFFSETS["base_offset_m"]
+C4, TO_BASE = _OFFSETS["cf4_constants"], _OFFSETS["twist_to_base"]
+TO_COM = _OFFSETS["reaction_to_com"]
+LIMITS = _OFFSETS["thrust_min_n"]
+"""Offsets into ``pc`` (:data:`FLOAT_LAYOUT`); the maximum thrusts start at LIMITS + n."""
+
+
+def float_count(n_rotors: int) -> int:
+    """The length of ``pc`` for ``n_rotors`` rotors."""
+    return sum(n_rotors if width < 0 else width for _, width in FLOAT_LAYOUT)
+
+
+def pack_model(
+    model, columns: dict[str, slice], obs_code: int, law_code: int, has_ff: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(ic, pc)``: a :class:`aero_pin.plants.rotorcraft.RotorcraftModel`, the log's layout
+    and the codes of the law and the observer as the kernels read them (:data:`FLOAT_LAYOUT`
+    and the integer constants :data:`OBS_CODE` .. :data:`ARM_Q`).
+
+    Args:
+        model: the plant's loop model. columns: each logged signal's columns in
+            ``log_extra`` (:func:`aero_pin.plants.signals.columns`). obs_code, law_code: the
+            observer's and the channel law's kernel codes. has_ff: the law has a
+            feed-forward to call at every sample.
+    """
+    n_arm, n_rotors = model.n_arm, model.n_rotors
+    ic = np.zeros(ARM_Q + 2 * n_arm, dtype=np.int64)
+    ic[OBS_CODE], ic[LAW_CODE] = obs_code, law_code
+    ic[FOLD] = model.fold_mode
+    ic[COM_IS_ORIGIN] = model.channel_point_is_origin
+    ic[BASE_OFFSET] = model.base_offset_m is not None
+    ic[ARM_FROM_STATE] = model.arm_from_state
+    ic[N_ARM] = n_arm
+    ic[KIND] = model.kind
+    ic[HAS_EXTRA] = model.has_extra
+    ic[CLOSED_FORM] = model.servo_closed_form
+    ic[COM_OFFSET] = model.reaction is not None and model.reaction.has_offset
+    ic[HAS_FF] = has_ff  # ic[FF_ON]: the driver's, at each FEEDFORWARD pause
+    ic[N_ROTORS] = n_rotors
+    ic[COL_BASE] = columns["base_position_m"].start
+    ic[COL_QUAT] = columns["base_quaternion_xyzw"].start
+    ic[COL_Q_ARM] = columns["q_arm_rad"].start
+    ic[COL_THRUST] = columns["rotor_thrust_n"].start
+    ic[COL_RHO] = columns["rotor_effectiveness"].start
+    ic[COL_WRENCH] = columns["arm_wrench_body"].start
+    ic[COL_AREF] = columns["attitude_reference_rad"].start
+    ic[ARM_Q : ARM_Q + n_arm] = model.arm_q_idx
+    ic[ARM_Q + n_arm :] = model.arm_v_idx
+    values = {
+        "reaction_to_com": None if model.reaction is None else model.reaction.to_com,
+        **{name: getattr(model, name) for name, _ in FLOAT_LAYOUT if name != "reaction_to_com"},
+    }
+    pc = np.zeros(float_count(n_rotors))
+    start = 0
+    for name, width in FLOAT_LAYOUT:
+        width = n_rotors if width < 0 else width
+        if values[name] is not None:
+            pc[start : start + width] = np.ravel(values[name])
+        start += width
+    return ic, pc
+
 
 TOTAL = lie_group.ROWS
 WORK_ROWS = lie_group.ROWS + 1
 """The loop's row of a member's workspace ``W`` after the CF4 ones: the rigid-exact stage
 wrench the stage's ABA is given (:data:`TOTAL`)."""
-
-EXTRA_SIGNALS = (
-    ("base_position_m", 3),
-    ("base_quaternion_xyzw", 4),
-    ("q_arm_rad", -1),
-    ("rotor_thrust_n", 6),
-    ("rotor_effectiveness", 6),
-    ("arm_wrench_body", 6),
-    ("attitude_reference_rad", 3),
-)
-"""The plant's and the cascade's logged signals and their widths (-1: one per arm joint), in
-the Python loop's order."""
-
-
-def extra_columns(n_arm: int) -> dict[str, slice]:
-    """The columns of each signal of :data:`EXTRA_SIGNALS` in ``log_extra``."""
-    out, start = {}, 0
-    for name, width in EXTRA_SIGNALS:
-        width = n_arm if width < 0 else width
-        out[name] = slice(start, start + width)
-        start += width
-    return out
-
-
-def extra_width(n_arm: int) -> int:
-    """Floats per sample and member of ``log_extra``."""
-    return sum(n_arm if width < 0 else width for _, width in EXTRA_SIGNALS)
-
-
-def _column(name: str) -> int:
-    """The first column of signal ``name`` in ``log_extra`` past the arm angles (add n_arm
-    for those after them)."""
-    start = 0
-    for signal, width in EXTRA_SIGNALS:
-        if signal == name:
-            return start
-        start += 0 if width < 0 else width
-    raise KeyError(name)
-
-
-_BASE = _column("base_position_m")
-_QUAT = _column("base_quaternion_xyzw")
-_Q_ARM = _column("q_arm_rad")
-_THRUST = _column("rotor_thrust_n")
-_RHO = _column("rotor_effectiveness")
-_WRENCH = _column("arm_wrench_body")
-_AREF = _column("attitude_reference_rad")
-"""Columns of ``log_extra`` (:func:`extra_columns`); those from :data:`_THRUST` on are past
-the arm angles, so n_arm is added to them."""
 
 
 @njit(cache=True, inline="always")
@@ -184,7 +224,7 @@ def sample_observe(k, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_
         gain = pc[GAIN : GAIN + 6]
         observer_into(ic[OBS_CODE], obs_c, obs_state, x2, sig[U], f, gain, gamma_hat)
     if row >= 0:
-        aref = _AREF + ic[N_ARM]
+        aref = ic[COL_AREF]
         for b in range(n):
             log_extra[row, b, aref] = ref[0, b, 0]
             log_extra[row, b, aref + 1] = ref[0, b, 1]
@@ -193,32 +233,33 @@ def sample_observe(k, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_
 
 @njit(cache=True, inline="always")
 def sample_command(
-    i, row, ic, pc, Q, sig, ref, poses, law_p, cascade_c, allocation_t, inertia, rho, additive,
-    torque, arm, has_w, thrust, wrench, extra, log, log_extra,
+    i, row, ic, pc, Q, sig, command, ref, poses, law_p, cascade_c, allocation_t, inertia, rho,
+    additive, torque, arm, has_w, thrust, wrench, extra, log, log_extra,
 ):  # fmt: skip
     """The control law of a sample (after :func:`sample_observe`): the cascade (with the
     feed-forward in ``sig[W_FF]`` when ``has_w``), the period's applied thrusts and stage
     wrenches, and the log row up to the true uncertainty.
 
     Args:
-        i: the sample's row in the time-only chunks ``rho`` (C, 3, 6), ``additive``
+        i: the sample's row in the time-only chunks ``rho`` (C, 3, n), ``additive``
             (C, 3, M, 6), ``torque`` (C, 3) and ``arm`` (C, 3, 3 n_arm). row: its log row,
             or -1.
         law_p, cascade_c: the law's parameter block and the cascade's constants.
-        allocation_t, inertia: the plant's thrust-to-force map (6, nv) and rigid inertia.
+        command: out, the commanded thrusts (N, n) [N].
+        allocation_t, inertia: the plant's thrust-to-force map (n, nv) and rigid inertia.
         thrust, wrench, extra: out, as :func:`aero_pin.kernels.rotorcraft.prepare_batch`.
     """
-    x1, x2, thrusts = sig[X1], sig[X2], sig[COMMAND]
+    x1, x2, n_rotors = sig[X1], sig[X2], ic[N_ROTORS]
     cascade_into(
         ic[LAW_CODE], law_p, cascade_c, has_w, sig[W_FF] if has_w else x1, x1, x2, sig[TARGET],
-        ref[0], ref[1], ref[2], sig[F], pc[GAIN : GAIN + 6], sig[GAMMA_HAT], thrusts, sig[U],
+        ref[0], ref[1], ref[2], sig[F], pc[GAIN : GAIN + 6], sig[GAMMA_HAT], command, sig[U],
         sig[S],
     )  # fmt: skip
     prepare_batch(
-        thrusts,
+        command,
         rho[i],
-        pc[T_MIN : T_MIN + 6],
-        pc[T_MAX : T_MAX + 6],
+        pc[LIMITS : LIMITS + n_rotors],
+        pc[LIMITS + n_rotors : LIMITS + 2 * n_rotors],
         allocation_t,
         additive[i],
         poses,
@@ -252,29 +293,31 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, thrust, log, log_extra):
         base_position_batch(Q, poses, pc[AIRFRAME_COM : AIRFRAME_COM + 3], base)
     else:
         base[:] = Q[:, :3]
-    rotor, rho_at = _THRUST + n_arm, _RHO + n_arm
+    rotor, rho_at = ic[COL_THRUST], ic[COL_RHO]
     for b in range(n):
         for c in range(3):
-            log_extra[row, b, _BASE + c] = base[b, c]
+            log_extra[row, b, ic[COL_BASE] + c] = base[b, c]
         for c in range(4):
-            log_extra[row, b, _QUAT + c] = Q[b, 3 + c]
+            log_extra[row, b, ic[COL_QUAT] + c] = Q[b, 3 + c]
         for j in range(n_arm):
             if ic[ARM_FROM_STATE] != 0:
-                log_extra[row, b, _Q_ARM + j] = Q[b, ic[ARM_Q + j]]
+                log_extra[row, b, ic[COL_Q_ARM] + j] = Q[b, ic[ARM_Q + j]]
             else:
-                log_extra[row, b, _Q_ARM + j] = arm[i, 0, j]
-        for c in range(6):
+                log_extra[row, b, ic[COL_Q_ARM] + j] = arm[i, 0, j]
+        for c in range(ic[N_ROTORS]):
             log_extra[row, b, rotor + c] = thrust[b, 0, c]
             log_extra[row, b, rho_at + c] = rho[i, 0, c]
 
 
 @njit(cache=True, inline="always")
-def sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, acom, log, log_extra):
+def sample_log(
+    i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, command, acom, log, log_extra
+):
     """The true lumped uncertainty and the arm wrench of a logged sample into its row
     (module docstring), after the first stage.
 
     Args:
-        torque_rows: the plant's thrusts -> body torques (3, 6). torque: the time-only
+        torque_rows: the plant's thrusts -> body torques (3, n). torque: the time-only
             torque chunk (the lumped arm term). poses: from :func:`sample_observe`. V:
             velocities (N, nv). W: the workspaces, with the first-stage accelerations.
         rf: on the multibody plant, the arm reaction's RNEA at the first stage (N, nv), and
@@ -298,7 +341,7 @@ def sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, acom, 
         poses,
         V,
         a1,
-        sig[COMMAND],
+        command,
         torque_rows,
         pc[GAIN : GAIN + 6],
         pc[GYRO : GYRO + 6],
@@ -308,7 +351,7 @@ def sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, acom, 
         acom,
         gamma,
     )
-    wrench_at = _WRENCH + ic[N_ARM]
+    wrench_at = ic[COL_WRENCH]
     for b in range(n):
         for c in range(6):
             log[row, b, 30 + c] = gamma[b, c]
@@ -384,9 +427,10 @@ def _stage_wrench(s, ic, pc, wrench, rf, W, sig):
 
 @njit(cache=True)
 def run_chunk(
-    k_first, k_stop, n, every, check_every, ic, pc, Q, V, sig, ref, poses, obs_c, obs_state,
-    law_p, cascade_c, allocation_t, inertia, rho, additive, torque, arm, servo, thrust, wrench,
-    extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, torque_rows, log, log_extra,
+    k_first, k_stop, n, every, check_every, ic, pc, Q, V, sig, command, ref, poses, obs_c,
+    obs_state, law_p, cascade_c, allocation_t, inertia, rho, additive, torque, arm, servo,
+    thrust, wrench, extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, torque_rows, log,
+    log_extra,
 ):  # fmt: skip
     """Samples ``k_first .. k_stop - 1`` of the loop, as a generator that pauses wherever the
     plant needs Pinocchio (:mod:`aero_pin.sim.rotorcraft_loop` makes those calls and resumes
@@ -419,13 +463,13 @@ def run_chunk(
     workspaces ``W`` (N, :data:`WORK_ROWS`, nv) and the arrays named above.
     """
     (
-        ic, pc, Q, V, sig, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t, inertia,
-        rho, additive, torque, arm, servo, thrust, wrench, extra, W, raw, minv, qs, vf, af, qf,
-        rf, com, vcom, acom, torque_rows, log, log_extra,
+        ic, pc, Q, V, sig, command, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t,
+        inertia, rho, additive, torque, arm, servo, thrust, wrench, extra, W, raw, minv, qs, vf,
+        af, qf, rf, com, vcom, acom, torque_rows, log, log_extra,
     ) = borrowed((
-        ic, pc, Q, V, sig, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t, inertia,
-        rho, additive, torque, arm, servo, thrust, wrench, extra, W, raw, minv, qs, vf, af, qf,
-        rf, com, vcom, acom, torque_rows, log, log_extra,
+        ic, pc, Q, V, sig, command, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t,
+        inertia, rho, additive, torque, arm, servo, thrust, wrench, extra, W, raw, minv, qs, vf,
+        af, qf, rf, com, vcom, acom, torque_rows, log, log_extra,
     ))  # fmt: skip
     kind = ic[KIND]
     for k in range(k_first, k_stop):
@@ -439,9 +483,9 @@ def run_chunk(
         if ic[HAS_FF] != 0:
             yield FEEDFORWARD
         sample_command(
-            i, row, ic, pc, Q, sig, ref, poses, law_p, cascade_c, allocation_t, inertia, rho,
-            additive, torque, arm, ic[HAS_FF] != 0 and ic[FF_ON] != 0, thrust, wrench, extra,
-            log, log_extra,
+            i, row, ic, pc, Q, sig, command, ref, poses, law_p, cascade_c, allocation_t, inertia,
+            rho, additive, torque, arm, ic[HAS_FF] != 0 and ic[FF_ON] != 0, thrust, wrench,
+            extra, log, log_extra,
         )  # fmt: skip
         if k == n and row < 0:
             return  # the last sample is only sampled, and this one is not logged
@@ -456,8 +500,8 @@ def run_chunk(
                 if row >= 0:
                     if kind == MULTIBODY:
                         yield LOG
-                    sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, acom,
-                               log, log_extra)  # fmt: skip
+                    sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig,
+                               command, acom, log, log_extra)  # fmt: skip
                 if k == n:
                     return
         yield MOVE
