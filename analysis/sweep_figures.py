@@ -219,6 +219,8 @@ def plot_envelope(
     names = [save_figure(fig, folder / "fault_envelope_polar.png").name]
     sets, losses = axis_values(rows, ROTORS), axis_values(rows, LOSS)
     panels = [(p, o) for p in summary["pairs"] for o in summary["pairs"][p]]
+    if not panels:  # no point completed: nothing to grid
+        return names
     fig, axes = plt.subplots(
         1, len(panels), figsize=(3.4 * len(panels) + 1, 0.35 * len(sets) + 2), squeeze=False
     )

@@ -112,24 +112,31 @@ _STRING = _Type("a string", lambda v: isinstance(v, str))
 _NUMBERS = _Type("a list of numbers", lambda v: isinstance(v, list) and all(map(_is_number, v)))
 _LIST6 = _Type("a list of 6 numbers (x, y, z, phi, theta, psi)", _is_list6)
 _VECTOR = _Type("a number or a list of 6 numbers", lambda v: _is_number(v) or _is_list6(v))
+_ENTRIES = _Type(
+    "a number, or a list of 6 numbers (channels) or of one per rotor (4 or more)",
+    lambda v: _is_number(v)
+    or (isinstance(v, list) and len(v) >= 4 and all(_is_number(x) for x in v)),
+)
+"""An effectiveness schedule's entries: one value, six channels, or one per rotor (the
+schedule checks that its fields agree, the plant that the count is its rotors')."""
 
 _SCHEDULES: dict[str, tuple[type[EffectivenessSchedule], dict[str, _Type], tuple[str, ...]]] = {
     # kind: (class, {key: type}, required keys); keys are the class's field names
     "paper": (PaperFaultSchedule, {}, ()),
-    "constant": (ConstantEffectiveness, {"rho": _VECTOR}, ("rho",)),
+    "constant": (ConstantEffectiveness, {"rho": _ENTRIES}, ("rho",)),
     "step": (
         StepEffectiveness,
-        {"t_step_s": _NUMBER, "rho_after": _VECTOR, "rho_before": _VECTOR},
+        {"t_step_s": _NUMBER, "rho_after": _ENTRIES, "rho_before": _ENTRIES},
         ("t_step_s", "rho_after"),
     ),
     "sinusoid": (
         SinusoidalEffectiveness,
         {
             "omega_rad_s": _NUMBER,
-            "onset_s": _VECTOR,
-            "offset": _VECTOR,
-            "sin_amplitude": _VECTOR,
-            "cos_amplitude": _VECTOR,
+            "onset_s": _ENTRIES,
+            "offset": _ENTRIES,
+            "sin_amplitude": _ENTRIES,
+            "cos_amplitude": _ENTRIES,
         },
         ("omega_rad_s", "onset_s"),
     ),
