@@ -8,20 +8,29 @@ from aero_pin.robot.virtual_input import N_ROTORS
 from aero_pin.scenarios import Scenario
 
 
-def require_arm_motion_fits(robot: AerialRobot, scenario: Scenario, study: str) -> None:
-    """Refuse, before any computation, a robot the scenario's scripted arm cannot drive.
+def fit_arm_motion(robot: AerialRobot, scenario: Scenario, study: str) -> Scenario:
+    """``scenario`` with its arm motion resolved to the robot's arm (``Scenario.for_arm``).
+
+    Refuses, before any computation, a robot the scenario's scripted arm cannot drive: one
+    whose joint count differs from a scenario that says ``[arm_motion] fit = "exact"``.
 
     Raises:
         ConfigError: naming the study, the robot's arm joints and the motion's.
     """
-    joints = len(scenario.arm_motion.q0_rad)
-    if joints != robot.n_arm:
-        raise ConfigError(
-            f"{study} cannot use robot {robot.name!r}: scenario {scenario.name!r} scripts "
-            f"{joints} arm joints but the robot has {robot.n_arm} "
-            f"({', '.join(robot.arm_joint_names) or 'none'}); give the scenario an "
-            f"[arm_motion] with {robot.n_arm} angles"
-        )
+    try:
+        return scenario.for_arm(robot.n_arm, f"robot {robot.name!r}")
+    except ConfigError as err:
+        joints = ", ".join(robot.arm_joint_names) or "none"
+        raise ConfigError(f"{study} cannot use robot {robot.name!r} ({joints}): {err}") from None
+
+
+def require_arm_motion_fits(robot: AerialRobot, scenario: Scenario, study: str) -> None:
+    """The check of :func:`fit_arm_motion` alone, for a study that resolves later.
+
+    Raises:
+        ConfigError: as :func:`fit_arm_motion`.
+    """
+    fit_arm_motion(robot, scenario, study)
 
 
 def require_flyable(robot: AerialRobot, study: str) -> None:

@@ -24,7 +24,7 @@ from aero_pin.io import atomic_write_json
 from aero_pin.params import VehicleParams
 from aero_pin.robot.options import add_robot_arguments, robot_from_args
 from aero_pin.scenarios import Scenario, load_scenario
-from aero_pin.studies import require_arm_motion_fits
+from aero_pin.studies import fit_arm_motion
 
 _UNITS = {"fx": "N", "fy": "N", "fz": "N", "tx": "N m", "ty": "N m", "tz": "N m"}
 
@@ -55,7 +55,9 @@ def plot_coupling(study: CouplingStudy, path: Path, robot_name: str) -> Path:
 
 def write_coupling(robot: AerialRobot, out_dir: Path, scenario: Scenario) -> dict:
     """Run the study along ``scenario``'s arm motion against its lumped term, and write
-    ``coupling.json`` and ``coupling.png`` into ``out_dir``."""
+    ``coupling.json`` and ``coupling.png`` into ``out_dir``. The motion is the scenario's,
+    resolved to the robot's arm (docs/design.md 2.3)."""
+    scenario = fit_arm_motion(robot, scenario, "the coupling study")
     study = run_coupling_study(
         robot, scenario.arm_motion, dt_s=scenario.dt_s, lumped=lumped_term_of(scenario)
     )
@@ -88,8 +90,7 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     robot = robot_from_args(args)
-    scenario = load_scenario(args.scenario)
-    require_arm_motion_fits(robot, scenario, "the coupling study")
+    scenario = fit_arm_motion(robot, load_scenario(args.scenario), "the coupling study")
     summary = write_coupling(robot, args.out, scenario)
     h = summary["headline"]
     print(

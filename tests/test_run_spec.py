@@ -253,10 +253,11 @@ def test_a_study_that_cannot_use_the_robot_refuses_before_computing(tmp_path):
         arm_motion=dataclasses.replace(
             load_scenario("paper-exp1").arm_motion, q0_rad=(0.0,), qf_rad=(0.1,)
         ),
+        arm_motion_fit="exact",  # a 1-joint motion meant for exactly one joint
     )
     from aero_pin.studies import require_arm_motion_fits
 
-    with pytest.raises(ConfigError, match="the fidelity study cannot use robot"):
+    with pytest.raises(ConfigError, match="the fidelity study cannot use robot .* has 2"):
         require_arm_motion_fits(three, scenario, "the fidelity study")
 
 

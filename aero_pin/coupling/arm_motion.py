@@ -3,6 +3,11 @@
 The cycloid moves the joints from q0 to qf in ``duration_s`` starting at ``start_s``:
 ``q = q0 + (qf - q0) (s - sin(2 pi s) / (2 pi))``, ``s = (t - start_s) / duration_s``,
 held at q0 before and at qf after. Velocity and acceleration are its exact derivatives.
+
+A scenario lists the angles of some number of joints; :meth:`CycloidMotion.for_joints` is the
+rule that drives an arm with another joint count (docs/design.md 2.3): the listed joints
+drive the arm's first joints in model order, joints the scenario does not list are held at
+rest at 0 rad (the URDF's zero pose), listed joints the arm does not have are dropped.
 """
 
 from __future__ import annotations
@@ -13,6 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from aero_pin.exceptions import ConfigError
+
+ARM_MOTION_FITS = ("first-joints", "exact")
+"""What a scenario's motion does on an arm with another joint count than it lists:
+``first-joints`` (:meth:`CycloidMotion.for_joints`) or ``exact`` (refuse)."""
 
 LUMPED_AMPLITUDE = 0.18
 """Amplitude of the paper's d_tau (eq. 40), printed without a unit."""
@@ -42,6 +51,35 @@ class CycloidMotion:
             )
         if not self.duration_s > 0:
             raise ConfigError(f"CycloidMotion.duration_s = {self.duration_s!r} must be > 0")
+
+    @property
+    def n_joints(self) -> int:
+        """Number of joints the motion drives."""
+        return len(self.q0_rad)
+
+    def for_joints(self, n_joints: int) -> CycloidMotion:
+        """The motion of an arm with ``n_joints`` joints, by the first-joints rule.
+
+        Joint ``i < min(n_joints, self.n_joints)`` moves as listed; joints ``i >=
+        self.n_joints`` are held at 0 rad (``q0 = qf = 0``); listed joints ``i >= n_joints``
+        are dropped. Start and duration are kept. ``self`` when the counts already match.
+
+        Raises:
+            ConfigError: ``n_joints`` is not an integer >= 0.
+        """
+        if isinstance(n_joints, bool) or not isinstance(n_joints, int) or n_joints < 0:
+            raise ConfigError(
+                f"CycloidMotion.for_joints: n_joints = {n_joints!r}; need an int >= 0"
+            )
+        if n_joints == self.n_joints:
+            return self
+        rest = (0.0,) * max(n_joints - self.n_joints, 0)
+        return CycloidMotion(
+            tuple(self.q0_rad[:n_joints]) + rest,
+            tuple(self.qf_rad[:n_joints]) + rest,
+            self.start_s,
+            self.duration_s,
+        )
 
     def __call__(self, t_s: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Joint angle [rad], rate [rad/s] and acceleration [rad/s^2] at time(s) ``t_s``.

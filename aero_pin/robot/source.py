@@ -21,7 +21,7 @@ from aero_pin.robot.loader import (
     load_robot,
     load_robot_from_text,
 )
-from aero_pin.robot.sidecar import format_sidecar
+from aero_pin.robot.sidecar import format_sidecar, parse_sidecar
 
 SHIPPED_ROBOTS = ("default", "borinot")
 """Robots named on the command line by ``--robot NAME``."""
@@ -66,6 +66,11 @@ class RobotSource:
             )
         object.__setattr__(self, "sha256", digest)
         object.__setattr__(self, "package_dirs", tuple(str(p) for p in self.package_dirs))
+
+    @property
+    def n_arm(self) -> int:
+        """Number of arm joints (from the sidecar's ``arm_joints``)."""
+        return len(parse_sidecar(self.sidecar_toml, f"robot {self.name!r} (sidecar)").arm_joints)
 
     @classmethod
     def of(cls, robot: AerialRobot) -> RobotSource:

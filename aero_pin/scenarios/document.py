@@ -88,6 +88,7 @@ def scenario_document(scenario: Scenario) -> dict[str, Any]:
             "qf_rad": _plain(motion.qf_rad),
             "start_s": float(motion.start_s),
             "duration_s": float(motion.duration_s),
+            "fit": scenario.arm_motion_fit,
         },
     }
 

@@ -41,6 +41,9 @@ TOML layout (every key optional; defaults are the :class:`Scenario` field defaul
     qf_deg = [20.0, 10.0]
     start_s = 8.0
     duration_s = 3.0
+    fit = "first-joints"                    # an arm with another joint count: the listed
+                                            # joints drive its first joints, the others
+                                            # rest at 0 rad; "exact" refuses it
 """
 
 from __future__ import annotations
@@ -54,7 +57,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, NoReturn
 
-from aero_pin.coupling.arm_motion import CycloidMotion
+from aero_pin.coupling.arm_motion import ARM_MOTION_FITS, CycloidMotion
 from aero_pin.disturbances import (
     ARM_TERM_READINGS,
     ConstantEffectiveness,
@@ -83,7 +86,7 @@ _TABLES: dict[str, tuple[str, ...]] = {
     "fault": ("reading", "acts_on", "schedules"),
     "noise": ("bound", "rate_hz"),
     "arm_term": ("reading", "amplitude", "start_s", "end_s"),
-    "arm_motion": ("q0_deg", "qf_deg", "q0_rad", "qf_rad", "start_s", "duration_s"),
+    "arm_motion": ("q0_deg", "qf_deg", "q0_rad", "qf_rad", "start_s", "duration_s", "fit"),
 }
 _TOP_KEYS = ("name", "description", "duration_s", "control_rate_hz", "seed", *_TABLES)
 
@@ -284,6 +287,10 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>", name: str =
     for end in ("q0", "qf"):
         if f"{end}_deg" in motion_table and f"{end}_rad" in motion_table:
             reader.fail(f"[arm_motion] gives both {end}_deg and {end}_rad; give one of them")
+    fit = reader.fields(motion_table, "[arm_motion]", {"fit": ("arm_motion_fit", _STRING)})
+    if fit:
+        reader.choice(fit["arm_motion_fit"], "[arm_motion] fit", ARM_MOTION_FITS)
+        kwargs |= fit
     motion = reader.fields(
         motion_table,
         "[arm_motion]",

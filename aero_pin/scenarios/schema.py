@@ -10,13 +10,14 @@ and :meth:`Scenario.disturbance` (arm term + noise). Scenarios are read from TOM
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from aero_pin.coupling.arm_motion import LUMPED_AMPLITUDE, CycloidMotion
+from aero_pin.coupling.arm_motion import ARM_MOTION_FITS, LUMPED_AMPLITUDE, CycloidMotion
 from aero_pin.disturbances import (
     DEFAULT_NOISE_RATE_HZ,
     BoundedUniformNoise,
@@ -60,6 +61,10 @@ class Scenario:
         arm_term_amplitude: d_tau amplitude (eq. 40: 0.18).
         arm_term_start_s, arm_term_end_s: window of d_tau [s] (eq. 40: [8, 11]).
         arm_motion: the scripted joint motion (Section 5.1), for higher-fidelity plants.
+        arm_motion_fit: what an arm with another joint count than ``arm_motion`` lists gets
+            (docs/design.md 2.3): ``"first-joints"`` (default; the listed joints drive its
+            first joints, the others are held at 0 rad, extra listed joints are dropped) or
+            ``"exact"`` (refused). See :meth:`for_arm`.
         seed: default noise seed (batch member seeds are passed to :meth:`disturbance`).
     """
 
@@ -81,6 +86,7 @@ class Scenario:
     arm_term_end_s: float = 11.0
     arm_motion: CycloidMotion = CycloidMotion()
     seed: int = 0
+    arm_motion_fit: str = "first-joints"
 
     def __post_init__(self) -> None:
         if not (isinstance(self.name, str) and self.name):
@@ -105,6 +111,11 @@ class Scenario:
             )
         if not isinstance(self.arm_motion, CycloidMotion):
             raise ConfigError(f"Scenario.arm_motion = {self.arm_motion!r} is not a CycloidMotion")
+        if self.arm_motion_fit not in ARM_MOTION_FITS:
+            raise ConfigError(
+                f"Scenario.arm_motion_fit = {self.arm_motion_fit!r} is not known; valid: "
+                + ", ".join(repr(f) for f in ARM_MOTION_FITS)
+            )
         if self.arm_term is not None:
             self._arm_term(VehicleParams())  # validates the reading, amplitude and window
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
@@ -124,6 +135,27 @@ class Scenario:
     def n_steps(self) -> int:
         """Number of control steps in the run."""
         return self.timing.n_steps
+
+    def for_arm(self, n_joints: int, robot: str = "the robot") -> Scenario:
+        """This scenario with its arm motion resolved to an arm of ``n_joints`` joints.
+
+        ``self`` when the motion already drives ``n_joints``; otherwise, with
+        ``arm_motion_fit = "first-joints"``, a copy whose motion is
+        :meth:`CycloidMotion.for_joints` (a run spec stores that resolved motion).
+
+        Raises:
+            ConfigError: ``arm_motion_fit = "exact"`` and the counts differ (naming both and
+                ``robot``).
+        """
+        if self.arm_motion.n_joints == n_joints:
+            return self
+        if self.arm_motion_fit == "exact":
+            raise ConfigError(
+                f"scenario {self.name!r} scripts {self.arm_motion.n_joints} arm joints with "
+                f'[arm_motion] fit = "exact", but {robot} has {n_joints}; give {n_joints} '
+                'angles in q0 and qf, or fit = "first-joints"'
+            )
+        return dataclasses.replace(self, arm_motion=self.arm_motion.for_joints(n_joints))
 
     def initial_state(self, n: int = 1) -> tuple[np.ndarray, np.ndarray]:
         """Initial positions and velocities of a batch of ``n``, each ``(n, 6)``."""

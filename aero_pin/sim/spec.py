@@ -214,6 +214,10 @@ class RunSpec:
             )
         if not isinstance(self.robot, RobotSource):
             raise ConfigError(f"RunSpec.robot = {self.robot!r} is not a RobotSource")
+        # the spec records the arm motion that runs: the scenario's, resolved to this robot's
+        # arm (docs/design.md 2.3), or a ConfigError when the scenario asks for an exact fit
+        resolved = self.scenario.for_arm(self.robot.n_arm, f"robot {self.robot.name!r}")
+        object.__setattr__(self, "scenario", resolved)
         seeds = tuple(self.seeds)
         if not seeds or any(
             isinstance(s, bool) or not isinstance(s, int | np.integer) or s < 0 for s in seeds
