@@ -39,6 +39,14 @@ BASE_JOINT_ID = 1
 DATA_DIR = Path(__file__).resolve().parent.parent / "data"
 BORINOT_ROTORS = DATA_DIR / "borinot_flying_arm_2.rotors.toml"
 """The rotor sidecar the toolkit ships for example-robot-data's ``borinot_flying_arm_2``."""
+HEXTILT_ROTORS = DATA_DIR / "hextilt_flying_arm_5.rotors.toml"
+"""The rotor sidecar the toolkit ships for example-robot-data's ``hextilt_flying_arm_5``."""
+
+EXAMPLE_ROBOTS: dict[str, tuple[str, Path]] = {
+    "borinot": ("borinot_flying_arm_2.urdf", BORINOT_ROTORS),
+    "hextilt": ("hextilt_flying_arm_5.urdf", HEXTILT_ROTORS),
+}
+"""example-robot-data robots the toolkit ships a sidecar for: name -> (URDF file, sidecar)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -187,13 +195,14 @@ def _check_urdf_root(text: str, where: str) -> None:
 
 
 def default_sidecar_path(urdf_path: Path) -> Path:
-    """The sidecar beside ``urdf_path`` (``<urdf>.rotors.toml``), or the shipped one for
-    example-robot-data's Borinot; ModelFileNotFoundError otherwise."""
+    """The sidecar beside ``urdf_path`` (``<urdf>.rotors.toml``), or the shipped one for an
+    example-robot-data robot of :data:`EXAMPLE_ROBOTS`; ModelFileNotFoundError otherwise."""
     candidate = urdf_path.with_suffix(".rotors.toml")
     if candidate.is_file():
         return candidate
-    if urdf_path.name == "borinot_flying_arm_2.urdf":
-        return BORINOT_ROTORS
+    for urdf_name, sidecar in EXAMPLE_ROBOTS.values():
+        if urdf_path.name == urdf_name:
+            return sidecar
     raise ModelFileNotFoundError(
         f"no rotor sidecar given for {urdf_path} and {candidate} does not exist; "
         "pass rotors=PATH (--rotors PATH)"
@@ -438,8 +447,18 @@ def assemble_robot(
     )
 
 
-def borinot_urdf_path() -> Path:
-    """Path of example-robot-data's ``borinot_flying_arm_2.urdf`` in the installed package."""
+def example_robot_urdf_path(name: str) -> Path:
+    """Path of the URDF of :data:`EXAMPLE_ROBOTS` ``name`` in the installed example-robot-data.
+
+    Raises:
+        UnknownNameError: ``name`` is not in :data:`EXAMPLE_ROBOTS` (they are listed).
+        ModelFileNotFoundError: example-robot-data is missing or lacks the file.
+    """
+    if name not in EXAMPLE_ROBOTS:
+        raise UnknownNameError(
+            f"unknown example-robot-data robot {name!r}; known: {', '.join(EXAMPLE_ROBOTS)}"
+        )
+    urdf_name = EXAMPLE_ROBOTS[name][0]
     try:
         files = importlib.metadata.distribution("example-robot-data").files or []
     except importlib.metadata.PackageNotFoundError:
@@ -447,11 +466,28 @@ def borinot_urdf_path() -> Path:
             "example-robot-data is not installed; pip install example-robot-data"
         ) from None
     for f in files:
-        if f.name == "borinot_flying_arm_2.urdf":
+        if f.name == urdf_name:
             return Path(f.locate()).resolve()
-    raise ModelFileNotFoundError("example-robot-data does not ship borinot_flying_arm_2.urdf")
+    raise ModelFileNotFoundError(f"example-robot-data does not ship {urdf_name}")
+
+
+def load_example_robot(name: str) -> AerialRobot:
+    """:data:`EXAMPLE_ROBOTS` ``name`` with the toolkit's sidecar; its source is ``name``."""
+    urdf = example_robot_urdf_path(name)
+    return replace(load_robot(urdf, EXAMPLE_ROBOTS[name][1]), source=name)
+
+
+def borinot_urdf_path() -> Path:
+    """Path of example-robot-data's ``borinot_flying_arm_2.urdf`` in the installed package."""
+    return example_robot_urdf_path("borinot")
 
 
 def load_borinot() -> AerialRobot:
     """example-robot-data's ``borinot_flying_arm_2`` with the toolkit's rotor sidecar."""
-    return replace(load_robot(borinot_urdf_path(), BORINOT_ROTORS), source="borinot")
+    return load_example_robot("borinot")
+
+
+def load_hextilt() -> AerialRobot:
+    """example-robot-data's ``hextilt_flying_arm_5`` (tilted rotors, a 5-joint arm) with the
+    toolkit's rotor sidecar (docs/design.md 2.5)."""
+    return load_example_robot("hextilt")

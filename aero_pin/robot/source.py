@@ -15,15 +15,16 @@ from pathlib import Path
 
 from aero_pin.exceptions import ConfigError, ModelFileNotFoundError, UnknownNameError
 from aero_pin.robot.loader import (
+    EXAMPLE_ROBOTS,
     AerialRobot,
-    borinot_urdf_path,
-    load_borinot,
+    example_robot_urdf_path,
+    load_example_robot,
     load_robot,
     load_robot_from_text,
 )
 from aero_pin.robot.sidecar import format_sidecar, parse_sidecar
 
-SHIPPED_ROBOTS = ("default", "borinot")
+SHIPPED_ROBOTS = ("default", *EXAMPLE_ROBOTS)
 """Robots named on the command line by ``--robot NAME``."""
 
 
@@ -41,7 +42,7 @@ class RobotSource:
 
     Attributes:
         name: the robot's name (from the URDF).
-        origin: ``"default"``, ``"borinot"`` or the URDF path it was loaded from
+        origin: ``"default"``, a name of :data:`SHIPPED_ROBOTS` or the URDF path it was loaded from
             (provenance; never opened again).
         urdf_xml: the URDF document the models were built from.
         sidecar_toml: the rotor sidecar, as :func:`~aero_pin.robot.sidecar.format_sidecar`
@@ -114,9 +115,9 @@ class RobotSource:
 def _mesh_dirs(source: RobotSource) -> tuple[str, ...]:
     """Folders to resolve meshes against on this machine."""
     dirs = [d for d in source.package_dirs if Path(d).is_dir()]
-    if source.origin == "borinot":
+    if source.origin in EXAMPLE_ROBOTS:
         try:
-            urdf = borinot_urdf_path()
+            urdf = example_robot_urdf_path(source.origin)
             dirs = [str(p) for p in urdf.parents if p.name == "share"] + dirs
         except ModelFileNotFoundError:
             pass
@@ -156,7 +157,7 @@ def resolve_robot(
                 f"unknown robot {robot!r}; shipped robots: {', '.join(SHIPPED_ROBOTS)} "
                 "(or give --urdf PATH --rotors PATH)"
             )
-        return load_borinot() if robot == "borinot" else load_robot()
+        return load_example_robot(robot) if robot in EXAMPLE_ROBOTS else load_robot()
     if urdf is None and rotors is not None:
         raise ConfigError("--rotors needs --urdf (the sidecar belongs to a URDF)")
     return load_robot(urdf, rotors)

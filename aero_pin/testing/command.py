@@ -14,13 +14,13 @@ from pathlib import Path
 
 from aero_pin.cli import Command
 from aero_pin.io import atomic_write_json, atomic_write_text
-from aero_pin.robot.loader import BORINOT_ROTORS, borinot_urdf_path
+from aero_pin.robot.loader import EXAMPLE_ROBOTS, example_robot_urdf_path
 from aero_pin.testing.report import validate
 
 EXIT_CHECK_FAILED = 4
 """Exit status when at least one check fails."""
 
-ROBOTS = ("default", "borinot")
+ROBOTS = ("default", *EXAMPLE_ROBOTS)
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -50,9 +50,9 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     urdf, rotors = args.urdf, args.rotors
-    if args.robot == "borinot":
-        urdf = borinot_urdf_path()
-        rotors = rotors if rotors is not None else BORINOT_ROTORS
+    if args.robot in EXAMPLE_ROBOTS:
+        urdf = example_robot_urdf_path(args.robot)
+        rotors = rotors if rotors is not None else EXAMPLE_ROBOTS[args.robot][1]
     report = validate(
         urdf,
         rotors,
