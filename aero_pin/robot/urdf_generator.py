@@ -4,13 +4,18 @@ The generator is the source of truth for the default robot: ``urdf/`` holds its 
 and a test proves the committed files equal it. Variants (arm mass, link lengths, mount
 offset, rotor radius) are one call away::
 
-    from aero_pin.params import VehicleParams, ArmParams
+    from aero_pin.exceptions import ConfigError
+from aero_pin.params import VehicleParams, ArmParams
     xml = generate_urdf(VehicleParams(arm=ArmParams(tip_mass_kg=0.5)))
 
 Geometry (FLU body frame, origin at the airframe CoM): rotor k at azimuth
 180 deg + 60 deg (k - 1), radius l, thrust along +z; shoulder ``mount_below_com_m`` below
 the CoM; both arm joints revolute about +y, q = 0 hanging straight down, q > 0 swinging the
 arm towards -x; massless links with point masses at the elbow and the tip.
+
+``arm_joints=n`` builds the same planar arm with n joints (:func:`arm_links`): n = 2 is the
+arm above; any other n splits its reach L1 + L2 and its mass m1 into n equal links, each
+with its point mass at its far end.
 """
 
 from __future__ import annotations
@@ -18,12 +23,14 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from aero_pin.exceptions import ConfigError
 from aero_pin.params import VehicleParams
 from aero_pin.robot.sidecar import RotorSidecar, RotorSpec, format_sidecar
 
 ROBOT_NAME = "aero_pin_hexarotor"
 BASE_LINK = "base_link"
 ARM_JOINTS = ("arm_joint_1", "arm_joint_2")
+"""The default robot's arm joints."""
 TIP_FRAME = "arm_tip"
 
 _BODY_RADIUS_M = 0.12
@@ -46,6 +53,29 @@ def rotor_positions_m(params: VehicleParams) -> list[tuple[float, float, float]]
     """Rotor centres in the body frame [m], rotors 1..6."""
     r = params.rotor_radius_m
     return [(r * math.cos(a), r * math.sin(a), 0.0) for a in params.rotor_azimuths_rad]
+
+
+def arm_joint_names(arm_joints: int = 2) -> tuple[str, ...]:
+    """Names of the generated arm's joints: ``arm_joint_1`` .. ``arm_joint_n``."""
+    return tuple(f"arm_joint_{i}" for i in range(1, arm_joints + 1))
+
+
+def arm_links(params: VehicleParams, arm_joints: int = 2) -> tuple[tuple[float, float], ...]:
+    """(length [m], point mass at its far end [kg]) of each arm link, shoulder first.
+
+    Two joints: (L1, elbow mass), (L2, tip mass). Any other count n >= 1: n links of
+    (L1 + L2) / n carrying m1 / n each (the same reach and mass).
+
+    Raises:
+        ConfigError: ``arm_joints`` is not an integer >= 1.
+    """
+    if isinstance(arm_joints, bool) or not isinstance(arm_joints, int) or arm_joints < 1:
+        raise ConfigError(f"arm_joints = {arm_joints!r}; need an integer >= 1")
+    arm = params.arm
+    if arm_joints == 2:
+        return ((arm.link1_m, arm.elbow_mass_kg), (arm.link2_m, arm.tip_mass_kg))
+    reach = arm.link1_m + arm.link2_m
+    return ((reach / arm_joints, arm.mass_kg / arm_joints),) * arm_joints
 
 
 def _inertial(mass_kg: float, xyz: tuple[float, float, float], diag: tuple[float, ...]) -> str:
@@ -97,8 +127,10 @@ def _revolute_joint(name: str, parent: str, child: str, xyz: tuple[float, float,
     )
 
 
-def generate_urdf(params: VehicleParams | None = None) -> str:
+def generate_urdf(params: VehicleParams | None = None, *, arm_joints: int = 2) -> str:
     """URDF text of the hexarotor with its arm, for ``params`` (defaults: docs/design.md 2.1).
+
+    ``arm_joints``: the arm's joint count (:func:`arm_links`; 2 is the default robot).
 
     Returns:
         The URDF document as a string (deterministic: the same params give the same bytes).
@@ -142,28 +174,27 @@ def generate_urdf(params: VehicleParams | None = None) -> str:
             _fixed_joint(f"rotor_{k}_joint", BASE_LINK, f"rotor_{k}", (x, y, z)),
         ]
     link_rod = f'<cylinder radius="{_f(_LINK_RADIUS_M)}" length="{{length}}"/>'
-    links = (
-        ("arm_link_1", arm.link1_m, arm.elbow_mass_kg, BASE_LINK, -arm.mount_below_com_m),
-        ("arm_link_2", arm.link2_m, arm.tip_mass_kg, "arm_link_1", -arm.link1_m),
-    )
-    for joint, (link, length, mass, parent, offset_z) in zip(ARM_JOINTS, links, strict=True):
+    parent, offset_z = BASE_LINK, -arm.mount_below_com_m
+    for i, (length, mass) in enumerate(arm_links(p, arm_joints), start=1):
+        link = f"arm_link_{i}"
         out += [
             f'  <link name="{link}">\n',
             _inertial(mass, (0.0, 0.0, -length), (0.0, 0.0, 0.0)),
             _visual(link_rod.format(length=_f(length)), (0.0, 0.0, -length / 2), "arm"),
             _visual('<sphere radius="0.02"/>', (0.0, 0.0, -length), "mass"),
             "  </link>\n",
-            _revolute_joint(joint, parent, link, (0.0, 0.0, offset_z)),
+            _revolute_joint(f"arm_joint_{i}", parent, link, (0.0, 0.0, offset_z)),
         ]
+        parent, offset_z = link, -length
     out += [
         f'  <link name="{TIP_FRAME}"/>\n',
-        _fixed_joint(f"{TIP_FRAME}_joint", "arm_link_2", TIP_FRAME, (0.0, 0.0, -arm.link2_m)),
+        _fixed_joint(f"{TIP_FRAME}_joint", parent, TIP_FRAME, (0.0, 0.0, offset_z)),
         "</robot>\n",
     ]
     return "".join(out)
 
 
-def default_sidecar(params: VehicleParams | None = None) -> RotorSidecar:
+def default_sidecar(params: VehicleParams | None = None, *, arm_joints: int = 2) -> RotorSidecar:
     """The rotor sidecar of the generated robot: spin directions, k_m, thrust limits."""
     p = params or VehicleParams()
     rotors = tuple(
@@ -178,7 +209,7 @@ def default_sidecar(params: VehicleParams | None = None) -> RotorSidecar:
     return RotorSidecar(
         robot=ROBOT_NAME,
         base_link=BASE_LINK,
-        arm_joints=ARM_JOINTS,
+        arm_joints=arm_joint_names(arm_joints),
         yaw_moment_coeff_m=p.yaw_moment_coeff_m,
         gravity_m_s2=p.gravity_m_s2,
         rotors=rotors,
@@ -186,15 +217,16 @@ def default_sidecar(params: VehicleParams | None = None) -> RotorSidecar:
     )
 
 
-def generate_sidecar(params: VehicleParams | None = None) -> str:
-    """TOML text of the rotor sidecar for ``params``."""
-    return format_sidecar(default_sidecar(params))
+def generate_sidecar(params: VehicleParams | None = None, *, arm_joints: int = 2) -> str:
+    """TOML text of the rotor sidecar for ``params`` (and ``arm_joints``)."""
+    return format_sidecar(default_sidecar(params, arm_joints=arm_joints))
 
 
 def write_robot_files(
-    directory: str | Path, params: VehicleParams | None = None
+    directory: str | Path, params: VehicleParams | None = None, *, arm_joints: int = 2
 ) -> tuple[Path, Path]:
-    """Write ``<dir>/aero_pin_hexarotor.urdf`` and ``.rotors.toml`` atomically.
+    """Write ``<dir>/aero_pin_hexarotor.urdf`` and ``.rotors.toml`` atomically
+    (``arm_joints``: the arm's joint count, :func:`arm_links`).
 
     Returns:
         The two paths written.
@@ -204,6 +236,6 @@ def write_robot_files(
     directory = Path(directory)
     urdf_path = directory / f"{ROBOT_NAME}.urdf"
     sidecar_path = directory / f"{ROBOT_NAME}.rotors.toml"
-    atomic_write_text(urdf_path, generate_urdf(params))
-    atomic_write_text(sidecar_path, generate_sidecar(params))
+    atomic_write_text(urdf_path, generate_urdf(params, arm_joints=arm_joints))
+    atomic_write_text(sidecar_path, generate_sidecar(params, arm_joints=arm_joints))
     return urdf_path, sidecar_path
