@@ -38,6 +38,13 @@ def _per_channel(owner: str, name: str, value: object) -> np.ndarray:
     return arr
 
 
+def _time_scale(owner: str, scale: object) -> np.ndarray:
+    """A per-channel time-scale factor (one number or six), each finite and > 0."""
+    arr = _per_channel(owner, "time scale", scale)
+    _require(owner, "time scale", arr, (arr > 0) & np.isfinite(arr), "time scale > 0")
+    return arr
+
+
 def _require(owner: str, name: str, values: np.ndarray, ok: np.ndarray, constraint: str) -> None:
     """Raise InvalidGain naming the first channel where ``ok`` is False (NaN always fails)."""
     bad = np.flatnonzero(~ok)
@@ -259,6 +266,30 @@ class NFTSMCGains(_ChannelGains):
         """Table 2 (see :meth:`paper_table2`)."""
         return cls.paper_table2()
 
+    def time_scaled(self, scale: object) -> NFTSMCGains:
+        """The gains of a standard-form loop ``scale`` times faster on each channel (one
+        number or six): ``k2 -> k2 / scale^a2`` and ``k -> scale^2 k``.
+
+        With ``e(t) = e~(scale t)`` the surface (25) keeps its value (``e_dot`` grows by
+        ``scale``, ``k2 sig^a2(e_dot)`` does not) and the standard law commands ``scale^2``
+        times the acceleration: its equivalent term ``sig^(2-a2)(e_dot) / (k2 a2)`` grows by
+        ``scale^(2-a2) scale^a2`` and its reaching term ``k |s|^alpha / Phi`` by the factor
+        on k. So the closed loop is the same in the faster time, and the disturbance it holds
+        at the same errors grows by ``scale^2``. (The printed form divides its reaching term
+        by ``k2 a2 |e_dot|^(a2-1)``, which shrinks by ``scale``; it would need ``k -> scale
+        k`` and a scaled eps, and is not what this gives.) a1, a2, k1, alpha, eta, zeta,
+        sigma, eps are unchanged; a channel with ``scale == 1`` keeps its gains exactly.
+
+        Raises:
+            InvalidGain: a scale is not finite and > 0.
+        """
+        lam = _time_scale("NFTSMCGains.time_scaled", scale)
+        faster = lam != 1.0
+        k2 = np.where(faster, self.k2 / lam**self.a2, self.k2)
+        k = np.where(faster, self.k * lam**2, self.k)
+        rest = {name: getattr(self, name) for name in ("a1", "a2", "k1", "alpha", "eta", "zeta")}
+        return NFTSMCGains(**rest, k2=k2, k=k, sigma=self.sigma, eps=self.eps)
+
     @property
     def lemma2_rule_holds(self) -> np.ndarray:
         """Per channel, whether Lemma 2's design rule eta + zeta < 1 holds, shape ``(6,)``."""
@@ -323,3 +354,22 @@ class SMCGains(_ChannelGains):
     def default(cls) -> SMCGains:
         """The documented defaults (see the class docstring)."""
         return cls()
+
+    def time_scaled(self, scale: object) -> SMCGains:
+        """The gains of a loop ``scale`` times faster on each channel (one number or six).
+
+        With ``e(t) = e~(scale t)``: ``s = c e + e_dot`` grows by ``scale`` if ``c -> scale
+        c``, and ``s_dot = -eps_sw sign(s) - k_p s`` (which grows by ``scale^2``) holds with
+        ``k_p -> scale k_p`` and ``eps_sw -> scale^2 eps_sw``. A channel with ``scale == 1``
+        keeps its gains exactly.
+
+        Raises:
+            InvalidGain: a scale is not finite and > 0.
+        """
+        lam = _time_scale("SMCGains.time_scaled", scale)
+        faster = lam != 1.0
+        return SMCGains(
+            c=np.where(faster, self.c * lam, self.c),
+            eps_sw=np.where(faster, self.eps_sw * lam**2, self.eps_sw),
+            k_p=np.where(faster, self.k_p * lam, self.k_p),
+        )
