@@ -17,9 +17,10 @@ from pathlib import Path
 from aero_pin.exceptions import ConfigError, ModelFileNotFoundError, UnknownNameError
 from aero_pin.params import VehicleParams
 from aero_pin.robot.loader import (
+    EXAMPLE_ROBOTS,
     AerialRobot,
-    borinot_urdf_path,
-    load_borinot,
+    example_robot_urdf_path,
+    load_example_robot,
     load_robot,
     load_robot_from_text,
 )
@@ -34,9 +35,13 @@ def load_generated(params: VehicleParams, source: str) -> AerialRobot:
     return replace(robot, source=source)
 
 
+def _example(name: str) -> Callable[[], AerialRobot]:
+    return lambda: load_example_robot(name)
+
+
 SHIPPED_ROBOTS: dict[str, Callable[[], AerialRobot]] = {
     "default": load_robot,
-    "borinot": load_borinot,
+    **{name: _example(name) for name in EXAMPLE_ROBOTS},
     "quadrotor": lambda: load_generated(VehicleParams(rotor_count=4), "quadrotor"),
     "octorotor": lambda: load_generated(VehicleParams(rotor_count=8), "octorotor"),
     "coaxial-octorotor": lambda: load_generated(
@@ -44,8 +49,10 @@ SHIPPED_ROBOTS: dict[str, Callable[[], AerialRobot]] = {
     ),
 }
 """Robots named on the command line by ``--robot NAME``, each with its constructor: the
-toolkit's hexarotor, example-robot-data's Borinot, and the generator's quadrotor, octorotor
-and coaxial octorotor (four arms of two) with the default airframe and arm."""
+toolkit's hexarotor, the example-robot-data robots the toolkit ships a sidecar for
+(:data:`~aero_pin.robot.loader.EXAMPLE_ROBOTS`: Borinot, the hextilt), and the generator's
+quadrotor, octorotor and coaxial octorotor (four arms of two) with the default airframe and
+arm."""
 
 
 def content_sha256(urdf_xml: str, sidecar_toml: str) -> str:
@@ -62,7 +69,7 @@ class RobotSource:
 
     Attributes:
         name: the robot's name (from the URDF).
-        origin: ``"default"``, ``"borinot"`` or the URDF path it was loaded from
+        origin: ``"default"``, a name of :data:`SHIPPED_ROBOTS` or the URDF path it was loaded from
             (provenance; never opened again).
         urdf_xml: the URDF document the models were built from.
         sidecar_toml: the rotor sidecar, as :func:`~aero_pin.robot.sidecar.format_sidecar`
@@ -87,6 +94,11 @@ class RobotSource:
             )
         object.__setattr__(self, "sha256", digest)
         object.__setattr__(self, "package_dirs", tuple(str(p) for p in self.package_dirs))
+
+    @property
+    def n_arm(self) -> int:
+        """Number of arm joints (from the sidecar's ``arm_joints``)."""
+        return len(parse_sidecar(self.sidecar_toml, f"robot {self.name!r} (sidecar)").arm_joints)
 
     @classmethod
     def of(cls, robot: AerialRobot) -> RobotSource:
@@ -135,9 +147,9 @@ class RobotSource:
 def _mesh_dirs(source: RobotSource) -> tuple[str, ...]:
     """Folders to resolve meshes against on this machine."""
     dirs = [d for d in source.package_dirs if Path(d).is_dir()]
-    if source.origin == "borinot":
+    if source.origin in EXAMPLE_ROBOTS:
         try:
-            urdf = borinot_urdf_path()
+            urdf = example_robot_urdf_path(source.origin)
             dirs = [str(p) for p in urdf.parents if p.name == "share"] + dirs
         except ModelFileNotFoundError:
             pass

@@ -41,6 +41,9 @@ TOML layout (every key optional; defaults are the :class:`Scenario` field defaul
     qf_deg = [20.0, 10.0]
     start_s = 8.0
     duration_s = 3.0
+    fit = "first-joints"                    # an arm with another joint count: the listed
+                                            # joints drive its first joints, the others
+                                            # rest at 0 rad; "exact" refuses it
 """
 
 from __future__ import annotations
@@ -54,7 +57,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, NoReturn
 
-from aero_pin.coupling.arm_motion import CycloidMotion
+from aero_pin.coupling.arm_motion import ARM_MOTION_FITS, CycloidMotion
 from aero_pin.disturbances import (
     ARM_TERM_READINGS,
     ConstantEffectiveness,
@@ -83,7 +86,7 @@ _TABLES: dict[str, tuple[str, ...]] = {
     "fault": ("reading", "acts_on", "schedules"),
     "noise": ("bound", "rate_hz"),
     "arm_term": ("reading", "amplitude", "start_s", "end_s"),
-    "arm_motion": ("q0_deg", "qf_deg", "q0_rad", "qf_rad", "start_s", "duration_s"),
+    "arm_motion": ("q0_deg", "qf_deg", "q0_rad", "qf_rad", "start_s", "duration_s", "fit"),
 }
 _TOP_KEYS = ("name", "description", "duration_s", "control_rate_hz", "seed", *_TABLES)
 
@@ -112,24 +115,32 @@ _STRING = _Type("a string", lambda v: isinstance(v, str))
 _NUMBERS = _Type("a list of numbers", lambda v: isinstance(v, list) and all(map(_is_number, v)))
 _LIST6 = _Type("a list of 6 numbers (x, y, z, phi, theta, psi)", _is_list6)
 _VECTOR = _Type("a number or a list of 6 numbers", lambda v: _is_number(v) or _is_list6(v))
+_ENTRIES = _Type(
+    "a number, or a list of 6 numbers (channels) or of one per rotor (4 or more)",
+    lambda v: (
+        _is_number(v) or (isinstance(v, list) and len(v) >= 4 and all(_is_number(x) for x in v))
+    ),
+)
+"""An effectiveness schedule's entries: one value, six channels, or one per rotor (the
+schedule checks that its fields agree, the plant that the count is its rotors')."""
 
 _SCHEDULES: dict[str, tuple[type[EffectivenessSchedule], dict[str, _Type], tuple[str, ...]]] = {
     # kind: (class, {key: type}, required keys); keys are the class's field names
     "paper": (PaperFaultSchedule, {}, ()),
-    "constant": (ConstantEffectiveness, {"rho": _VECTOR}, ("rho",)),
+    "constant": (ConstantEffectiveness, {"rho": _ENTRIES}, ("rho",)),
     "step": (
         StepEffectiveness,
-        {"t_step_s": _NUMBER, "rho_after": _VECTOR, "rho_before": _VECTOR},
+        {"t_step_s": _NUMBER, "rho_after": _ENTRIES, "rho_before": _ENTRIES},
         ("t_step_s", "rho_after"),
     ),
     "sinusoid": (
         SinusoidalEffectiveness,
         {
             "omega_rad_s": _NUMBER,
-            "onset_s": _VECTOR,
-            "offset": _VECTOR,
-            "sin_amplitude": _VECTOR,
-            "cos_amplitude": _VECTOR,
+            "onset_s": _ENTRIES,
+            "offset": _ENTRIES,
+            "sin_amplitude": _ENTRIES,
+            "cos_amplitude": _ENTRIES,
         },
         ("omega_rad_s", "onset_s"),
     ),
@@ -284,6 +295,10 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>", name: str =
     for end in ("q0", "qf"):
         if f"{end}_deg" in motion_table and f"{end}_rad" in motion_table:
             reader.fail(f"[arm_motion] gives both {end}_deg and {end}_rad; give one of them")
+    fit = reader.fields(motion_table, "[arm_motion]", {"fit": ("arm_motion_fit", _STRING)})
+    if fit:
+        reader.choice(fit["arm_motion_fit"], "[arm_motion] fit", ARM_MOTION_FITS)
+        kwargs |= fit
     motion = reader.fields(
         motion_table,
         "[arm_motion]",

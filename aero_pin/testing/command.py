@@ -14,7 +14,7 @@ from pathlib import Path
 
 from aero_pin.cli import Command
 from aero_pin.io import atomic_write_json, atomic_write_text
-from aero_pin.robot.loader import BORINOT_ROTORS, borinot_urdf_path
+from aero_pin.robot.loader import EXAMPLE_ROBOTS, example_robot_urdf_path
 from aero_pin.robot.source import SHIPPED_ROBOTS, resolve_robot
 from aero_pin.testing.report import validate
 
@@ -51,9 +51,9 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     urdf, rotors, robot = args.urdf, args.rotors, None
-    if args.robot == "borinot":
-        urdf = borinot_urdf_path()
-        rotors = rotors if rotors is not None else BORINOT_ROTORS
+    if args.robot in EXAMPLE_ROBOTS:  # their files: the sidecar-vs-URDF checks read them
+        urdf = example_robot_urdf_path(args.robot)
+        rotors = rotors if rotors is not None else EXAMPLE_ROBOTS[args.robot][1]
     elif args.robot not in (None, "default"):  # generated from parameters: no files to read
         robot = resolve_robot(args.robot)
     report = validate(
