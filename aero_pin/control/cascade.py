@@ -228,7 +228,7 @@ class CascadeLaw(ControlLaw):
         self.settings = settings or CascadeSettings()
         self.allocation = np.asarray(allocation, dtype=float)
         self._pinv = np.linalg.pinv(self.allocation[PAPER_ROWS])
-        self._torque_rows = self.allocation[3:6].copy()
+        self._input_rows = self.allocation[list(PAPER_ROWS)].copy()
         self._t_min, self._t_max = (np.asarray(x, dtype=float) for x in thrust_limits_n)
         omega = self.settings.filter_rad_s
         if omega is None:
@@ -251,7 +251,7 @@ class CascadeLaw(ControlLaw):
         self._accel_limit = self.tilt_accel_limit_rad_s2
         self._constants = kernels.pack_constants(
             self._pinv,
-            self._torque_rows,
+            self._input_rows,
             self._t_min,
             self._t_max,
             self._omega,

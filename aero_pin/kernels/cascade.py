@@ -32,8 +32,9 @@ are sums from ``0.0`` over the columns in order, as ``matvec``'s ``(x * M).sum(-
 
 The cascade's constants are one ``(CONSTANT_ROWS, max(n, 6))`` block for n rotors, built by
 :func:`pack_constants`: rows :data:`PINV` .. ``PINV + 3`` the least-norm allocation's columns
-(U_z, tau_x, tau_y, tau_z -> n thrusts), rows :data:`TORQUE` .. ``TORQUE + 2`` the
-allocation's torque rows (thrusts -> body torques), :data:`T_MIN` and :data:`T_MAX` the rotor
+(U_z, tau_x, tau_y, tau_z -> n thrusts), rows :data:`INPUTS` .. ``INPUTS + 3`` the
+allocation's rows of the paper's inputs (thrusts -> U_z along body z, and the body torques;
+for tilted rotors U_z is the thrusts' body-z component), :data:`T_MIN` and :data:`T_MAX` the rotor
 limits (each in the first n columns), row :data:`SCALARS` the filter's designed frequency, the
 control period, the tilt limit, a flag for the tilt-acceleration limit and its roll and pitch
 values, and row :data:`COUNT` the rotor count n (checked against the thrust arrays).
@@ -50,12 +51,12 @@ from aero_pin.exceptions import DimensionError
 from aero_pin.kernels.channel_laws import law_into, maximum, minimum
 
 PINV = 0
-TORQUE = 4
-T_MIN = 7
-T_MAX = 8
-SCALARS = 9
-COUNT = 10
-CONSTANT_ROWS = 11
+INPUTS = 4
+T_MIN = 8
+T_MAX = 9
+SCALARS = 10
+COUNT = 11
+CONSTANT_ROWS = 12
 """Rows of the constant block (module docstring)."""
 
 OMEGA = 0
@@ -69,7 +70,7 @@ limit applies (else 0.0), then its roll and pitch values [rad/s^2]."""
 
 def pack_constants(
     pinv: np.ndarray,
-    torque_rows: np.ndarray,
+    input_rows: np.ndarray,
     t_min: np.ndarray,
     t_max: np.ndarray,
     filter_rad_s: float,
@@ -81,21 +82,21 @@ def pack_constants(
 
     Args:
         pinv: (n, 4) least-norm allocation (U_z, tau_x, tau_y, tau_z) -> thrusts.
-        torque_rows: (3, n) allocation rows 3..5, thrusts -> body torques.
+        input_rows: (4, n) allocation rows 2..5, thrusts -> (U_z, tau_x, tau_y, tau_z).
         t_min, t_max: (n,) rotor limits [N] (or one number each).
         filter_rad_s, dt_s, max_tilt_rad: the filter's frequency, the period, the tilt limit.
         accel_limit: (2,) roll and pitch reference-acceleration limits, or None.
     """
     pinv = np.asarray(pinv, dtype=float)
     n = pinv.shape[0]
-    if pinv.shape != (n, 4) or np.shape(torque_rows) != (3, n):
+    if pinv.shape != (n, 4) or np.shape(input_rows) != (4, n):
         raise DimensionError(
-            f"pack_constants: pinv {pinv.shape} and torque rows {np.shape(torque_rows)}; need "
-            "(n, 4) and (3, n) for n rotors"
+            f"pack_constants: pinv {pinv.shape} and input rows {np.shape(input_rows)}; need "
+            "(n, 4) and (4, n) for n rotors"
         )
     block = np.zeros((CONSTANT_ROWS, max(n, 6)))
     block[PINV : PINV + 4, :n] = pinv.T
-    block[TORQUE : TORQUE + 3, :n] = torque_rows
+    block[INPUTS : INPUTS + 4, :n] = input_rows
     block[T_MIN, :n] = np.broadcast_to(t_min, (n,))
     block[T_MAX, :n] = np.broadcast_to(t_max, (n,))
     block[COUNT, 0] = n
@@ -281,16 +282,16 @@ def finish_into(c, has_w, w, x1, u, ref, ref_rate, ref_accel, thrusts, u_virtual
             ref[b, j] = r
             ref_rate[b, j] = rd
         ax, ay, az = thrust_axis_at(x1[b, 3], x1[b, 4], x1[b, 5])
-        u_z = 0.0
+        u_z = 0.0  # matvec(the U_z row, thrusts)
         for i in range(n_rotors):
-            u_z += thrusts[b, i]
+            u_z += thrusts[b, i] * c[INPUTS, i]
         u_virtual[b, 0] = u_z * ax
         u_virtual[b, 1] = u_z * ay
         u_virtual[b, 2] = u_z * az
         for k in range(3):  # matvec(torque rows, thrusts)
             total = 0.0
             for i in range(n_rotors):
-                total += thrusts[b, i] * c[TORQUE + k, i]
+                total += thrusts[b, i] * c[INPUTS + 1 + k, i]
             u_virtual[b, 3 + k] = total
         if has_w:
             for i in range(6):

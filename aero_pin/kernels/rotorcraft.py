@@ -167,13 +167,14 @@ def prepare_batch(
 
 @njit(cache=True)
 def true_gamma_batch(
-    poses, V, a1, command, torque_rows, gain, gyro, gravity, com, com_is_origin, point, out
+    poses, V, a1, command, input_rows, gain, gyro, gravity, com, com_is_origin, point, out
 ):
     """``xdd - f(x2) - g u_virtual`` (N, 6) at the first stage of a period.
 
     Args:
         poses: (N, 13). V: velocities (N, nv). a1: first-stage accelerations (N, nv).
-        command: commanded thrusts (N, n) [N]. torque_rows: thrusts -> body torques (3, n).
+        command: commanded thrusts (N, n) [N]. input_rows: thrusts -> the paper's (U_z,
+            tau_x, tau_y, tau_z) (4, n), allocation rows 2..5.
         gain, gyro: the nominal model's g and Euler coefficients (6,); gravity [m/s^2].
         com, com_is_origin: the measured point in the base frame (used when ``point`` has
             no rows). point: world accelerations (N, >= 3, the first three columns) of a
@@ -201,7 +202,7 @@ def true_gamma_batch(
         euler_rates(pose, omega[0], omega[1], omega[2], rates)
         u_z = 0.0
         for r in range(command.shape[1]):
-            u_z += command[b, r]
+            u_z += input_rows[0, r] * command[b, r]
         if point.shape[0] > 0:
             for i in range(3):
                 linear[i] = point[b, i]
@@ -216,7 +217,7 @@ def true_gamma_batch(
         for i in range(3):
             moment = 0.0
             for r in range(command.shape[1]):
-                moment += torque_rows[i, r] * command[b, r]
+                moment += input_rows[1 + i, r] * command[b, r]
             out[b, 3 + i] = angular[i] - drifts[i] - gain[3 + i] * moment
 
 

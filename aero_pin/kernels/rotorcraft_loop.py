@@ -311,13 +311,13 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, thrust, log, log_extra):
 
 @njit(cache=True, inline="always")
 def sample_log(
-    i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig, command, acom, log, log_extra
+    i, row, ic, pc, input_rows, torque, poses, V, W, rf, sig, command, acom, log, log_extra
 ):
     """The true lumped uncertainty and the arm wrench of a logged sample into its row
     (module docstring), after the first stage.
 
     Args:
-        torque_rows: the plant's thrusts -> body torques (3, n). torque: the time-only
+        input_rows: the plant's thrusts -> (U_z, body torques) (4, n). torque: the time-only
             torque chunk (the lumped arm term). poses: from :func:`sample_observe`. V:
             velocities (N, nv). W: the workspaces, with the first-stage accelerations.
         rf: on the multibody plant, the arm reaction's RNEA at the first stage (N, nv), and
@@ -342,7 +342,7 @@ def sample_log(
         V,
         a1,
         command,
-        torque_rows,
+        input_rows,
         pc[GAIN : GAIN + 6],
         pc[GYRO : GYRO + 6],
         pc[GRAVITY],
@@ -429,7 +429,7 @@ def _stage_wrench(s, ic, pc, wrench, rf, W, sig):
 def run_chunk(
     k_first, k_stop, n, every, check_every, ic, pc, Q, V, sig, command, ref, poses, obs_c,
     obs_state, law_p, cascade_c, allocation_t, inertia, rho, additive, torque, arm, servo,
-    thrust, wrench, extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, torque_rows, log,
+    thrust, wrench, extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, input_rows, log,
     log_extra,
 ):  # fmt: skip
     """Samples ``k_first .. k_stop - 1`` of the loop, as a generator that pauses wherever the
@@ -465,11 +465,11 @@ def run_chunk(
     (
         ic, pc, Q, V, sig, command, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t,
         inertia, rho, additive, torque, arm, servo, thrust, wrench, extra, W, raw, minv, qs, vf,
-        af, qf, rf, com, vcom, acom, torque_rows, log, log_extra,
+        af, qf, rf, com, vcom, acom, input_rows, log, log_extra,
     ) = borrowed((
         ic, pc, Q, V, sig, command, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t,
         inertia, rho, additive, torque, arm, servo, thrust, wrench, extra, W, raw, minv, qs, vf,
-        af, qf, rf, com, vcom, acom, torque_rows, log, log_extra,
+        af, qf, rf, com, vcom, acom, input_rows, log, log_extra,
     ))  # fmt: skip
     kind = ic[KIND]
     for k in range(k_first, k_stop):
@@ -500,7 +500,7 @@ def run_chunk(
                 if row >= 0:
                     if kind == MULTIBODY:
                         yield LOG
-                    sample_log(i, row, ic, pc, torque_rows, torque, poses, V, W, rf, sig,
+                    sample_log(i, row, ic, pc, input_rows, torque, poses, V, W, rf, sig,
                                command, acom, log, log_extra)  # fmt: skip
                 if k == n:
                     return

@@ -110,7 +110,8 @@ class RotorcraftModel:
             [m] (the system CoM at the arm's start on multibody, else the airframe CoM).
         thrust_min_n, thrust_max_n: rotor limits (n,) [N].
         allocation_t: thrusts -> generalised force on the plant's model (n, nv).
-        torque_allocation: thrusts -> body torques about the airframe CoM (3, n).
+        input_allocation: thrusts -> the paper's inputs U_z (the body-z force) and the body
+            torques about the airframe CoM (4, n): allocation rows 2..5.
         cf4_constants: the integrator's constants (:mod:`aero_pin.kernels.lie_group`).
         fold_mode: what the additive accelerations become
             (:data:`aero_pin.kernels.rotorcraft.FOLD_EXTRA` or ``FOLD_RIGID``).
@@ -138,7 +139,7 @@ class RotorcraftModel:
     thrust_min_n: np.ndarray
     thrust_max_n: np.ndarray
     allocation_t: np.ndarray
-    torque_allocation: np.ndarray
+    input_allocation: np.ndarray
     cf4_constants: np.ndarray
     fold_mode: int
     has_extra: bool
@@ -257,7 +258,7 @@ class RotorcraftPlant(Plant):
         allocation[:6] = base_allocation
         self._allocation_t = np.ascontiguousarray(allocation.T)
         self._thrust_min, self._thrust_max = robot.thrust_limits_n
-        self._torque_allocation = np.ascontiguousarray(robot.allocation[3:6], dtype=float)
+        self._input_allocation = np.ascontiguousarray(robot.allocation[2:6], dtype=float)
         self._cf4 = CommutatorFreeRK4(model, self.dt_s)
         last = self.timing.n_steps
         rho = effectiveness_for(
@@ -378,7 +379,7 @@ class RotorcraftPlant(Plant):
             "thrust_min_n": read_only(np.broadcast_to(self._thrust_min, (self.n_rotors,))),
             "thrust_max_n": read_only(np.broadcast_to(self._thrust_max, (self.n_rotors,))),
             "allocation_t": read_only(self._allocation_t),
-            "torque_allocation": read_only(self._torque_allocation),
+            "input_allocation": read_only(self._input_allocation),
             "cf4_constants": read_only(self._cf4.constants),
             "fold_mode": self._fold_mode,
             "has_extra": self._additive is not None and self._fold_mode == kernels.FOLD_EXTRA,
@@ -504,7 +505,7 @@ class RotorcraftPlant(Plant):
             state[1],
             a1,
             as_thrusts(u, self.n_rotors),
-            self._torque_allocation,
+            self._input_allocation,
             self._gain,
             self._gyro,
             float(self.nominal.gravity_m_s2),

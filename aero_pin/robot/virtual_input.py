@@ -40,8 +40,10 @@ def virtual_input(
 ) -> np.ndarray:
     """The paper's virtual inputs that commanded rotor thrusts amount to, (N, 6), for n rotors.
 
-    ``U_z = sum_k T_k``, ``[U1, U2, U3] = U_z R[:, :, 2]`` (eq. 6 with docs/design.md 3.3: the
-    thrust along the body z axis, in the world frame) and ``[tau_x, tau_y, tau_z] =
+    ``U_z = allocation[2] @ T`` (the thrusts' body-z force: ``sum_k T_k`` for rotors that
+    all point along body z; a tilted rotor counts its z component, the rest of its force is
+    outside the nominal model), ``[U1, U2, U3] = U_z R[:, :, 2]`` (eq. 6 with docs/design.md
+    3.3: that thrust along the body z axis, in the world frame) and ``[tau_x, tau_y, tau_z] =
     allocation[3:6] @ T`` (body torques about the airframe CoM).
 
     Args:
@@ -58,13 +60,13 @@ def virtual_input(
         raise DimensionError(
             f"R_body_to_world has shape {rotation.shape}; need ({thrust.shape[0]}, 3, 3)"
         )
-    return virtual_input_from_axis(thrust, rotation[:, :, 2], allocation[3:6])
+    return virtual_input_from_axis(thrust, rotation[:, :, 2], allocation[2:6])
 
 
 def virtual_input_from_axis(
-    thrust: np.ndarray, z_axis_world: np.ndarray, torque_rows: np.ndarray
+    thrust: np.ndarray, z_axis_world: np.ndarray, input_rows: np.ndarray
 ) -> np.ndarray:
-    """:func:`virtual_input` given only the body z axis in the world (N, 3) and the torque rows
-    (3, n) of the allocation matrix; no shape checks (the cascade's hot path)."""
-    u_z = thrust.sum(axis=1, keepdims=True)
-    return np.concatenate((u_z * z_axis_world, matvec(torque_rows, thrust)), axis=1)
+    """:func:`virtual_input` given only the body z axis in the world (N, 3) and the rows
+    (4, n) of the allocation matrix that make (U_z, tau_x, tau_y, tau_z); no shape checks."""
+    u_z = matvec(input_rows[:1], thrust)
+    return np.concatenate((u_z * z_axis_world, matvec(input_rows[1:], thrust)), axis=1)

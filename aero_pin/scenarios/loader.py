@@ -117,8 +117,9 @@ _LIST6 = _Type("a list of 6 numbers (x, y, z, phi, theta, psi)", _is_list6)
 _VECTOR = _Type("a number or a list of 6 numbers", lambda v: _is_number(v) or _is_list6(v))
 _ENTRIES = _Type(
     "a number, or a list of 6 numbers (channels) or of one per rotor (4 or more)",
-    lambda v: _is_number(v)
-    or (isinstance(v, list) and len(v) >= 4 and all(_is_number(x) for x in v)),
+    lambda v: (
+        _is_number(v) or (isinstance(v, list) and len(v) >= 4 and all(_is_number(x) for x in v))
+    ),
 )
 """An effectiveness schedule's entries: one value, six channels, or one per rotor (the
 schedule checks that its fields agree, the plant that the count is its rotors')."""

@@ -197,7 +197,7 @@ def run_rotorcraft(
             constants.allocation_t, constants.inertia_kg_m2, rho, additive, torque, arm, servo,
             thrust,
             wrench, extra, W, raw, minv, qs, vf, af, qf, rf, *(p[0] for p in points),
-            constants.torque_allocation, log.buffer, extra_log,
+            constants.input_allocation, log.buffer, extra_log,
         ):  # fmt: skip
             if event < LOG or event >= RNEA:  # a stage's Pinocchio calls
                 stage_calls[event]()

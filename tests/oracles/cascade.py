@@ -89,7 +89,7 @@ class CascadeLawOracle(CascadeLaw):
         ref, ref_rate = self.filter_step(state.ref, state.ref_rate, command)
         ref_accel = self.reference_accel(ref, ref_rate, command)
         axis = thrust_axis(x1[:, 3:6])
-        u_virtual = virtual_input_from_axis(thrusts, axis, self._torque_rows)
+        u_virtual = virtual_input_from_axis(thrusts, axis, self._input_rows)
         if w is not None:
             u_virtual = u_virtual + w  # the observer sees only what the feed-forward leaves
         next_state = CascadeState(state.controller, ref, ref_rate, ref_accel, state.k + 1)

@@ -132,7 +132,7 @@ class PythonGlue:
         """
         _, a1 = self._first_stage(state, k, u)
         point_accel = self._position_point_accel(state, a1)
-        com, torque_allocation = self._com, self._torque_allocation
+        com, input_allocation = self._com, self._input_allocation
         gain = self.nominal.input_gain.tolist()
         c_phi, c_theta, c_psi = self.nominal.gyro_coeff[3:].tolist()
         g = float(self.nominal.gravity_m_s2)
@@ -151,9 +151,9 @@ class PythonGlue:
                 acc = [x + y + z for x, y, z in zip(acc, tangential, whirl, strict=True)]
             rates = pose.euler_rates(*omega)
             dphi, dth, dpsi = rates
-            u_z, R = sum(thrust.tolist()), pose.R
+            u_z, R = sum((input_allocation[0] * thrust).tolist()), pose.R
             # one fixed-shape product per member: the same rounding for any batch size
-            torques = (torque_allocation @ thrust).tolist()
+            torques = (input_allocation[1:] @ thrust).tolist()
             u_virtual = [u_z * R[2], u_z * R[5], u_z * R[8], *torques]
             drift = (0.0, 0.0, -g, c_phi * dth * dpsi, c_theta * dphi * dpsi, c_psi * dphi * dth)
             linear = pose.to_world(acc) if point_accel is None else point_accel[b].tolist()
