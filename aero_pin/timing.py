@@ -1,8 +1,12 @@
 """How long a run lasts and how often it is sampled: the one place the step count is derived.
 
-A :class:`Timing` is declared by the scenario (``duration_s``, ``control_rate_hz``), built
-into every plant (its time tables cover exactly ``n_steps`` periods) and checked by the
-closed loop, which refuses to drive a plant built for another step or a shorter run.
+A :class:`Timing` is declared by the scenario (``duration_s``, ``control_rate_hz``) and
+given to every part of a run that needs a period: the plant (its time tables cover exactly
+``n_steps`` periods), the cascade law (its filter is discretised at ``dt_s``), the
+feed-forwards (sample k is at ``k dt_s``) and the observers (their discretisation). Each
+part declares the timing it was built for as ``timing`` (None for a part without a period,
+such as a channel controller), and the closed loop checks every declared one against the
+run's before it starts (:meth:`Timing.require_period`, :meth:`Timing.require_covers`).
 """
 
 from __future__ import annotations
@@ -63,20 +67,47 @@ class Timing:
         """True when both sample at the same period (to rounding of 1 / rate)."""
         return abs(self.dt_s - other.dt_s) <= 1e-12 * self.dt_s
 
+    def require_period(self, part: Timing | None, what: str) -> None:
+        """Refuse a part built for another control period than this run's (``part`` None: a
+        part without a period, accepted).
+
+        Raises:
+            ConfigError: naming both periods, e.g. "the cascade law was built for dt = 0.002 s
+                but the run steps at 0.001 s".
+        """
+        if part is None:
+            return
+        if not self.same_step(require_timing(part, what)):
+            raise ConfigError(
+                f"{what} was built for dt = {part.dt_s!r} s but the run steps at "
+                f"{self.dt_s!r} s; build it with the run's Timing"
+            )
+
     def require_covers(self, other: Timing, what: str) -> None:
         """Refuse ``other`` (a loop's timing) unless this one (a plant's) has the same step and
         at least as many steps.
 
         Raises:
-            ConfigError: naming both periods or both durations.
+            ConfigError: naming both periods (:meth:`require_period`) or both durations.
         """
-        if not self.same_step(other):
-            raise ConfigError(
-                f"{what} was built for a control period of {self.dt_s!r} s but is run at "
-                f"{other.dt_s!r} s; build it with the loop's timing"
-            )
+        other.require_period(self, what)
         if other.n_steps > self.n_steps:
             raise ConfigError(
                 f"{what} was built for {self.duration_s!r} s ({self.n_steps} steps) but is run "
                 f"for {other.duration_s!r} s ({other.n_steps} steps)"
             )
+
+
+def require_timing(timing: object, what: str) -> Timing:
+    """``timing`` after checking it is a :class:`Timing`: a part that needs a period takes
+    the run's Timing, never a bare float.
+
+    Raises:
+        ConfigError: naming ``what`` and the value.
+    """
+    if not isinstance(timing, Timing):
+        raise ConfigError(
+            f"{what}: timing = {timing!r} is not a Timing; give the run's Timing "
+            "(scenario.timing or spec.timing)"
+        )
+    return timing

@@ -44,7 +44,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 from aero_pin import load_robot
 from aero_pin.cli import Command
-from aero_pin.plants import PLANT_NAMES
+from aero_pin.plants.factory import PLANT_NAMES
 from aero_pin.plants.multibody import bare_loop_seconds
 from aero_pin.scenarios import load_scenario
 from aero_pin.sim.runner import run_scenario

@@ -14,6 +14,7 @@ from aero_pin.control import make_controller
 from aero_pin.control.cascade import CascadeLaw, CascadeSettings
 from aero_pin.exceptions import ConfigError
 from aero_pin.robot.virtual_input import virtual_input
+from aero_pin.timing import Timing
 
 
 def euler_to_rotation(angles):
@@ -24,7 +25,9 @@ def euler_to_rotation(angles):
 @pytest.fixture(scope="module")
 def law():
     robot = load_robot()
-    return CascadeLaw(make_controller("nftsmc"), robot.allocation, robot.thrust_limits_n, 1e-3)
+    return CascadeLaw(
+        make_controller("nftsmc"), robot.allocation, robot.thrust_limits_n, Timing(1.0, 1e-3)
+    )
 
 
 def test_thrust_axis_is_the_third_column_of_the_rotation(rng):
@@ -122,7 +125,9 @@ def test_the_designed_filter_follows_the_rule_from_the_gains():
     slower = NFTSMCGains.from_channels({"z": {"k": 1.6}, "x": {"k": 1.6}, "y": {"k": 1.6}})
     assert designed_filter_rad_s(slower) == pytest.approx(designed_filter_rad_s(g) / 2)
     with pytest.raises(ConfigError, match="too fast for the control period"):
-        CascadeLaw(make_controller("nftsmc"), np.eye(6), (np.zeros(6), np.ones(6)), 1e-2)
+        CascadeLaw(
+            make_controller("nftsmc"), np.eye(6), (np.zeros(6), np.ones(6)), Timing(1.0, 1e-2)
+        )
 
 
 @pytest.mark.parametrize("plant", ["rigid-lumped", "rigid-exact", "multibody"])
@@ -166,7 +171,7 @@ def test_a_large_tilt_command_is_followed_within_the_rotors_authority(robot):
         make_controller("nftsmc"),
         robot.allocation,
         robot.thrust_limits_n,
-        1e-3,
+        Timing(1.0, 1e-3),
         input_gain=nominal.input_gain,
         gravity_m_s2=nominal.gravity_m_s2,
     )

@@ -29,6 +29,7 @@ from aero_pin.plants.base import ChannelModel
 from aero_pin.scenarios import load_scenario
 from aero_pin.sim import runner
 from aero_pin.sim.loop import LOGGED
+from aero_pin.timing import Timing
 
 NO_AVX512 = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR"}
 """numpy without its AVX-512 maths: its exp, log, power and trigonometry are then the C
@@ -113,7 +114,7 @@ def law_pair(name, variant="limited"):
         new,
         robot.allocation,
         robot.thrust_limits_n,
-        1e-3,
+        Timing(1.0, 1e-3),
         input_gain=nominal.input_gain if limited else None,
         gravity_m_s2=nominal.gravity_m_s2 if limited else None,
         feedforward=SometimesFeedForward() if variant == "feedforward" else None,
@@ -340,8 +341,8 @@ def oracle_laws():
     """Runs build the oracle of the law they would build; yields the laws built."""
     original, built = runner.make_law, []
 
-    def make_law(plant, controller, dt_s, feedforward=None):
-        law = original(plant, controller, dt_s, feedforward)
+    def make_law(plant, controller, timing, feedforward=None):
+        law = original(plant, controller, timing, feedforward)
         built.append(CascadeLawOracle.of(law, oracle_controller(law.controller)))
         return built[-1]
 
@@ -455,10 +456,10 @@ def test_a_cascade_subclass_overriding_a_part_is_refused():
 
     robot = load_robot()
     with pytest.raises(ConfigError, match="Mine overrides attitude_command.*override __call__"):
-        Mine(NFTSMC(), robot.allocation, robot.thrust_limits_n, 1e-3)
+        Mine(NFTSMC(), robot.allocation, robot.thrust_limits_n, Timing(1.0, 1e-3))
 
     class Fine(CascadeLaw):  # overriding __call__ itself stays possible
         def __call__(self, *args):
             return super().__call__(*args)
 
-    Fine(NFTSMC(), robot.allocation, robot.thrust_limits_n, 1e-3)
+    Fine(NFTSMC(), robot.allocation, robot.thrust_limits_n, Timing(1.0, 1e-3))

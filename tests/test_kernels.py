@@ -28,12 +28,15 @@ from aero_pin.plants import PaperPlant
 from aero_pin.scenarios import list_scenarios, load_scenario
 from aero_pin.sim.compiled import block_ends
 from aero_pin.sim.loop import LOGGED, LoopTiming, run_closed_loop
+from aero_pin.timing import Timing
 
 NO_AVX512 = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR"}
 """numpy without its AVX-512 maths: its exp, log and power are then the C library's, as the
 kernels' are."""
 RTOL = 1e-12
 G = np.array([1 / 2.1] * 3 + [1 / 0.0211, 1 / 0.0219, 1 / 0.0366])
+MS = Timing(1.0, 1e-3)
+"""A 1 ms run's timing (the observers and the cascade read its period only)."""
 
 
 def close(new, old, rtol=RTOL):
@@ -100,8 +103,8 @@ def test_each_observer_kernel_equals_its_numpy_oracle(index, rng):
         x2 = x2 + 1e-3 * np.sin(0.01 * k) + 1e-4 * rng.normal(size=x2.shape)
         u = rng.normal(size=x2.shape)
         f = 0.1 * rng.normal(size=x2.shape)
-        state_new, est = new.step(state_new, x2, u, f, G, 1e-3)
-        state_old, ref = old.step(state_old, x2, u, f, G, 1e-3)
+        state_new, est = new.step(state_new, x2, u, f, G, MS)
+        state_old, ref = old.step(state_old, x2, u, f, G, MS)
         worst = max(worst, float(np.max(np.abs(est - ref) / np.maximum(1.0, np.abs(ref)))))
     assert worst <= RTOL
     assert np.abs(ref).max() > 1e-3  # the estimate moved: the comparison is not of zeros
@@ -125,7 +128,7 @@ def test_a_step_leaves_its_input_state_unchanged(rng):
     x2 = rng.normal(size=(2, 6))
     state = obs.init_state(x2, x2, G)
     before = [np.array(a, copy=True) for a in (state.x2_hat, state.xe, state.diff.z)]
-    obs.step(state, x2 + 1.0, x2, x2, G, 1e-3)
+    obs.step(state, x2 + 1.0, x2, x2, G, MS)
     for a, b in zip(before, (state.x2_hat, state.xe, state.diff.z), strict=True):
         assert np.array_equal(a, b)
 
@@ -310,7 +313,7 @@ def test_batch_arrays_of_the_wrong_shape_are_refused_not_read_out_of_bounds(rng)
     for observer in (FiniteTimeObserver(), ReducedObserver(), LinearDOB()):
         obs_state = observer.init_state(e, e, G)
         with pytest.raises(DimensionError, match=r"x2 has shape \(4, 6\)"):
-            observer.step(obs_state, rng.normal(size=(4, 6)), e, e, G, 1e-3)
+            observer.step(obs_state, rng.normal(size=(4, 6)), e, e, G, MS)
     with pytest.raises(DimensionError, match=r"x2 has shape \(2, 7\)"):
         ChannelModel.from_params(VehicleParams()).drift(np.zeros((2, 7)))
     with pytest.raises(DimensionError, match=r"need \(N, 3\)"):
@@ -318,7 +321,7 @@ def test_batch_arrays_of_the_wrong_shape_are_refused_not_read_out_of_bounds(rng)
     from aero_pin import load_robot
 
     robot = load_robot()
-    law = CascadeLaw(NFTSMC(), robot.allocation, robot.thrust_limits_n, 1e-3)
+    law = CascadeLaw(NFTSMC(), robot.allocation, robot.thrust_limits_n, MS)
     with pytest.raises(DimensionError, match=r"need \(N, 2\)"):
         law.filter_omega(np.zeros((2, 1)), np.zeros((2, 1)))
 
@@ -327,9 +330,9 @@ def test_an_integer_velocity_gives_a_float_estimate():
     observer = LinearDOB()
     x2 = np.ones((1, 6), dtype=np.int64)
     state = observer.init_state(x2, x2, G)
-    _, estimate = observer.step(state, 2 * x2, x2, x2, G, 1e-3)
+    _, estimate = observer.step(state, 2 * x2, x2, x2, G, MS)
     assert estimate.dtype == np.float64
-    _, reference = DOBOracle().step(DOBOracle().init_state(x2, x2, G), 2.0 * x2, x2, x2, G, 1e-3)
+    _, reference = DOBOracle().step(DOBOracle().init_state(x2, x2, G), 2.0 * x2, x2, x2, G, MS)
     assert np.array_equal(estimate, reference)
 
 

@@ -25,8 +25,11 @@ from aero_pin.observers import (
     settling_bound_s,
 )
 from aero_pin.params import VehicleParams
+from aero_pin.timing import Timing
 
 TAU = 1e-3
+TIMING = Timing(1.0, TAU)
+"""The observers' period as the run's Timing (its duration is not read)."""
 VEHICLE = VehicleParams()
 M_T = VEHICLE.total_mass_kg
 G = np.array([1 / M_T] * 3 + [1 / i for i in VEHICLE.inertia_kg_m2])
@@ -101,7 +104,7 @@ def simulate(observer, gamma, duration_s, n=1, x2_0=None, u_fn=smooth_input, sta
         k3 = rhs(s0 + TAU / 2, x2 + TAU / 2 * k2, u)
         k4 = rhs(s0 + TAU, x2 + TAU * k3, u)
         x2 = x2 + TAU / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        state, est[k] = observer.step(state, x2, u, drift(x2), G, TAU)
+        state, est[k] = observer.step(state, x2, u, drift(x2), G, TIMING)
         states.append(state)
     truth = np.array([gamma(s, n) for s in t])
     return t, est, truth, states
@@ -313,7 +316,7 @@ def test_dob_is_a_first_order_lag_step_response():
         u = smooth_input(t_prev, n)
         gamma = CONSTANT if t_prev >= step_at - 1e-12 else np.zeros(6)
         x2 = x2 + TAU * (f + G * u + gamma)
-        state, est[k] = dob.step(state, x2, u, f, G, TAU)
+        state, est[k] = dob.step(state, x2, u, f, G, TIMING)
     t = np.arange(steps + 1) * TAU
     lag = np.where(t >= step_at, 1.0 - np.exp(-12.0 * (t - step_at)), 0.0)
     expected = np.broadcast_to(lag[:, None, None] * CONSTANT, est.shape)
@@ -356,8 +359,7 @@ def test_registry_names_and_unknown_name():
     assert observer_names() == ("fto", "reduced", "dob", "none")
     with pytest.raises(
         UnknownNameError,
-        match=r"unknown observer 'luenberger'; valid "
-        r"observers: 'fto', 'reduced', 'dob', 'none'",
+        match=r"unknown observer 'luenberger'; valid observers: fto, reduced, dob, none$",
     ):
         make_observer("luenberger")
 

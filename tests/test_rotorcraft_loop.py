@@ -60,7 +60,7 @@ def run(robot, scenario, plant_name, controller, observer, engine, seeds=(0,), l
         plant = make_study_plant(plant_name, scenario, seeds, robot)
     else:
         plant = make_plant(plant_name, scenario, seeds, robot=robot)
-    law = make_law(plant, controller, scenario.dt_s)
+    law = make_law(plant, controller, scenario.timing)
     x0, v0 = scenario.initial_state(len(seeds))
     timing = LoopTiming(scenario.duration_s, scenario.dt_s, log_every)
     try:
@@ -172,7 +172,7 @@ def fall(name):
     x0, v0 = scenario.initial_state(1)
     try:
         run_closed_loop(
-            plant, make_law(plant, NFTSMC(), scenario.dt_s), FiniteTimeObserver(), x0, v0,
+            plant, make_law(plant, NFTSMC(), scenario.timing), FiniteTimeObserver(), x0, v0,
             scenario.target(1), LoopTiming(scenario.duration_s, scenario.dt_s, 1),
             engine="compiled",
         )
@@ -212,14 +212,14 @@ def test_a_run_stopped_early_leaves_no_compiled_memory_behind():
 def test_parts_without_a_compiled_form_run_in_the_python_loop(robot):
     scenario = early("paper-exp1", duration_s=0.2)
     plant = make_plant("multibody", scenario, (0,), robot=robot)
-    law = make_law(plant, NFTSMC(), scenario.dt_s)
+    law = make_law(plant, NFTSMC(), scenario.timing)
     x0, v0 = scenario.initial_state(1)
     state = plant.initial_state(x0, v0)
     x1, x2 = plant.channels(state)
     law_state = law.start(x1, x2, scenario.target(1))
     obs = FiniteTimeObserver()
     obs_state = obs.init_state(x2, plant.nominal.drift(x2), plant.nominal.input_gain)
-    assert rotorcraft_parts(plant, law, obs, law_state, obs_state, 1e-3) is not None
+    assert rotorcraft_parts(plant, law, obs, law_state, obs_state, scenario.timing) is not None
 
     class Servoed(MultibodyPlant):  # a subclass may override a stage
         pass
@@ -231,10 +231,10 @@ def test_parts_without_a_compiled_form_run_in_the_python_loop(robot):
         pass
 
     sub = Servoed(robot, plant.params, dt_s=1e-3, duration_s=0.2)
-    assert rotorcraft_parts(sub, law, obs, law_state, obs_state, 1e-3) is None
-    assert rotorcraft_parts(plant, law, Halved(), law_state, obs_state, 1e-3) is None
-    pushed = make_law(plant, NFTSMC(), scenario.dt_s, Pushed())
-    assert rotorcraft_parts(plant, pushed, obs, law_state, obs_state, 1e-3) is None
+    assert rotorcraft_parts(sub, law, obs, law_state, obs_state, scenario.timing) is None
+    assert rotorcraft_parts(plant, law, Halved(), law_state, obs_state, scenario.timing) is None
+    pushed = make_law(plant, NFTSMC(), scenario.timing, Pushed())
+    assert rotorcraft_parts(plant, pushed, obs, law_state, obs_state, scenario.timing) is None
     with pytest.raises(ConfigError, match="no compiled form"):
         run_closed_loop(
             plant,
@@ -275,7 +275,7 @@ def both_engines(
     results = []
     for engine in ("compiled", "python"):
         plant = build_plant()
-        law = make_law(plant, controller, scenario.dt_s)
+        law = make_law(plant, controller, scenario.timing)
         x0, v0 = scenario.initial_state(n_batch)
         timing = LoopTiming(duration_s or scenario.duration_s, scenario.dt_s, log_every)
         target = scenario.target(n_batch)
@@ -368,7 +368,7 @@ def test_a_plant_built_for_a_longer_run_gives_the_same_bits(robot, duration_s):
 @pytest.mark.parametrize("feedforward", ("lumped", "exact"))
 @pytest.mark.parametrize("plant_name", ("rigid-lumped", "rigid-exact", "multibody"))
 def test_a_feedforward_gives_the_same_bits_in_both_loops(robot, plant_name, feedforward, members):
-    from aero_pin.control.feedforward import make_feedforward
+    from aero_pin.control.feedforward import FeedForwardContext, make_feedforward
     from aero_pin.robot.loader import NominalVehicle
 
     scenario = early("paper-exp1", duration_s=0.6)
@@ -378,16 +378,16 @@ def test_a_feedforward_gives_the_same_bits_in_both_loops(robot, plant_name, feed
         plant = make_plant(plant_name, scenario, seeds, robot=robot)
         iyy = 1.0 / float(plant.nominal.input_gain[4])
         mass = 1.0 / float(plant.nominal.input_gain[0])
-        ff = make_feedforward(
-            feedforward,
+        context = FeedForwardContext(
             robot=robot,
             motion=scenario.arm_motion,
             arm_term=scenario.arm_term_disturbance(NominalVehicle(mass, (1.0, iyy, 1.0))),
             iyy_kg_m2=iyy,
-            dt_s=scenario.dt_s,
+            timing=scenario.timing,
             forces_on_airframe=plant.position_point == "airframe CoM",
         )
-        law = make_law(plant, NFTSMC(), scenario.dt_s, ff)
+        ff = make_feedforward(feedforward, context)
+        law = make_law(plant, NFTSMC(), scenario.timing, ff)
         x0, v0 = scenario.initial_state(members)
         timing = LoopTiming(scenario.duration_s, scenario.dt_s, 2)
         results.append(

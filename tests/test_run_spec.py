@@ -142,10 +142,10 @@ def test_a_metadata_string_is_never_opened(tmp_path, short_exp1):
 
 def test_the_loop_refuses_a_plant_built_for_another_step(short_exp1):
     plant = PaperPlant(dt_s=1e-3, duration_s=4.0)
-    law = make_law(plant, make_controller("nftsmc"), 2e-3)
+    law = make_law(plant, make_controller("nftsmc"), Timing(4.0, 2e-3))
     x0 = np.zeros((1, 6))
     with pytest.raises(
-        ConfigError, match="built for a control period of 0.001 s but is run at 0.002"
+        ConfigError, match=r"^plant 'paper' was built for dt = 0.001 s but the run steps at 0.002 s"
     ):
         run_closed_loop(plant, law, make_observer("none"), x0, x0, x0, LoopTiming(4.0, 2e-3))
     with pytest.raises(ConfigError, match="built for 4.0 s"):

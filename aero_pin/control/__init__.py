@@ -6,38 +6,49 @@ non-singular form, the default), ``nftsmc-printed`` (eq. 27 with the eps floor) 
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
+from functools import partial
+from typing import Any
+
 from aero_pin.control.base import Controller, ControllerState, SlidingModeController
 from aero_pin.control.gains import NFTSMCGains, SMCGains
 from aero_pin.control.nftsmc import FORMS, NFTSMC, NFTSMCState
 from aero_pin.control.smc import SMC, SMCState
-from aero_pin.exceptions import UnknownNameError
+from aero_pin.registry import lookup
 
-CONTROLLER_NAMES = ("nftsmc", "nftsmc-printed", "smc")
+CONTROLLERS: dict[str, Callable[..., SlidingModeController]] = {
+    "nftsmc": partial(NFTSMC, form="standard"),
+    "nftsmc-printed": partial(NFTSMC, form="printed"),
+    "smc": SMC,
+}
+"""The built-in controllers by CLI name: each constructor takes ``gains`` (an object of the
+family's ``gains_type``, its fields as a table, or None for the defaults)."""
+
+CONTROLLER_NAMES = tuple(CONTROLLERS)
 """Names accepted by :func:`make_controller`."""
 
 
-def make_controller(name: str, gains: NFTSMCGains | SMCGains | None = None) -> Controller:
+def make_controller(
+    name: str, gains: NFTSMCGains | SMCGains | Mapping[str, Any] | None = None
+) -> SlidingModeController:
     """The controller called ``name`` (one of :data:`CONTROLLER_NAMES`), with ``gains``.
 
     Raises:
         UnknownNameError: unknown name (the message lists the valid ones).
-        TypeError: ``gains`` are of the other controller's type.
+        InputTypeError: ``gains`` are of the other controller's type (a TypeError).
     """
-    if name not in CONTROLLER_NAMES:
-        raise UnknownNameError(
-            f"unknown controller {name!r}; valid controllers: {', '.join(CONTROLLER_NAMES)}"
-        )
-    expected = SMCGains if name == "smc" else NFTSMCGains
-    if gains is not None and not isinstance(gains, expected):
-        raise TypeError(
-            f"controller {name!r} takes {expected.__name__}, got {type(gains).__name__}"
-        )
-    if name == "smc":
-        return SMC(gains)
-    return NFTSMC(gains, form="standard" if name == "nftsmc" else "printed")
+    return lookup(CONTROLLERS, name, "controller")(gains=gains)
+
+
+def is_builtin_controller(controller: Controller) -> bool:
+    """True when ``controller`` is exactly what :func:`make_controller` builds under its name
+    (a subclass, even of a built-in class, is a user's controller: it may override the law)."""
+    build = CONTROLLERS.get(controller.name)
+    return build is not None and type(controller) is type(build())
 
 
 __all__ = [
+    "CONTROLLERS",
     "CONTROLLER_NAMES",
     "FORMS",
     "NFTSMC",
@@ -49,5 +60,6 @@ __all__ = [
     "SMCGains",
     "SMCState",
     "SlidingModeController",
+    "is_builtin_controller",
     "make_controller",
 ]

@@ -24,13 +24,16 @@ four times a same-shape operation). :meth:`Controller.compute` maps
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 
 from aero_pin.arrays import batch_arrays
-from aero_pin.exceptions import DimensionError
+from aero_pin.exceptions import ConfigError, DimensionError, InputTypeError
 from aero_pin.params import CHANNELS
+from aero_pin.timing import Timing
 
 N_CHANNELS = len(CHANNELS)
 
@@ -98,6 +101,11 @@ class Controller(ABC):
     has_sliding_variable = False
     """True for the sliding-mode family (its s is logged and scored); False otherwise."""
 
+    timing: Timing | None = None
+    """The run timing the controller was built for; None (the default) for a controller
+    without a period of its own, such as every continuous-time law here. A user's discrete
+    controller sets it, and the loop refuses to run it at another period."""
+
     def init_state(self, e0: np.ndarray, e_dot0: np.ndarray):
         """The state of a run starting at error ``e0`` [m|rad], ``e_dot0`` [m/s | rad/s], both
         ``(N, 6)``; the default checks the shapes and keeps nothing."""
@@ -126,9 +134,41 @@ class Controller(ABC):
 
 
 class SlidingModeController(Controller):
-    """A sliding mode controller: a sliding variable, a law, a closed-form reaching time."""
+    """A sliding mode controller: a sliding variable, a law, a closed-form reaching time.
+
+    Subclasses name their gains class in ``gains_type``; :meth:`gains_from` is the one place
+    a gains argument (an object, its fields as a table, or None) is turned into gains.
+    """
 
     has_sliding_variable = True
+
+    gains_type: ClassVar[type]
+    """The gains dataclass this family takes (:class:`~aero_pin.control.gains.NFTSMCGains`,
+    :class:`~aero_pin.control.gains.SMCGains`)."""
+
+    @classmethod
+    def gains_from(cls, gains: Any, default: Any) -> Any:
+        """``gains`` as a :attr:`gains_type`: ``default`` for None, the object itself, or built
+        from its fields (a table, as a run spec stores them).
+
+        Raises:
+            InputTypeError: gains of another type (naming both types).
+            ConfigError: a table with unknown or missing fields.
+        """
+        if gains is None:
+            return default
+        if isinstance(gains, Mapping):
+            try:
+                return cls.gains_type(**gains)
+            except TypeError as exc:
+                raise ConfigError(
+                    f"{cls.__name__}: bad {cls.gains_type.__name__} fields {dict(gains)!r}: {exc}"
+                ) from None
+        if not isinstance(gains, cls.gains_type):
+            raise InputTypeError(
+                f"{cls.__name__} takes {cls.gains_type.__name__}, got {type(gains).__name__}"
+            )
+        return gains
 
     @abstractmethod
     def sliding_variable(self, e: np.ndarray, e_dot: np.ndarray) -> np.ndarray:

@@ -60,11 +60,12 @@ import numpy as np
 from aero_pin.control.base import Controller
 from aero_pin.control.feedforward import FeedForward
 from aero_pin.control.gains import NFTSMCGains
-from aero_pin.control.law import ControlLaw
+from aero_pin.control.law import ControlLaw, inner_timings
 from aero_pin.control.nftsmc import NFTSMC
 from aero_pin.control.smc import SMC
 from aero_pin.exceptions import ConfigError, DimensionError
 from aero_pin.kernels import cascade as kernels
+from aero_pin.timing import Timing, require_timing
 
 PAPER_ROWS = [2, 3, 4, 5]
 
@@ -196,7 +197,8 @@ class CascadeLaw(ControlLaw):
             and added back to what the observer is told (:mod:`aero_pin.control.feedforward`).
         allocation: the (6, 6) allocation matrix (thrusts -> body wrench about the CoM).
         thrust_limits_n: per-rotor (min, max) [N].
-        dt_s: control period [s].
+        timing: the run's timing (the reference filter is discretised at its ``dt_s``; the
+            loop refuses to run the law at another period).
         settings: the cascade's own choices.
     """
 
@@ -205,7 +207,7 @@ class CascadeLaw(ControlLaw):
         controller: Controller,
         allocation: np.ndarray,
         thrust_limits_n: tuple[np.ndarray, np.ndarray],
-        dt_s: float,
+        timing: Timing,
         settings: CascadeSettings | None = None,
         input_gain: np.ndarray | None = None,
         gravity_m_s2: float | None = None,
@@ -221,6 +223,8 @@ class CascadeLaw(ControlLaw):
                 f"{type(self).__name__} overrides {', '.join(overridden)}: the cascade runs as "
                 "compiled kernels that do not call these methods; override __call__ instead"
             )
+        self.timing = require_timing(timing, "the cascade law")
+        dt_s = self.timing.dt_s
         self.controller = controller
         self.feedforward = feedforward or FeedForward()
         self.name = f"cascade-{controller.name}"
@@ -241,7 +245,7 @@ class CascadeLaw(ControlLaw):
             )
         self.filter_rad_s = float(omega)
         self._omega = self.filter_rad_s
-        self._dt = float(dt_s)
+        self._dt = dt_s
         self.tilt_accel_limit_rad_s2 = None
         if input_gain is not None and gravity_m_s2 is not None:
             self.tilt_accel_limit_rad_s2 = tilt_accel_limit_rad_s2(
@@ -258,6 +262,10 @@ class CascadeLaw(ControlLaw):
             self.settings.max_tilt_rad,
             self._accel_limit,
         )
+
+    def part_timings(self) -> dict[str, Timing | None]:
+        """The cascade (its filter's period), its controller and its feed-forward."""
+        return {"the cascade law": self.timing} | inner_timings(self.controller, self.feedforward)
 
     def _errors(self, state: CascadeState, x1, x2, target):
         """``(e, e_dot, xdd_ref)`` (N, 6): the set-points' errors, roll and pitch against the

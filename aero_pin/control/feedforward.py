@@ -19,6 +19,9 @@ the observer's gamma is what remains.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
+
 import numpy as np
 
 from aero_pin.coupling.arm_motion import CycloidMotion
@@ -26,10 +29,9 @@ from aero_pin.coupling.reaction import ArmReaction
 from aero_pin.disturbances.arm import LumpedArmTerm
 from aero_pin.dynamics.attitude import Pose, quaternion_from_euler
 from aero_pin.exceptions import ConfigError
+from aero_pin.registry import lookup
 from aero_pin.robot.loader import AerialRobot
-
-FEEDFORWARD_NAMES = ("none", "lumped", "exact")
-"""Feed-forward choices (``--feedforward``)."""
+from aero_pin.timing import Timing, require_timing
 
 PITCH_TORQUE = 4
 """Index of the pitch torque among the six virtual inputs."""
@@ -39,6 +41,9 @@ class FeedForward:
     """No feed-forward: ``w = 0``."""
 
     name = "none"
+
+    timing: Timing | None = None
+    """The run timing the feed-forward was built for (None: it has no period)."""
 
     def __call__(self, k: int, x1: np.ndarray, x2: np.ndarray) -> np.ndarray | None:
         """``w`` (N, 6) at sample ``k`` from the measured channels, or None for zero."""
@@ -51,19 +56,19 @@ class LumpedFeedForward(FeedForward):
     Args:
         term: the scenario's lumped arm term (reading, amplitude, window).
         iyy_kg_m2: the nominal pitch inertia [kg m^2].
-        dt_s: control period [s].
+        timing: the run's timing (sample k is at ``k * timing.dt_s`` [s]).
     """
 
     name = "lumped"
 
-    def __init__(self, term: LumpedArmTerm, iyy_kg_m2: float, dt_s: float) -> None:
+    def __init__(self, term: LumpedArmTerm, iyy_kg_m2: float, timing: Timing) -> None:
         self.term = term
         self.iyy_kg_m2 = float(iyy_kg_m2)
-        self.dt_s = float(dt_s)
+        self.timing = require_timing(timing, "the lumped feed-forward")
 
     def __call__(self, k, x1, x2):
         # the term is the pitch angular acceleration it adds (d_tau, or d_tau / Iyy)
-        accel = float(self.term.at_time(k * self.dt_s)[0, PITCH_TORQUE])
+        accel = float(self.term.at_time(k * self.timing.dt_s)[0, PITCH_TORQUE])
         if accel == 0.0:
             return None
         w = np.zeros_like(x1)
@@ -77,7 +82,7 @@ class ExactFeedForward(FeedForward):
     Args:
         robot: the robot flown.
         motion: the planned arm motion.
-        dt_s: control period [s].
+        timing: the run's timing (sample k is at ``k * timing.dt_s`` [s]).
         forces_on_airframe: True when the position channels measure the airframe CoM (the
             force part is then fed forward); False for the system CoM.
     """
@@ -85,7 +90,7 @@ class ExactFeedForward(FeedForward):
     name = "exact"
 
     def __init__(
-        self, robot: AerialRobot, motion: CycloidMotion, dt_s: float, forces_on_airframe: bool
+        self, robot: AerialRobot, motion: CycloidMotion, timing: Timing, forces_on_airframe: bool
     ) -> None:
         if len(motion.q0_rad) != robot.n_arm:
             raise ConfigError(
@@ -94,7 +99,7 @@ class ExactFeedForward(FeedForward):
             )
         self.robot = robot
         self.motion = motion
-        self.dt_s = float(dt_s)
+        self.timing = require_timing(timing, "the exact feed-forward")
         self.forces_on_airframe = forces_on_airframe
         self._reaction = ArmReaction(robot)
         self._weight = robot.arm_mass_kg * robot.gravity_m_s2
@@ -119,7 +124,7 @@ class ExactFeedForward(FeedForward):
         return w
 
     def __call__(self, k, x1, x2):
-        t = k * self.dt_s
+        t = k * self.timing.dt_s
         out = np.zeros_like(x1)
         for b in range(x1.shape[0]):
             pose = Pose(*quaternion_from_euler(*x1[b, 3:6]))
@@ -130,36 +135,64 @@ class ExactFeedForward(FeedForward):
         return out
 
 
-def make_feedforward(
-    name: str,
-    *,
-    robot: AerialRobot | None,
-    motion: CycloidMotion,
-    arm_term: LumpedArmTerm | None,
-    iyy_kg_m2: float,
-    dt_s: float,
-    forces_on_airframe: bool,
-) -> FeedForward:
-    """The feed-forward called ``name`` (one of :data:`FEEDFORWARD_NAMES`).
+@dataclass(frozen=True)
+class FeedForwardContext:
+    """What a feed-forward may be built from (each constructor reads what it needs).
 
-    Raises:
-        ConfigError: an unknown name; ``lumped`` for a scenario without a lumped arm term;
-            ``exact`` without a robot (the paper plant has no arm to predict).
+    Attributes:
+        robot: the robot flown (None on the paper plant, which has no arm to predict).
+        motion: the planned arm motion.
+        arm_term: the scenario's lumped arm term, or None.
+        iyy_kg_m2: the nominal pitch inertia [kg m^2].
+        timing: the run's timing.
+        forces_on_airframe: True when the position channels measure the airframe CoM.
     """
-    if name not in FEEDFORWARD_NAMES:
-        raise ConfigError(f"unknown feed-forward {name!r}; valid: {', '.join(FEEDFORWARD_NAMES)}")
-    if name == "none":
-        return FeedForward()
-    if name == "lumped":
-        if arm_term is None:
-            raise ConfigError(
-                "feedforward = 'lumped' needs the scenario's lumped arm term ([arm_term] "
-                "reading 'paper' or 'torque')"
-            )
-        return LumpedFeedForward(arm_term, iyy_kg_m2, dt_s)
-    if robot is None:
+
+    robot: AerialRobot | None
+    motion: CycloidMotion
+    arm_term: LumpedArmTerm | None
+    iyy_kg_m2: float
+    timing: Timing
+    forces_on_airframe: bool
+
+
+def _lumped(context: FeedForwardContext) -> FeedForward:
+    if context.arm_term is None:
+        raise ConfigError(
+            "feedforward = 'lumped' needs the scenario's lumped arm term ([arm_term] "
+            "reading 'paper' or 'torque')"
+        )
+    return LumpedFeedForward(context.arm_term, context.iyy_kg_m2, context.timing)
+
+
+def _exact(context: FeedForwardContext) -> FeedForward:
+    if context.robot is None:
         raise ConfigError(
             "feedforward = 'exact' needs a plant with an arm (rigid-lumped, rigid-exact, "
             "multibody); the paper plant's arm is its lumped term"
         )
-    return ExactFeedForward(robot, motion, dt_s, forces_on_airframe)
+    return ExactFeedForward(
+        context.robot, context.motion, context.timing, context.forces_on_airframe
+    )
+
+
+FEEDFORWARDS: dict[str, Callable[[FeedForwardContext], FeedForward]] = {
+    "none": lambda context: FeedForward(),
+    "lumped": _lumped,
+    "exact": _exact,
+}
+"""The feed-forwards by name (``--feedforward``), each built from a :class:`FeedForwardContext`."""
+
+FEEDFORWARD_NAMES = tuple(FEEDFORWARDS)
+"""Feed-forward choices (``--feedforward``)."""
+
+
+def make_feedforward(name: str, context: FeedForwardContext) -> FeedForward:
+    """The feed-forward called ``name`` (one of :data:`FEEDFORWARD_NAMES`) for ``context``.
+
+    Raises:
+        UnknownNameError: an unknown name (the valid ones listed).
+        ConfigError: ``lumped`` for a scenario without a lumped arm term; ``exact`` without
+            a robot (the paper plant has no arm to predict).
+    """
+    return lookup(FEEDFORWARDS, name, "feed-forward")(context)

@@ -5,6 +5,10 @@ input, the virtual inputs ``u`` the nominal model ``xdd = f + g u + gamma`` attr
 (what the observer is told was applied), and the sliding variables. :class:`ChannelLaw`
 serves the paper plant, whose input *is* the six virtual inputs; the cascade for rotorcraft
 plants lives in :mod:`aero_pin.control.cascade`.
+
+A law declares the timing it was built for (``timing``, None for a law without a period)
+and, through :meth:`ControlLaw.part_timings`, that of the parts it runs, so that the loop can
+check every one against the run's before it starts.
 """
 
 from __future__ import annotations
@@ -18,12 +22,21 @@ from aero_pin.control.base import Controller
 from aero_pin.control.feedforward import FeedForward
 from aero_pin.control.nftsmc import NFTSMC
 from aero_pin.control.smc import SMC
+from aero_pin.timing import Timing
 
 
 class ControlLaw(ABC):
     """Measured channels, set-points and gamma_hat -> plant input."""
 
     name: str
+
+    timing: Timing | None = None
+    """The run timing the law was built for (None: the law has no period of its own)."""
+
+    def part_timings(self) -> dict[str, Timing | None]:
+        """What this law runs, described for an error message, and the timing each part was
+        built for (None: no period). The default lists the law alone."""
+        return {f"the control law {self.name!r}": self.timing}
 
     @abstractmethod
     def start(self, x1: np.ndarray, x2: np.ndarray, target: np.ndarray) -> Any:
@@ -58,6 +71,10 @@ class ChannelLaw(ControlLaw):
         self.name = controller.name
         self._zeros: np.ndarray | None = None
 
+    def part_timings(self) -> dict[str, Timing | None]:
+        """The law (no period), its controller and its feed-forward."""
+        return super().part_timings() | inner_timings(self.controller, self.feedforward)
+
     def start(self, x1: np.ndarray, x2: np.ndarray, target: np.ndarray):
         self._zeros = np.zeros_like(x1)
         return self.controller.init_state(target - x1, -x2), 0
@@ -77,3 +94,12 @@ class ChannelLaw(ControlLaw):
         w = self.feedforward(k, x1, x2)
         command = u if w is None else u - w
         return (controller_state, k + 1), command, u, s
+
+
+def inner_timings(controller: Controller, feedforward: FeedForward) -> dict[str, Timing | None]:
+    """The timings a law's controller and feed-forward declare, described."""
+    return {
+        # a duck-typed controller (not a Controller subclass) declares no period
+        f"controller {controller.name!r}": getattr(controller, "timing", None),
+        f"the {feedforward.name} feed-forward": feedforward.timing,
+    }

@@ -39,7 +39,9 @@ this class holds the gains and builds the per-member parameter block it reads.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -99,7 +101,7 @@ class NFTSMC(SlidingModeController):
     """NFTSMC with the improved reaching law, in the ``standard`` or the ``printed`` form.
 
     Args:
-        gains: the gains (default: the paper's Table 2).
+        gains: the gains (default: the paper's Table 2), or their fields as a table.
         form: ``"standard"`` (non-singular, the default) or ``"printed"`` (eq. 27 with the
             eps floor on |e_dot|).
 
@@ -107,10 +109,14 @@ class NFTSMC(SlidingModeController):
         UnknownNameError: ``form`` is not one of :data:`FORMS`.
     """
 
-    def __init__(self, gains: NFTSMCGains | None = None, form: str = "standard") -> None:
+    gains_type = NFTSMCGains
+
+    def __init__(
+        self, gains: NFTSMCGains | Mapping[str, Any] | None = None, form: str = "standard"
+    ) -> None:
         if form not in FORMS:
             raise UnknownNameError(f"unknown NFTSMC form {form!r}; valid forms: {', '.join(FORMS)}")
-        self.gains = NFTSMCGains.paper_table2() if gains is None else gains
+        self.gains = self.gains_from(gains, NFTSMCGains.paper_table2())
         self.form = form
         self.name = "nftsmc" if form == "standard" else "nftsmc-printed"
         self._printed = form == "printed"

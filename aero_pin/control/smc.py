@@ -15,7 +15,9 @@ surface and the reaching law.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -52,14 +54,16 @@ class SMC(SlidingModeController):
     """The conventional SMC baseline.
 
     Args:
-        gains: the gains (default: :class:`SMCGains`'s documented defaults).
+        gains: the gains (default: :class:`SMCGains`'s documented defaults), or their fields
+            as a table.
     """
 
     name = "smc"
     law_code = channel_laws.SMC
+    gains_type = SMCGains
 
-    def __init__(self, gains: SMCGains | None = None) -> None:
-        self.gains = SMCGains() if gains is None else gains
+    def __init__(self, gains: SMCGains | Mapping[str, Any] | None = None) -> None:
+        self.gains = self.gains_from(gains, SMCGains())
 
     def __repr__(self) -> str:
         return "SMC()"

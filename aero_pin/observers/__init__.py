@@ -14,10 +14,9 @@
 
 from __future__ import annotations
 
-from dataclasses import fields
+from collections.abc import Callable
 from typing import Any
 
-from aero_pin.exceptions import ConfigError, UnknownNameError
 from aero_pin.observers.base import Observer
 from aero_pin.observers.differentiator import (
     DEFAULT_LIPSCHITZ,
@@ -37,14 +36,16 @@ from aero_pin.observers.fto import (
 )
 from aero_pin.observers.none import NoObserver, NoObserverState
 from aero_pin.observers.reduced import ReducedObserver, ReducedState
+from aero_pin.registry import lookup
 
-OBSERVERS: dict[str, type[Observer]] = {
-    "fto": FiniteTimeObserver,
-    "reduced": ReducedObserver,
-    "dob": LinearDOB,
-    "none": NoObserver,
+OBSERVERS: dict[str, Callable[..., Observer]] = {
+    "fto": FiniteTimeObserver.from_options,
+    "reduced": ReducedObserver.from_options,
+    "dob": LinearDOB.from_options,
+    "none": NoObserver.from_options,
 }
-"""Observer classes by registry name."""
+"""The built-in observers by registry name: each constructor takes the observer's options as
+keywords (module docstring)."""
 
 
 def observer_names() -> tuple[str, ...]:
@@ -59,18 +60,14 @@ def make_observer(name: str, **options: Any) -> Observer:
         UnknownNameError: ``name`` is not one of :func:`observer_names` (listed).
         ConfigError: an option is unknown (the valid ones are listed) or out of range.
     """
-    cls = OBSERVERS.get(name)
-    if cls is None:
-        valid = ", ".join(repr(n) for n in OBSERVERS)
-        raise UnknownNameError(f"unknown observer {name!r}; valid observers: {valid}")
-    if cls is FiniteTimeObserver:
-        return FiniteTimeObserver.from_options(**options)
-    valid_options = {f.name for f in fields(cls) if f.init}
-    unknown = sorted(set(options) - valid_options)
-    if unknown:
-        listed = ", ".join(sorted(valid_options)) or "none"
-        raise ConfigError(f"unknown {name} option(s) {unknown}; valid options: {listed}")
-    return cls(**options)
+    return lookup(OBSERVERS, name, "observer")(**options)
+
+
+def is_builtin_observer(observer: Observer) -> bool:
+    """True when ``observer`` is exactly what :func:`make_observer` builds under its name (a
+    subclass, even of a built-in class, is a user's observer: it may override ``step``)."""
+    build = OBSERVERS.get(observer.name)
+    return build is not None and type(observer) is type(build())
 
 
 __all__ = [
@@ -91,6 +88,7 @@ __all__ = [
     "ReducedObserver",
     "ReducedState",
     "error_convergence_time_s",
+    "is_builtin_observer",
     "make_observer",
     "nonrecursive_gains",
     "observer_names",

@@ -6,8 +6,11 @@ An observer estimates the lumped uncertainty gamma of the nominal channel model
 
 from samples at the control rate. Timing (sampled data, zero-order hold): at sample k the
 observer is given the measured velocity ``x2_k``, the input ``u_{k-1}`` that was held over
-``[t_{k-1}, t_k]`` and ``f_k = f(x_k)``; it returns ``gamma_hat_k``, which the controller
-uses to compute ``u_k``.
+``[t_{k-1}, t_k]``, ``f_k = f(x_k)`` and the run's :class:`~aero_pin.timing.Timing` (its
+``dt_s`` is ``t_k - t_{k-1}``); it returns ``gamma_hat_k``, which the controller uses to
+compute ``u_k``. The built-in observers are continuous-time designs discretised at the
+period they are given, so they declare no timing of their own (``timing = None``); a user's
+observer designed for one period declares it, and the loop refuses to run it at another.
 
 The estimate at t_0 is exactly zero for every observer (:meth:`Observer.initial_estimate`):
 the observers are initialised so that their first estimates continue from zero, otherwise
@@ -20,8 +23,8 @@ once.
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
+from dataclasses import fields, is_dataclass
 from typing import Any
 
 import numpy as np
@@ -30,6 +33,7 @@ from aero_pin.arrays import batch_arrays
 from aero_pin.exceptions import ConfigError, DimensionError
 from aero_pin.kernels.observers import observer_batch
 from aero_pin.params import CHANNELS
+from aero_pin.timing import Timing, require_timing
 
 N_CHANNELS = len(CHANNELS)
 
@@ -44,6 +48,25 @@ class Observer(ABC):
 
     name: str = "observer"
     """The registry name (``make_observer(name)``)."""
+
+    timing: Timing | None = None
+    """The run timing the observer was built for; None (the built-ins) for an observer
+    discretised at whatever period each :meth:`step` is given."""
+
+    @classmethod
+    def from_options(cls, **options: Any) -> Observer:
+        """The observer built from keyword ``options`` (its dataclass fields), as
+        ``make_observer`` and a run spec give them.
+
+        Raises:
+            ConfigError: an unknown option (the valid ones are listed), or a bad value.
+        """
+        valid = {f.name for f in fields(cls) if f.init} if is_dataclass(cls) else set()
+        unknown = sorted(set(options) - valid)
+        if unknown:
+            listed = ", ".join(sorted(valid)) or "none"
+            raise ConfigError(f"unknown {cls.name} option(s) {unknown}; valid options: {listed}")
+        return cls(**options)
 
     @abstractmethod
     def init_state(self, x2_0: np.ndarray, f_0: np.ndarray, g: np.ndarray) -> Any:
@@ -63,7 +86,7 @@ class Observer(ABC):
         u_prev: np.ndarray,
         f: np.ndarray,
         g: np.ndarray,
-        dt_s: float,
+        timing: Timing,
     ) -> tuple[Any, np.ndarray]:
         """Advance to sample k and return ``(state_k, gamma_hat_k)``.
 
@@ -73,7 +96,7 @@ class Observer(ABC):
             u_prev: input u_{k-1} held over [t_{k-1}, t_k], shape (N, 6) [N, N m].
             f: nominal drift f(x_k), shape (N, 6) [m/s^2, rad/s^2].
             g: input gains, shape (6,).
-            dt_s: t_k - t_{k-1} [s].
+            timing: the run's timing; ``timing.dt_s`` = t_k - t_{k-1} [s].
 
         Returns:
             The new state and gamma_hat_k, shape (N, 6) [m/s^2, rad/s^2].
@@ -110,19 +133,6 @@ def check_init_inputs(
     return x2_0, f_0, g
 
 
-def check_dt(dt_s: object) -> float:
-    """``dt_s`` as a float after checking it is finite and positive [s].
-
-    Raises:
-        ConfigError: it is not.
-    """
-    if isinstance(dt_s, bool) or not (
-        isinstance(dt_s, int | float) and math.isfinite(dt_s) and dt_s > 0
-    ):
-        raise ConfigError(f"observer dt_s = {dt_s!r} is not allowed: it must be > 0")
-    return float(dt_s)
-
-
 class CompiledObserver(Observer):
     """An observer whose step is a compiled kernel (:mod:`aero_pin.kernels.observers`).
 
@@ -146,22 +156,24 @@ class CompiledObserver(Observer):
     def unpack_state(self, block: np.ndarray) -> Any:
         """The state held in ``block`` (views into it)."""
 
-    def kernel_constants(self, dt_s: float) -> np.ndarray:
-        """The kernel's constant vector at ``dt_s`` [s], read-only, cached per dt_s.
+    def kernel_constants(self, timing: Timing) -> np.ndarray:
+        """The kernel's constant vector at the period ``timing.dt_s`` [s], read-only, cached
+        per period.
 
         Raises:
-            ConfigError: ``dt_s`` is not finite and positive.
+            ConfigError: ``timing`` is not a :class:`~aero_pin.timing.Timing`.
         """
+        dt_s = require_timing(timing, f"observer {self.name!r}").dt_s
         consts = self._cache.get(dt_s)
         if consts is None:
-            consts = np.asarray(self._build_constants(check_dt(dt_s)), dtype=float)
+            consts = np.asarray(self._build_constants(dt_s), dtype=float)
             consts.setflags(write=False)
             self._cache[dt_s] = consts
         return consts
 
-    def step(self, state, x2, u_prev, f, g, dt_s):
+    def step(self, state, x2, u_prev, f, g, timing):
         block = self.pack_state(state)
         named = {"x2": x2, "u_prev": u_prev, "f": f, "g": g}
         signals = batch_arrays("observer", block.shape[0], named)
-        gamma_hat = observer_batch(self.kernel_code, self.kernel_constants(dt_s), block, *signals)
+        gamma_hat = observer_batch(self.kernel_code, self.kernel_constants(timing), block, *signals)
         return self.unpack_state(block), gamma_hat

@@ -49,6 +49,7 @@ for any p > 0, so any reals with 0 < lambda1 < lambda2 are accepted (no warning)
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any, NamedTuple
 
@@ -236,7 +237,11 @@ class FiniteTimeObserver(CompiledObserver):
     @classmethod
     def from_options(cls, **options: Any) -> FiniteTimeObserver:
         """Build from flat options: the FTOGains fields (l1, ..., lambda2), ``order``,
-        ``lipschitz``, ``printed_eq22``, or a whole ``gains``."""
+        ``lipschitz``, ``printed_eq22``, or a whole ``gains`` (an :class:`FTOGains` or its
+        fields as a table, as a run spec stores them)."""
+        if isinstance(options.get("gains"), Mapping):
+            options = dict(options)
+            options |= options.pop("gains")
         gain_names = {f.name for f in fields(FTOGains)}
         own = {"gains", "order", "lipschitz", "printed_eq22"}
         unknown = sorted(set(options) - gain_names - own)

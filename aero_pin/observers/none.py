@@ -8,6 +8,7 @@ from typing import NamedTuple
 import numpy as np
 
 from aero_pin.observers.base import Observer, check_init_inputs
+from aero_pin.timing import Timing
 
 
 class NoObserverState(NamedTuple):
@@ -35,7 +36,7 @@ class NoObserver(Observer):
         u_prev: np.ndarray,
         f: np.ndarray,
         g: np.ndarray,
-        dt_s: float,
+        timing: Timing,
     ) -> tuple[NoObserverState, np.ndarray]:
         # The same read-only array every step: a caller that writes into it gets an error.
         return state, state.zero

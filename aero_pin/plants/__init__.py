@@ -4,7 +4,4 @@
 from aero_pin.plants.base import ChannelModel, Plant
 from aero_pin.plants.paper import PaperPlant
 
-PLANT_NAMES = ("paper", "rigid-lumped", "rigid-exact", "multibody")
-"""Plants ``aero-pin simulate --plant`` accepts (built by ``aero_pin.plants.factory``)."""
-
-__all__ = ["PLANT_NAMES", "ChannelModel", "PaperPlant", "Plant"]
+__all__ = ["ChannelModel", "PaperPlant", "Plant"]

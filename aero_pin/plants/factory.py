@@ -1,26 +1,29 @@
-"""Build a plant by name for a scenario: ``make_plant("multibody", scenario, seeds, params)``."""
+"""Build a plant by name for a scenario: ``make_plant("multibody", scenario, seeds, params)``.
+
+:data:`PLANTS` holds one constructor per plant a run spec names (the ``--plant`` choices),
+:data:`STUDY_PLANTS` those the studies build beside them; both are looked up the one way
+(:func:`aero_pin.registry.lookup`).
+"""
 
 from __future__ import annotations
 
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from aero_pin.disturbances import LumpedArmTerm
-from aero_pin.exceptions import UnknownNameError
 from aero_pin.params import VehicleParams
-from aero_pin.plants import PLANT_NAMES  # noqa: E402  (one list of names for the package)
 from aero_pin.plants.base import Plant
 from aero_pin.plants.multibody import MultibodyPlant
 from aero_pin.plants.paper import PaperPlant
 from aero_pin.plants.rigid import RigidExactPlant, RigidLumpedPlant, RigidPitchExactPlant
+from aero_pin.registry import lookup
 from aero_pin.robot import load_robot, write_robot_files
 from aero_pin.robot.loader import AerialRobot
 from aero_pin.scenarios import Scenario
 
-STUDY_PLANT_NAMES = ("rigid-pitch-exact",)
-"""Plants the studies build beside :data:`PLANT_NAMES` (``make_study_plant``): a run spec
-does not name them (``aero_pin.sweep`` hashes them with the run spec they share)."""
+PlantConstructor = Callable[[Scenario, list[int], VehicleParams, AerialRobot | None], Plant]
+"""``(scenario, seeds, params, robot) -> plant``: the signature of every registered plant."""
 
 
 def robot_for_params(params: VehicleParams | None = None) -> AerialRobot:
@@ -31,6 +34,76 @@ def robot_for_params(params: VehicleParams | None = None) -> AerialRobot:
     with tempfile.TemporaryDirectory(prefix="aero_pin_robot_") as folder:
         urdf, _ = write_robot_files(Path(folder), params)
         return load_robot(urdf)
+
+
+def _timing(scenario: Scenario) -> dict[str, float]:
+    return {"dt_s": scenario.dt_s, "duration_s": scenario.duration_s}
+
+
+def _paper(scenario, seeds, params, robot) -> Plant:
+    return PaperPlant(
+        params,
+        fault=scenario.fault_model(),
+        disturbance=scenario.disturbance(seeds, params),
+        **_timing(scenario),
+    )
+
+
+def _rotorcraft_options(scenario: Scenario, seeds: list[int]) -> dict:
+    """What every rotorcraft plant takes from the scenario."""
+    return {
+        "fault": scenario.fault_model(),
+        "noise": scenario.noise(seeds),
+        "arm_motion": scenario.arm_motion,
+        **_timing(scenario),
+    }
+
+
+def _rigid_lumped(scenario, seeds, params, robot) -> Plant:
+    robot = robot or robot_for_params(params)
+    nominal = robot.nominal_vehicle()
+    arm_term = scenario.arm_term_disturbance(nominal)
+    return RigidLumpedPlant(
+        robot,
+        nominal,
+        arm_term=arm_term if isinstance(arm_term, LumpedArmTerm) else None,
+        **_rotorcraft_options(scenario, seeds),
+    )
+
+
+def _rotorcraft(cls: type[Plant]) -> PlantConstructor:
+    """The constructor of a rotorcraft plant that takes the robot, its nominal model and the
+    scenario's common options."""
+
+    def build(scenario, seeds, params, robot) -> Plant:
+        robot = robot or robot_for_params(params)
+        return cls(robot, robot.nominal_vehicle(), **_rotorcraft_options(scenario, seeds))
+
+    return build
+
+
+PLANTS: dict[str, PlantConstructor] = {
+    "paper": _paper,
+    "rigid-lumped": _rigid_lumped,
+    "rigid-exact": _rotorcraft(RigidExactPlant),
+    "multibody": _rotorcraft(MultibodyPlant),
+}
+"""The plants a run spec names (``aero-pin simulate --plant``), in rising fidelity."""
+
+PLANT_NAMES = tuple(PLANTS)
+"""Plants ``aero-pin simulate --plant`` and a run spec accept."""
+
+STUDY_PLANTS: dict[str, PlantConstructor] = {
+    "rigid-pitch-exact": _rotorcraft(RigidPitchExactPlant),
+}
+"""Plants the studies build beside :data:`PLANTS` (:func:`make_study_plant`): a run spec does
+not name them (``aero_pin.sweep`` hashes them with the run spec they share).
+``rigid-pitch-exact`` is the rigid-lumped body with the exact pitch moment of the planned arm
+motion as its lumped term (:class:`~aero_pin.plants.rigid.RigidPitchExactPlant`); the
+scenario's own arm term is not used."""
+
+STUDY_PLANT_NAMES = tuple(STUDY_PLANTS)
+"""The names of :data:`STUDY_PLANTS`."""
 
 
 def make_plant(
@@ -55,32 +128,8 @@ def make_plant(
     Raises:
         UnknownNameError: ``name`` is not a plant; the message lists the valid ones.
     """
-    if name not in PLANT_NAMES:
-        raise UnknownNameError(f"unknown plant {name!r}; valid plants: {', '.join(PLANT_NAMES)}")
-    params = params or VehicleParams()
-    seeds = [int(s) for s in seeds]
-    timing = {"dt_s": scenario.dt_s, "duration_s": scenario.duration_s}
-    if name == "paper":
-        return PaperPlant(
-            params,
-            fault=scenario.fault_model(),
-            disturbance=scenario.disturbance(seeds, params),
-            **timing,
-        )
-    robot = robot or robot_for_params(params)
-    nominal = robot.nominal_vehicle()
-    common = {"fault": scenario.fault_model(), "noise": scenario.noise(seeds), **timing}
-    if name == "rigid-lumped":
-        arm_term = scenario.arm_term_disturbance(nominal)
-        return RigidLumpedPlant(
-            robot,
-            nominal,
-            arm_term=arm_term if isinstance(arm_term, LumpedArmTerm) else None,
-            arm_motion=scenario.arm_motion,
-            **common,
-        )
-    plant = RigidExactPlant if name == "rigid-exact" else MultibodyPlant
-    return plant(robot, nominal, arm_motion=scenario.arm_motion, **common)
+    build = lookup(PLANTS, name, "plant")
+    return build(scenario, [int(s) for s in seeds], params or VehicleParams(), robot)
 
 
 def make_study_plant(
@@ -89,25 +138,10 @@ def make_study_plant(
     seeds: Sequence[int],
     robot: AerialRobot,
 ) -> Plant:
-    """A plant of :data:`STUDY_PLANT_NAMES` for ``scenario`` flying ``robot``.
-
-    ``rigid-pitch-exact``: the rigid-lumped body with the exact pitch moment of the planned
-    arm motion as its lumped term (:class:`~aero_pin.plants.rigid.RigidPitchExactPlant`); the
-    scenario's own arm term is not used.
+    """A plant of :data:`STUDY_PLANTS` for ``scenario`` flying ``robot``.
 
     Raises:
-        UnknownNameError: ``name`` is not one of :data:`STUDY_PLANT_NAMES`.
+        UnknownNameError: ``name`` is not one of :data:`STUDY_PLANT_NAMES` (listed).
     """
-    if name not in STUDY_PLANT_NAMES:
-        raise UnknownNameError(
-            f"unknown study plant {name!r}; valid: {', '.join(STUDY_PLANT_NAMES)}"
-        )
-    return RigidPitchExactPlant(
-        robot,
-        robot.nominal_vehicle(),
-        fault=scenario.fault_model(),
-        noise=scenario.noise([int(s) for s in seeds]),
-        arm_motion=scenario.arm_motion,
-        dt_s=scenario.dt_s,
-        duration_s=scenario.duration_s,
-    )
+    build = lookup(STUDY_PLANTS, name, "study plant")
+    return build(scenario, [int(s) for s in seeds], VehicleParams(), robot)

@@ -1,9 +1,14 @@
 """A :class:`~aero_pin.scenarios.schema.Scenario` written back as the TOML document it reads from.
 
-``parse_scenario(scenario_document(s)) == s`` for every scenario (a test checks it on the
-shipped ones and on user-shaped ones): this is how a run spec stores its scenario, every
-value, so that a result never depends on a scenario file or a scenario name again. Angles of
-the arm motion are written in radians (``q0_rad``), which round-trips exactly.
+``parse_scenario(scenario_document(s)) == s`` for every scenario it writes (a test checks it
+on the shipped ones and on user-shaped ones): this is how a run spec stores its scenario,
+every value, so that a result never depends on a scenario file or a scenario name again.
+Angles of the arm motion are written in radians (``q0_rad``), which round-trips exactly.
+
+Parts are matched by their exact class, never by ``isinstance``: a user's subclass of a
+shipped schedule or arm motion may compute anything, and writing it as its base class would
+describe another run. Such a part cannot be written as data and is refused (ConfigError,
+naming its class), which a run spec does when it is made.
 """
 
 from __future__ import annotations
@@ -12,6 +17,7 @@ from typing import Any
 
 import tomli_w
 
+from aero_pin.coupling.arm_motion import CycloidMotion
 from aero_pin.disturbances import (
     ConstantEffectiveness,
     EffectivenessSchedule,
@@ -24,14 +30,16 @@ from aero_pin.disturbances import (
 from aero_pin.exceptions import ConfigError
 from aero_pin.scenarios.schema import Scenario
 
+_SINUSOID = ("sinusoid", ("omega_rad_s", "onset_s", "offset", "sin_amplitude", "cos_amplitude"))
+
 _SCHEDULE_KEYS: dict[type, tuple[str, tuple[str, ...]]] = {
     ConstantEffectiveness: ("constant", ("rho",)),
     StepEffectiveness: ("step", ("t_step_s", "rho_after", "rho_before")),
-    SinusoidalEffectiveness: (
-        "sinusoid",
-        ("omega_rad_s", "onset_s", "offset", "sin_amplitude", "cos_amplitude"),
-    ),
+    SinusoidalEffectiveness: _SINUSOID,
+    # the paper's schedule with other constants: it only sets the sinusoid's defaults
+    PaperFaultSchedule: _SINUSOID,
 }
+"""Schedule classes (exactly these) written as a ``[[fault.schedules]]`` entry: kind, keys."""
 
 
 def _plain(value: Any) -> Any:
@@ -40,26 +48,52 @@ def _plain(value: Any) -> Any:
     return float(value)
 
 
+def _class_path(obj: object) -> str:
+    cls = type(obj)
+    return f"{cls.__module__}.{cls.__qualname__}"
+
+
 def _schedule_entries(schedule: EffectivenessSchedule) -> list[dict[str, Any]]:
-    if isinstance(schedule, NoFault):
+    cls = type(schedule)
+    if cls is NoFault:
         return []
-    if isinstance(schedule, ProductEffectiveness):
+    if cls is ProductEffectiveness:
         return [entry for factor in schedule.factors for entry in _schedule_entries(factor)]
-    if type(schedule) is PaperFaultSchedule and schedule == PaperFaultSchedule():
+    if cls is PaperFaultSchedule and schedule == PaperFaultSchedule():
         return [{"kind": "paper"}]
-    for cls, (kind, keys) in _SCHEDULE_KEYS.items():
-        if isinstance(schedule, cls):
-            return [{"kind": kind, **{key: _plain(getattr(schedule, key)) for key in keys}}]
+    if cls in _SCHEDULE_KEYS:
+        kind, keys = _SCHEDULE_KEYS[cls]
+        return [{"kind": kind, **{key: _plain(getattr(schedule, key)) for key in keys}}]
     raise ConfigError(
-        f"fault schedule {type(schedule).__name__} cannot be written to a scenario document; "
-        "scenario files know: paper, constant, step, sinusoid"
+        f"fault schedule {_class_path(schedule)} cannot be written as data to a scenario "
+        "document (a run spec stores its scenario that way, and a user's subclass may compute "
+        "anything); scenario files know the shipped classes themselves: paper, constant, step, "
+        "sinusoid, and products of them"
     )
+
+
+def _arm_motion(motion: CycloidMotion) -> dict[str, Any]:
+    if type(motion) is not CycloidMotion:
+        raise ConfigError(
+            f"arm motion {_class_path(motion)} cannot be written as data to a scenario document "
+            "(a user's subclass may compute anything); scenario files know CycloidMotion"
+        )
+    return {
+        "q0_rad": _plain(motion.q0_rad),
+        "qf_rad": _plain(motion.qf_rad),
+        "start_s": float(motion.start_s),
+        "duration_s": float(motion.duration_s),
+    }
 
 
 def scenario_document(scenario: Scenario) -> dict[str, Any]:
     """The TOML document (as a dict) that :func:`~aero_pin.scenarios.parse_scenario` reads
-    back to ``scenario``."""
-    motion = scenario.arm_motion
+    back to ``scenario``.
+
+    Raises:
+        ConfigError: a part that cannot be written as data (a user's subclass of a fault
+            schedule or of the arm motion), naming its class.
+    """
     return {
         "name": scenario.name,
         "description": scenario.description,
@@ -83,12 +117,7 @@ def scenario_document(scenario: Scenario) -> dict[str, Any]:
             "start_s": float(scenario.arm_term_start_s),
             "end_s": float(scenario.arm_term_end_s),
         },
-        "arm_motion": {
-            "q0_rad": _plain(motion.q0_rad),
-            "qf_rad": _plain(motion.qf_rad),
-            "start_s": float(motion.start_s),
-            "duration_s": float(motion.duration_s),
-        },
+        "arm_motion": _arm_motion(scenario.arm_motion),
     }
 
 

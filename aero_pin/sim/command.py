@@ -23,7 +23,7 @@ from aero_pin.exceptions import ConfigError, SimulationDiverged
 from aero_pin.io import atomic_write_json, atomic_write_text, finite_or_null, read_text
 from aero_pin.metrics import result_metrics
 from aero_pin.observers import observer_names
-from aero_pin.plants import PLANT_NAMES
+from aero_pin.plants.factory import PLANT_NAMES
 from aero_pin.robot.options import add_robot_arguments, robot_from_args, robot_given
 from aero_pin.scenarios import list_scenarios, load_scenario
 from aero_pin.sim.loop import check_run_memory

@@ -22,6 +22,8 @@ from aero_pin.kernels import observers as observer_kernels
 from aero_pin.kernels.paper_loop import run_block, run_block_serial
 from aero_pin.observers import FiniteTimeObserver, LinearDOB, NoObserver, ReducedObserver
 from aero_pin.plants.paper import PaperPlant
+from aero_pin.sim.timing_check import check_timings
+from aero_pin.timing import Timing
 
 COMPILED_OBSERVERS = (FiniteTimeObserver, ReducedObserver, LinearDOB)
 """The observer classes whose step is a kernel (exactly these: a subclass may override it)."""
@@ -44,30 +46,38 @@ class CompiledParts:
     obs_state: np.ndarray
 
 
-def compiled_parts(plant, law, observer, law_state, obs_state, dt_s: float) -> CompiledParts | None:
+def compiled_parts(
+    plant, law, observer, law_state, obs_state, timing: Timing
+) -> CompiledParts | None:
     """The kernel's inputs if plant, law and observer all have compiled forms, else None.
 
     Only the built-in classes themselves qualify (the paper plant, the channel law, the
     observers): a subclass may override a method, and then runs in the Python loop, which
-    calls it."""
+    calls it.
+
+    Raises:
+        ConfigError: a part was built for another timing than ``timing``, the run's
+            (:func:`~aero_pin.sim.timing_check.check_timings`).
+    """
+    check_timings(timing, plant, law, observer)
     if type(plant) is not PaperPlant or type(law) is not ChannelLaw:
         return None  # a subclass may override step, true_gamma or __call__
     form = law.kernel_form(law_state)
     if form is None:
         return None
-    obs = observer_parts(observer, obs_state, dt_s, law_state[0].s0.shape[0])
+    obs = observer_parts(observer, obs_state, timing, law_state[0].s0.shape[0])
     if obs is None:
         return None
     return CompiledParts(form[0], np.ascontiguousarray(form[1]), *obs)
 
 
-def observer_parts(observer, obs_state, dt_s: float, n_batch: int):
+def observer_parts(observer, obs_state, timing: Timing, n_batch: int):
     """``(code, constants, packed state)`` of a built-in observer (exactly these classes) for
     the compiled loops, the no-observer's stand-ins, or None for any other observer."""
     if type(observer) in COMPILED_OBSERVERS:
         return (
             observer.kernel_code,
-            observer.kernel_constants(dt_s),
+            observer.kernel_constants(timing),
             observer.pack_state(obs_state),
         )
     if type(observer) is NoObserver:

@@ -6,8 +6,9 @@ while the plant integrates to t_{k+1}) and the virtual input u_k it amounts to. 
 works on a leading batch axis, so N scenarios are one array computation and a single run is
 N = 1.
 
-Two checks guard a run. Before it starts, :func:`check_run_memory` estimates the memory its
-logs need and refuses a run above :data:`LOG_MEMORY_LIMIT_BYTES`. While it runs, every
+Three checks guard a run. Before it starts, every part's declared timing must be the run's
+(:func:`aero_pin.sim.timing_check.check_timings`), and :func:`check_run_memory` estimates the
+memory its logs need and refuses a run above :data:`LOG_MEMORY_LIMIT_BYTES`. While it runs, every
 :data:`CHECK_EVERY` steps the state must stay finite and inside the flight envelope: every
 |channel| and |rate| below :data:`ENVELOPE_MAX_ABS`, the vehicle no more than
 :data:`ENVELOPE_FALL_M` below its initial height, and tilted less than
@@ -34,6 +35,7 @@ from aero_pin.scenarios import Scenario
 from aero_pin.sim.compiled import COMPILED_OBSERVERS, compiled_parts, run_compiled
 from aero_pin.sim.result import SimResult
 from aero_pin.sim.spec import RunSpec
+from aero_pin.sim.timing_check import check_timings
 from aero_pin.timing import Timing
 
 
@@ -236,17 +238,17 @@ class _Log:
         return {name: values[:count].copy() for name, values in self.extra.items()}
 
 
-def _observer_stepper(observer, obs_state, dt_s: float):
+def _observer_stepper(observer, obs_state, timing: Timing):
     """``step(x2, u_prev, f, g) -> gamma_hat``: a built-in observer's kernel on its packed
     state (no packing per sample), any other observer through its own ``step``."""
     if type(observer) in COMPILED_OBSERVERS:
-        code, consts = observer.kernel_code, observer.kernel_constants(dt_s)
+        code, consts = observer.kernel_code, observer.kernel_constants(timing)
         block = observer.pack_state(obs_state)
         return lambda x2, u_prev, f, g: observer_batch(code, consts, block, x2, u_prev, f, g)
     holder = [obs_state]
 
     def step(x2, u_prev, f, g):
-        holder[0], gamma_hat = observer.step(holder[0], x2, u_prev, f, g, dt_s)
+        holder[0], gamma_hat = observer.step(holder[0], x2, u_prev, f, g, timing)
         return gamma_hat
 
     return step
@@ -258,7 +260,7 @@ def _python_loop(
     """The loop in Python, one call of each part per sample, from ``state`` with its drift
     ``f`` and initial height ``z0``; returns the status."""
     dt, n = timing.dt_s, timing.n_steps
-    step_observer = _observer_stepper(observer, obs_state, dt)
+    step_observer = _observer_stepper(observer, obs_state, timing.timing)
     g, drift = plant.nominal.input_gain, plant.nominal.drift
     x1, x2 = plant.channels(state)
     gamma_hat = np.zeros_like(x1)
@@ -324,13 +326,14 @@ def run_closed_loop(
             error when the parts have no compiled form).
 
     Raises:
-        ConfigError: the plant was built for another control period or a shorter run.
+        ConfigError: the plant was built for another control period or a shorter run, or
+            another part (law, feed-forward, controller, observer) for another period.
         RunTooLarge: the logs would need more than :data:`LOG_MEMORY_LIMIT_BYTES`.
         SimulationDiverged: the state became NaN or inf or left the envelope (see the module
             docstring); ``.partial`` is the result up to the last finite sample (up to the
             check that found it outside), with ``complete = False``.
     """
-    plant.timing.require_covers(timing.timing, f"plant {plant.name!r}")
+    check_timings(timing.timing, plant, law, observer)
     if spec is not None and not (
         spec.timing.same_step(timing.timing) and spec.timing.n_steps == timing.n_steps
     ):
@@ -362,11 +365,11 @@ def run_closed_loop(
     log = _Log(n // timing.log_every + 1, x1.shape[0])
     parts = rotorcraft = None
     if engine != "python":
-        parts = compiled_parts(plant, law, observer, law_state, obs_state, dt)
+        parts = compiled_parts(plant, law, observer, law_state, obs_state, timing.timing)
         if parts is None and plant.robot is not None:
             from aero_pin.sim.rotorcraft_loop import rotorcraft_parts
 
-            rotorcraft = rotorcraft_parts(plant, law, observer, law_state, obs_state, dt)
+            rotorcraft = rotorcraft_parts(plant, law, observer, law_state, obs_state, timing.timing)
         if parts is None and rotorcraft is None and engine == "compiled":
             raise ConfigError(
                 f"engine = 'compiled': plant {plant.name!r}, law {law.name!r} and observer "

@@ -46,6 +46,8 @@ from aero_pin.kernels.rotorcraft import FOLD_EXTRA
 from aero_pin.plants.multibody import MultibodyPlant
 from aero_pin.plants.rigid import RigidExactPlant, RigidLumpedPlant, RigidPitchExactPlant
 from aero_pin.sim.compiled import observer_parts
+from aero_pin.sim.timing_check import check_timings
+from aero_pin.timing import Timing
 
 ROTORCRAFT_PLANTS = (RigidLumpedPlant, RigidPitchExactPlant, RigidExactPlant, MultibodyPlant)
 """The plant classes this loop runs (exactly these)."""
@@ -69,13 +71,19 @@ class RotorcraftParts:
     feedforward: FeedForward
 
 
-def rotorcraft_parts(plant, law, observer, law_state, obs_state, dt_s: float):
-    """The kernels' inputs if plant, law and observer all have compiled forms, else None."""
+def rotorcraft_parts(plant, law, observer, law_state, obs_state, timing: Timing):
+    """The kernels' inputs if plant, law and observer all have compiled forms, else None.
+
+    Raises:
+        ConfigError: a part was built for another timing than ``timing``, the run's
+            (:func:`~aero_pin.sim.timing_check.check_timings`).
+    """
+    check_timings(timing, plant, law, observer)
     if type(plant) not in ROTORCRAFT_PLANTS or type(law) is not CascadeLaw:
         return None
     if type(law.controller) not in KERNEL_CONTROLLERS or type(law.feedforward) not in FEEDFORWARDS:
         return None
-    obs = observer_parts(observer, obs_state, dt_s, law_state.ref.shape[0])
+    obs = observer_parts(observer, obs_state, timing, law_state.ref.shape[0])
     if obs is None:
         return None
     reference = np.stack((law_state.ref, law_state.ref_rate, law_state.ref_accel))

@@ -18,7 +18,7 @@ import pinocchio as pin
 from aero_pin import __version__
 from aero_pin.control import Controller
 from aero_pin.control.cascade import CascadeLaw
-from aero_pin.control.feedforward import FeedForward, make_feedforward
+from aero_pin.control.feedforward import FeedForward, FeedForwardContext, make_feedforward
 from aero_pin.control.law import ChannelLaw, ControlLaw
 from aero_pin.exceptions import ConfigError
 from aero_pin.observers import Observer
@@ -31,6 +31,7 @@ from aero_pin.scenarios import Scenario
 from aero_pin.sim.loop import LoopTiming, check_run_memory, run_closed_loop
 from aero_pin.sim.result import SimResult
 from aero_pin.sim.spec import RunSpec, run_spec
+from aero_pin.timing import Timing
 
 
 @dataclass(frozen=True)
@@ -68,17 +69,18 @@ def versions() -> dict:
 
 
 def make_law(
-    plant: Plant, controller: Controller, dt_s: float, feedforward: FeedForward | None = None
+    plant: Plant, controller: Controller, timing: Timing, feedforward: FeedForward | None = None
 ) -> ControlLaw:
-    """The paper plant takes the six virtual inputs directly; a rotorcraft plant needs the
-    cascade (position -> thrust and attitude references -> torques -> allocation)."""
+    """The law that drives ``plant`` at the run's ``timing``: the paper plant takes the six
+    virtual inputs directly; a rotorcraft plant needs the cascade (position -> thrust and
+    attitude references -> torques -> allocation), built for ``timing``."""
     if plant.robot is None:
         return ChannelLaw(controller, feedforward)
     return CascadeLaw(
         controller,
         plant.robot.allocation,
         plant.robot.thrust_limits_n,
-        dt_s,
+        timing,
         input_gain=plant.nominal.input_gain,
         gravity_m_s2=plant.nominal.gravity_m_s2,
         feedforward=feedforward,
@@ -94,15 +96,15 @@ def feedforward_of(spec: RunSpec, plant: Plant) -> FeedForward:
         term = scenario.arm_term_disturbance(
             NominalVehicle(1.0 / float(plant.nominal.input_gain[0]), (1.0, iyy, 1.0))
         )
-    return make_feedforward(
-        spec.feedforward,
+    context = FeedForwardContext(
         robot=plant.robot,
         motion=scenario.arm_motion,
         arm_term=term,
         iyy_kg_m2=iyy,
-        dt_s=scenario.dt_s,
+        timing=spec.timing,
         forces_on_airframe=getattr(plant, "position_point", "airframe CoM") == "airframe CoM",
     )
+    return make_feedforward(spec.feedforward, context)
 
 
 def run(spec: RunSpec, robot: AerialRobot | None = None) -> Run:
@@ -128,7 +130,7 @@ def run(spec: RunSpec, robot: AerialRobot | None = None) -> Run:
     scenario, seeds = spec.scenario, list(spec.seeds)
     ctrl, obs = spec.make_controller(), spec.make_observer()
     the_plant = make_plant(spec.plant, scenario, seeds, robot=robot)
-    law = make_law(the_plant, ctrl, scenario.dt_s, feedforward_of(spec, the_plant))
+    law = make_law(the_plant, ctrl, spec.timing, feedforward_of(spec, the_plant))
     x0, v0 = scenario.initial_state(len(seeds))
     metadata = {
         "scenario": scenario.name,

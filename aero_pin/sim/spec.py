@@ -19,7 +19,8 @@ TOML layout (``spec.toml`` beside a result, or ``RunSpec.to_toml()``)::
     dt_s = 0.001
     n_steps = 20000
 
-    [controller]          # CLI name and every gain
+    [controller]          # CLI name and every gain; a user's own: its import path and
+                          # fields (aero_pin.sim.components), the same for an observer
     name = "nftsmc"
     [controller.options]
     ...
@@ -43,24 +44,31 @@ TOML layout (``spec.toml`` beside a result, or ``RunSpec.to_toml()``)::
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import tomllib
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
 import tomli_w
 
-from aero_pin.control import CONTROLLER_NAMES, Controller, NFTSMCGains, SMCGains, make_controller
-from aero_pin.control.feedforward import FEEDFORWARD_NAMES
-from aero_pin.exceptions import ConfigError, UnknownNameError
-from aero_pin.observers import OBSERVERS, Observer, make_observer, observer_names
-from aero_pin.plants import PLANT_NAMES
+from aero_pin.control import Controller
+from aero_pin.control.feedforward import FEEDFORWARDS
+from aero_pin.exceptions import ConfigError
+from aero_pin.observers import Observer
+from aero_pin.plants.factory import PLANTS
+from aero_pin.registry import lookup
 from aero_pin.robot.loader import AerialRobot
 from aero_pin.robot.source import RobotSource, robot_from_source
 from aero_pin.scenarios import Scenario, parse_scenario
 from aero_pin.scenarios.document import scenario_document
+from aero_pin.sim.components import (
+    ComponentSpec,
+    build_controller,
+    build_observer,
+    controller_spec,
+    observer_spec,
+)
 from aero_pin.timing import Timing
 
 SPEC_FORMAT = "aero_pin.run-spec/1"
@@ -72,122 +80,16 @@ PAPER_MODEL_NOTE = (
 """What a ``paper``-plant spec says of its robot (reports quote it)."""
 
 
-def _plain(value: Any) -> Any:
-    """Options as TOML/JSON values: dataclasses as tables, arrays and tuples as lists."""
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {
-            f.name: _plain(getattr(value, f.name))
-            for f in dataclasses.fields(value)
-            if f.init and not f.name.startswith("_")
-        }
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, tuple | list):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.floating | np.integer):
-        return value.item()
-    return value
-
-
-@dataclass(frozen=True)
-class ComponentSpec:
-    """A controller or observer by its CLI name and every option that builds it.
-
-    Attributes:
-        name: the CLI name (``nftsmc``, ``fto``, ...).
-        options: keyword options (controllers: ``{"gains": {...}}``; observers: their
-            fields), plain TOML values.
-    """
-
-    name: str
-    options: Mapping[str, Any] = field(default_factory=dict)
-
-    def as_dict(self) -> dict:
-        """``{"name": ..., "options": {...}}``."""
-        return {"name": self.name, "options": dict(self.options)}
-
-
-def controller_spec(controller: str | Controller) -> ComponentSpec:
-    """The spec of a controller name (default gains), of a built-in controller (its gains),
-    or of a user's controller (its class, by import path, and its dataclass fields).
-
-    Raises:
-        UnknownNameError: an unknown controller name.
-        ConfigError: an object that is not a Controller.
-    """
-    built = make_controller(controller) if isinstance(controller, str) else controller
-    if not isinstance(built, Controller):
-        raise ConfigError(f"controller {built!r} is not an aero_pin.control.Controller")
-    if built.name in CONTROLLER_NAMES and type(built).__module__.startswith("aero_pin."):
-        return ComponentSpec(built.name, {"gains": _plain(built.gains)})
-    cls = type(built)
-    fields = _plain(built) if dataclasses.is_dataclass(built) else {}
-    return ComponentSpec(
-        str(built.name), {"class": f"{cls.__module__}:{cls.__qualname__}", "fields": fields}
-    )
-
-
-def observer_spec(observer: str | Observer) -> ComponentSpec:
-    """The spec of an observer name (default options) or of a built observer (its options).
-
-    Raises:
-        UnknownNameError: an unknown observer name.
-    """
-    built = make_observer(observer) if isinstance(observer, str) else observer
-    if built.name not in OBSERVERS:
-        raise UnknownNameError(
-            f"observer {built.name!r} is not one a run spec can rebuild; valid: "
-            f"{', '.join(observer_names())}"
-        )
-    return ComponentSpec(built.name, _plain(built))
-
-
-def _import_class(path: str, what: str):
-    module_name, _, qualname = path.partition(":")
-    try:
-        obj = importlib.import_module(module_name)
-        for part in qualname.split("."):
-            obj = getattr(obj, part)
-    except (ImportError, AttributeError) as exc:
-        raise ConfigError(
-            f"{what} class {path!r} cannot be imported here ({exc}); a user's controller is "
-            "rebuilt from its module, which must be importable"
-        ) from None
-    return obj
-
-
-def build_controller(spec: ComponentSpec) -> Controller:
-    """The controller a :class:`ComponentSpec` describes (a user's own is imported from the
-    module its spec names)."""
-    if spec.name not in CONTROLLER_NAMES and "class" in spec.options:
-        cls = _import_class(spec.options["class"], f"controller {spec.name!r}")
-        return cls(**dict(spec.options.get("fields", {})))
-    gains = spec.options.get("gains")
-    if gains is None:
-        return make_controller(spec.name)
-    cls = SMCGains if spec.name == "smc" else NFTSMCGains
-    try:
-        return make_controller(spec.name, cls(**gains))
-    except TypeError as exc:
-        raise ConfigError(f"controller {spec.name!r}: bad gains {gains!r}: {exc}") from None
-
-
-def build_observer(spec: ComponentSpec) -> Observer:
-    """The observer a :class:`ComponentSpec` describes."""
-    options = dict(spec.options)
-    if spec.name == "fto" and isinstance(options.get("gains"), Mapping):
-        options |= options.pop("gains")
-    return make_observer(spec.name, **options)
-
-
 @dataclass(frozen=True)
 class RunSpec:
     """Everything that decides a run's numbers.
 
     Attributes:
         scenario: the parsed scenario (timing, initial state, set-points, faults, noise,
-            arm term, arm motion).
-        plant: one of :data:`~aero_pin.plants.PLANT_NAMES`.
+            arm term, arm motion); it must be one a scenario document writes exactly
+            (:func:`~aero_pin.scenarios.document.scenario_document` refuses a part it cannot
+            write as data, such as a user's subclass of a fault schedule).
+        plant: one of :data:`~aero_pin.plants.factory.PLANT_NAMES`.
         controller, observer: what runs, with every option.
         robot: the robot (rotorcraft plants fly it; the paper plant's replay draws it).
         seeds: noise seeds, one batch member each.
@@ -208,10 +110,8 @@ class RunSpec:
     def __post_init__(self) -> None:
         if not isinstance(self.scenario, Scenario):
             raise ConfigError(f"RunSpec.scenario = {self.scenario!r} is not a Scenario")
-        if self.plant not in PLANT_NAMES:
-            raise UnknownNameError(
-                f"unknown plant {self.plant!r}; valid plants: {', '.join(PLANT_NAMES)}"
-            )
+        scenario_document(self.scenario)  # refuses a scenario part it cannot write as data
+        lookup(PLANTS, self.plant, "plant")
         if not isinstance(self.robot, RobotSource):
             raise ConfigError(f"RunSpec.robot = {self.robot!r} is not a RobotSource")
         seeds = tuple(self.seeds)
@@ -224,10 +124,7 @@ class RunSpec:
             isinstance(self.log_every, int) and self.log_every >= 1
         ):
             raise ConfigError(f"RunSpec.log_every = {self.log_every!r}: need an integer >= 1")
-        if self.feedforward not in FEEDFORWARD_NAMES:
-            raise ConfigError(
-                f"RunSpec.feedforward = {self.feedforward!r}; valid: {', '.join(FEEDFORWARD_NAMES)}"
-            )
+        lookup(FEEDFORWARDS, self.feedforward, "feed-forward")
         if self.feedforward == "exact" and self.plant == "paper":
             raise ConfigError(
                 "feedforward = 'exact' needs a plant with an arm (rigid-lumped, rigid-exact, "
@@ -258,12 +155,12 @@ class RunSpec:
         return f"{self.scenario.name}, {self.plant} plant, {self.label}, robot {self.robot.name}"
 
     def make_controller(self) -> Controller:
-        """A fresh controller as specified."""
-        return build_controller(self.controller)
+        """A fresh controller as specified (a user's own imported from its module)."""
+        return build_controller(self.controller, self.timing)
 
     def make_observer(self) -> Observer:
-        """A fresh observer as specified."""
-        return build_observer(self.observer)
+        """A fresh observer as specified (a user's own imported from its module)."""
+        return build_observer(self.observer, self.timing)
 
     def make_robot(self) -> AerialRobot:
         """The robot, rebuilt from its stored URDF and sidecar text."""
@@ -400,7 +297,8 @@ def run_spec(
     Args:
         scenario: the scenario (its seed is the default noise seed).
         plant, controller, observer: names, or built controllers/observers (their options
-            are recorded).
+            are recorded; a user's own by its import path and dataclass fields, see
+            :mod:`aero_pin.sim.components`).
         robot: a loaded robot or its record (default: the toolkit's hexarotor).
         seeds: noise seeds, one per batch member (default: the scenario's).
         log_every: keep every n-th sample.
@@ -414,8 +312,8 @@ def run_spec(
     return RunSpec(
         scenario=scenario,
         plant=plant,
-        controller=controller_spec(controller),
-        observer=observer_spec(observer),
+        controller=controller_spec(controller, scenario.timing),
+        observer=observer_spec(observer, scenario.timing),
         robot=source,
         seeds=(scenario.seed,) if seeds is None else tuple(seeds),
         log_every=log_every,

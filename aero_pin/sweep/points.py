@@ -201,7 +201,7 @@ def run_entry(spec: RunSpec, variant: str | None, robot: AerialRobot):
         scenario, seeds = spec.scenario, list(spec.seeds)
         plant = make_study_plant(variant, scenario, seeds, robot)
         controller, observer = spec.make_controller(), spec.make_observer()
-        law = make_law(plant, controller, scenario.dt_s)
+        law = make_law(plant, controller, scenario.timing)
         x0, v0 = scenario.initial_state(len(seeds))
         metadata = {
             "scenario": scenario.name,

@@ -34,7 +34,8 @@ def differentiator_step(diff, state, y, dt_s):
 class FTOOracle(FiniteTimeObserver):
     """The finite-time observer's step in numpy."""
 
-    def step(self, state, x2, u_prev, f, g, dt_s):
+    def step(self, state, x2, u_prev, f, g, timing):
+        dt_s = timing.dt_s
         gn = self.gains
         x2_hat = state.x2_hat * math.exp(-gn.l1 * dt_s)
         x2_hat = x2_hat + (-math.expm1(-gn.l1 * dt_s) / gn.l1) * (g * u_prev)
@@ -54,7 +55,8 @@ class FTOOracle(FiniteTimeObserver):
 class ReducedOracle(ReducedObserver):
     """The differentiator-only observer's step in numpy."""
 
-    def step(self, state, x2, u_prev, f, g, dt_s):
+    def step(self, state, x2, u_prev, f, g, timing):
+        dt_s = timing.dt_s
         g_u = g * u_prev
         if self.form == "collapsed":
             integral = g_u * dt_s + state.input_integral
@@ -72,7 +74,8 @@ class ReducedOracle(ReducedObserver):
 class DOBOracle(LinearDOB):
     """The linear DOB's step in numpy."""
 
-    def step(self, state, x2, u_prev, f, g, dt_s):
+    def step(self, state, x2, u_prev, f, g, timing):
+        dt_s = timing.dt_s
         bw = self.bandwidth_rad_s
         x = bw * dt_s
         decay = math.exp(-x)
