@@ -71,22 +71,31 @@ def _rigid_lumped(scenario, seeds, params, robot) -> Plant:
     )
 
 
-def _rotorcraft(cls: type[Plant]) -> PlantConstructor:
-    """The constructor of a rotorcraft plant that takes the robot, its nominal model and the
+def _rotorcraft_plant(cls, scenario, seeds, params, robot) -> Plant:
+    """A rotorcraft plant of class ``cls`` that takes the robot, its nominal model and the
     scenario's common options."""
+    robot = robot or robot_for_params(params)
+    return cls(robot, robot.nominal_vehicle(), **_rotorcraft_options(scenario, seeds))
 
-    def build(scenario, seeds, params, robot) -> Plant:
-        robot = robot or robot_for_params(params)
-        return cls(robot, robot.nominal_vehicle(), **_rotorcraft_options(scenario, seeds))
 
-    return build
+# Each constructor names its class when called, so a test may put an oracle in its place.
+def _rigid_exact(scenario, seeds, params, robot) -> Plant:
+    return _rotorcraft_plant(RigidExactPlant, scenario, seeds, params, robot)
+
+
+def _multibody(scenario, seeds, params, robot) -> Plant:
+    return _rotorcraft_plant(MultibodyPlant, scenario, seeds, params, robot)
+
+
+def _rigid_pitch_exact(scenario, seeds, params, robot) -> Plant:
+    return _rotorcraft_plant(RigidPitchExactPlant, scenario, seeds, params, robot)
 
 
 PLANTS: dict[str, PlantConstructor] = {
     "paper": _paper,
     "rigid-lumped": _rigid_lumped,
-    "rigid-exact": _rotorcraft(RigidExactPlant),
-    "multibody": _rotorcraft(MultibodyPlant),
+    "rigid-exact": _rigid_exact,
+    "multibody": _multibody,
 }
 """The plants a run spec names (``aero-pin simulate --plant``), in rising fidelity."""
 
@@ -94,7 +103,7 @@ PLANT_NAMES = tuple(PLANTS)
 """Plants ``aero-pin simulate --plant`` and a run spec accept."""
 
 STUDY_PLANTS: dict[str, PlantConstructor] = {
-    "rigid-pitch-exact": _rotorcraft(RigidPitchExactPlant),
+    "rigid-pitch-exact": _rigid_pitch_exact,
 }
 """Plants the studies build beside :data:`PLANTS` (:func:`make_study_plant`): a run spec does
 not name them (``aero_pin.sweep`` hashes them with the run spec they share).
