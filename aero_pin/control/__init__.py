@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from functools import partial
-from typing import Any
+from typing import Any, TypeGuard
 
 from aero_pin.control.base import Controller, ControllerState, SlidingModeController
 from aero_pin.control.gains import NFTSMCGains, SMCGains
@@ -40,7 +40,7 @@ def make_controller(
     return lookup(CONTROLLERS, name, "controller")(gains=gains)
 
 
-def is_builtin_controller(controller: Controller) -> bool:
+def is_builtin_controller(controller: Controller) -> TypeGuard[SlidingModeController]:
     """True when ``controller`` is exactly what :func:`make_controller` builds under its name
     (a subclass, even of a built-in class, is a user's controller: it may override the law)."""
     build = CONTROLLERS.get(controller.name)

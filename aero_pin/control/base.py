@@ -142,6 +142,9 @@ class SlidingModeController(Controller):
 
     has_sliding_variable = True
 
+    gains: Any
+    """The controller's gains, a :attr:`gains_type`."""
+
     gains_type: ClassVar[type]
     """The gains dataclass this family takes (:class:`~aero_pin.control.gains.NFTSMCGains`,
     :class:`~aero_pin.control.gains.SMCGains`)."""

@@ -13,7 +13,7 @@ naming its class), which a run spec does when it is made.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import tomli_w
 
@@ -58,7 +58,8 @@ def _schedule_entries(schedule: EffectivenessSchedule) -> list[dict[str, Any]]:
     if cls is NoFault:
         return []
     if cls is ProductEffectiveness:
-        return [entry for factor in schedule.factors for entry in _schedule_entries(factor)]
+        factors = cast(ProductEffectiveness, schedule).factors
+        return [entry for factor in factors for entry in _schedule_entries(factor)]
     if cls is PaperFaultSchedule and schedule == PaperFaultSchedule():
         return [{"kind": "paper"}]
     if cls in _SCHEDULE_KEYS:
