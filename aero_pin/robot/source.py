@@ -10,21 +10,49 @@ on the machine, in the installed example-robot-data for Borinot or in the record
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from aero_pin.exceptions import ConfigError, ModelFileNotFoundError, UnknownNameError
+from aero_pin.params import VehicleParams
 from aero_pin.robot.loader import (
+    EXAMPLE_ROBOTS,
     AerialRobot,
-    borinot_urdf_path,
-    load_borinot,
+    example_robot_urdf_path,
+    load_example_robot,
     load_robot,
     load_robot_from_text,
 )
-from aero_pin.robot.sidecar import format_sidecar
+from aero_pin.robot.sidecar import format_sidecar, parse_sidecar
+from aero_pin.robot.urdf_generator import default_sidecar, generate_urdf
 
-SHIPPED_ROBOTS = ("default", "borinot")
-"""Robots named on the command line by ``--robot NAME``."""
+
+def load_generated(params: VehicleParams, source: str) -> AerialRobot:
+    """The generator's robot for ``params`` (the default hexarotor's airframe and arm with
+    another rotor layout), its provenance recorded as ``source``."""
+    robot = load_robot_from_text(generate_urdf(params), format_sidecar(default_sidecar(params)))
+    return replace(robot, source=source)
+
+
+def _example(name: str) -> Callable[[], AerialRobot]:
+    return lambda: load_example_robot(name)
+
+
+SHIPPED_ROBOTS: dict[str, Callable[[], AerialRobot]] = {
+    "default": load_robot,
+    **{name: _example(name) for name in EXAMPLE_ROBOTS},
+    "quadrotor": lambda: load_generated(VehicleParams(rotor_count=4), "quadrotor"),
+    "octorotor": lambda: load_generated(VehicleParams(rotor_count=8), "octorotor"),
+    "coaxial-octorotor": lambda: load_generated(
+        VehicleParams(rotor_count=8, coaxial=True), "coaxial-octorotor"
+    ),
+}
+"""Robots named on the command line by ``--robot NAME``, each with its constructor: the
+toolkit's hexarotor, the example-robot-data robots the toolkit ships a sidecar for
+(:data:`~aero_pin.robot.loader.EXAMPLE_ROBOTS`: Borinot, the hextilt), and the generator's
+quadrotor, octorotor and coaxial octorotor (four arms of two) with the default airframe and
+arm."""
 
 
 def content_sha256(urdf_xml: str, sidecar_toml: str) -> str:
@@ -41,7 +69,7 @@ class RobotSource:
 
     Attributes:
         name: the robot's name (from the URDF).
-        origin: ``"default"``, ``"borinot"`` or the URDF path it was loaded from
+        origin: ``"default"``, a name of :data:`SHIPPED_ROBOTS` or the URDF path it was loaded from
             (provenance; never opened again).
         urdf_xml: the URDF document the models were built from.
         sidecar_toml: the rotor sidecar, as :func:`~aero_pin.robot.sidecar.format_sidecar`
@@ -67,6 +95,11 @@ class RobotSource:
         object.__setattr__(self, "sha256", digest)
         object.__setattr__(self, "package_dirs", tuple(str(p) for p in self.package_dirs))
 
+    @property
+    def n_arm(self) -> int:
+        """Number of arm joints (from the sidecar's ``arm_joints``)."""
+        return len(parse_sidecar(self.sidecar_toml, f"robot {self.name!r} (sidecar)").arm_joints)
+
     @classmethod
     def of(cls, robot: AerialRobot) -> RobotSource:
         """The record of a loaded robot."""
@@ -77,6 +110,11 @@ class RobotSource:
             sidecar_toml=format_sidecar(robot.sidecar),
             package_dirs=robot.package_dirs,
         )
+
+    @property
+    def n_rotors(self) -> int:
+        """The robot's rotor count (read from its sidecar text; no model is built)."""
+        return len(parse_sidecar(self.sidecar_toml, f"robot {self.name!r} (sidecar)").rotors)
 
     def as_dict(self) -> dict:
         """Plain values for a TOML or JSON document."""
@@ -109,9 +147,9 @@ class RobotSource:
 def _mesh_dirs(source: RobotSource) -> tuple[str, ...]:
     """Folders to resolve meshes against on this machine."""
     dirs = [d for d in source.package_dirs if Path(d).is_dir()]
-    if source.origin == "borinot":
+    if source.origin in EXAMPLE_ROBOTS:
         try:
-            urdf = borinot_urdf_path()
+            urdf = example_robot_urdf_path(source.origin)
             dirs = [str(p) for p in urdf.parents if p.name == "share"] + dirs
         except ModelFileNotFoundError:
             pass
@@ -151,7 +189,7 @@ def resolve_robot(
                 f"unknown robot {robot!r}; shipped robots: {', '.join(SHIPPED_ROBOTS)} "
                 "(or give --urdf PATH --rotors PATH)"
             )
-        return load_borinot() if robot == "borinot" else load_robot()
+        return SHIPPED_ROBOTS[robot]()
     if urdf is None and rotors is not None:
         raise ConfigError("--rotors needs --urdf (the sidecar belongs to a URDF)")
     return load_robot(urdf, rotors)

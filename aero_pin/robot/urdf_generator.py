@@ -1,16 +1,23 @@
-"""Generate the URDF of the hexarotor with its 2-DOF arm, and its rotor sidecar.
+"""Generate the URDF of a multirotor with the 2-DOF arm, and its rotor sidecar.
 
-The generator is the source of truth for the default robot: ``urdf/`` holds its output,
-and a test proves the committed files equal it. Variants (arm mass, link lengths, mount
-offset, rotor radius) are one call away::
+The generator is the source of truth for the default robot (the hexarotor) and the shipped
+quadrotor and octorotor: ``urdf/`` holds its output, and a test proves the committed files
+equal it. Variants (arm mass, link lengths, mount offset, rotor radius, rotor count, spin
+pattern, coaxial pairs) are one call away::
 
     from aero_pin.params import VehicleParams, ArmParams
     xml = generate_urdf(VehicleParams(arm=ArmParams(tip_mass_kg=0.5)))
+    quad = generate_urdf(VehicleParams(rotor_count=4))
 
-Geometry (FLU body frame, origin at the airframe CoM): rotor k at azimuth
-180 deg + 60 deg (k - 1), radius l, thrust along +z; shoulder ``mount_below_com_m`` below
-the CoM; both arm joints revolute about +y, q = 0 hanging straight down, q > 0 swinging the
-arm towards -x; massless links with point masses at the elbow and the tip.
+Geometry (FLU body frame, origin at the airframe CoM): rotor k at the azimuth and height of
+:class:`~aero_pin.params.VehicleParams` (the hexarotor: 180 deg + 60 deg (k - 1)), radius l,
+thrust along +z; shoulder ``mount_below_com_m`` below the CoM; both arm joints revolute
+about +y, q = 0 hanging straight down, q > 0 swinging the arm towards -x; massless links
+with point masses at the elbow and the tip.
+
+``arm_joints=n`` builds the same planar arm with n joints (:func:`arm_links`): n = 2 is the
+arm above; any other n splits its reach L1 + L2 and its mass m1 into n equal links, each
+with its point mass at its far end.
 """
 
 from __future__ import annotations
@@ -18,12 +25,16 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from aero_pin.exceptions import ConfigError
 from aero_pin.params import VehicleParams
 from aero_pin.robot.sidecar import RotorSidecar, RotorSpec, format_sidecar
 
 ROBOT_NAME = "aero_pin_hexarotor"
+"""The default robot's name (six rotors in one plane)."""
+_PLANAR_NAMES = {4: "quadrotor", 6: "hexarotor", 8: "octorotor"}
 BASE_LINK = "base_link"
 ARM_JOINTS = ("arm_joint_1", "arm_joint_2")
+"""The default robot's arm joints."""
 TIP_FRAME = "arm_tip"
 
 _BODY_RADIUS_M = 0.12
@@ -42,10 +53,46 @@ def _xyz(x: float, y: float, z: float) -> str:
     return f"{_f(x)} {_f(y)} {_f(z)}"
 
 
+def robot_name(params: VehicleParams) -> str:
+    """The generated robot's name: ``aero_pin_hexarotor`` for six rotors in one plane,
+    ``aero_pin_quadrotor`` / ``aero_pin_octorotor``, ``aero_pin_coaxial_<n>`` for coaxial
+    pairs, ``aero_pin_<n>_rotor`` otherwise."""
+    n = params.rotor_count
+    if params.coaxial:
+        return f"aero_pin_coaxial_{n}"
+    return f"aero_pin_{_PLANAR_NAMES[n]}" if n in _PLANAR_NAMES else f"aero_pin_{n}_rotor"
+
+
 def rotor_positions_m(params: VehicleParams) -> list[tuple[float, float, float]]:
-    """Rotor centres in the body frame [m], rotors 1..6."""
+    """Rotor centres in the body frame [m], rotors 1..n."""
     r = params.rotor_radius_m
-    return [(r * math.cos(a), r * math.sin(a), 0.0) for a in params.rotor_azimuths_rad]
+    return [
+        (r * math.cos(a), r * math.sin(a), z)
+        for a, z in zip(params.rotor_azimuths_rad, params.rotor_heights_m, strict=True)
+    ]
+
+
+def arm_joint_names(arm_joints: int = 2) -> tuple[str, ...]:
+    """Names of the generated arm's joints: ``arm_joint_1`` .. ``arm_joint_n``."""
+    return tuple(f"arm_joint_{i}" for i in range(1, arm_joints + 1))
+
+
+def arm_links(params: VehicleParams, arm_joints: int = 2) -> tuple[tuple[float, float], ...]:
+    """(length [m], point mass at its far end [kg]) of each arm link, shoulder first.
+
+    Two joints: (L1, elbow mass), (L2, tip mass). Any other count n >= 1: n links of
+    (L1 + L2) / n carrying m1 / n each (the same reach and mass).
+
+    Raises:
+        ConfigError: ``arm_joints`` is not an integer >= 1.
+    """
+    if isinstance(arm_joints, bool) or not isinstance(arm_joints, int) or arm_joints < 1:
+        raise ConfigError(f"arm_joints = {arm_joints!r}; need an integer >= 1")
+    arm = params.arm
+    if arm_joints == 2:
+        return ((arm.link1_m, arm.elbow_mass_kg), (arm.link2_m, arm.tip_mass_kg))
+    reach = arm.link1_m + arm.link2_m
+    return ((reach / arm_joints, arm.mass_kg / arm_joints),) * arm_joints
 
 
 def _inertial(mass_kg: float, xyz: tuple[float, float, float], diag: tuple[float, ...]) -> str:
@@ -97,8 +144,10 @@ def _revolute_joint(name: str, parent: str, child: str, xyz: tuple[float, float,
     )
 
 
-def generate_urdf(params: VehicleParams | None = None) -> str:
-    """URDF text of the hexarotor with its arm, for ``params`` (defaults: docs/design.md 2.1).
+def generate_urdf(params: VehicleParams | None = None, *, arm_joints: int = 2) -> str:
+    """URDF text of the multirotor with its arm, for ``params`` (defaults: docs/design.md 2.1).
+
+    ``arm_joints``: the arm's joint count (:func:`arm_links`; 2 is the default robot).
 
     Returns:
         The URDF document as a string (deterministic: the same params give the same bytes).
@@ -109,7 +158,7 @@ def generate_urdf(params: VehicleParams | None = None) -> str:
     out = [
         '<?xml version="1.0"?>\n',
         "<!-- Generated by aero_pin.robot.urdf_generator; do not edit by hand. -->\n",
-        f'<robot name="{ROBOT_NAME}">\n',
+        f'<robot name="{robot_name(p)}">\n',
         _material("airframe", "0.25 0.3 0.38 1"),
         _material("boom", "0.15 0.15 0.15 1"),
         _material("prop_ccw", "0.2 0.6 0.9 0.8"),
@@ -124,7 +173,8 @@ def generate_urdf(params: VehicleParams | None = None) -> str:
             "airframe",
         )
     ]
-    for (x, y, _), azimuth in zip(rotor_positions_m(p), p.rotor_azimuths_rad, strict=True):
+    arms = zip(rotor_positions_m(p)[: p.arm_count], p.rotor_azimuths_rad, strict=False)
+    for (x, y, _), azimuth in arms:
         boom = f'<box size="{_f(p.rotor_radius_m)} 0.02 0.02"/>'
         body_visuals.append(_visual(boom, (x / 2, y / 2, 0.0), "boom", f"0 0 {_f(azimuth)}"))
     out += [f'  <link name="{BASE_LINK}">\n']
@@ -142,28 +192,27 @@ def generate_urdf(params: VehicleParams | None = None) -> str:
             _fixed_joint(f"rotor_{k}_joint", BASE_LINK, f"rotor_{k}", (x, y, z)),
         ]
     link_rod = f'<cylinder radius="{_f(_LINK_RADIUS_M)}" length="{{length}}"/>'
-    links = (
-        ("arm_link_1", arm.link1_m, arm.elbow_mass_kg, BASE_LINK, -arm.mount_below_com_m),
-        ("arm_link_2", arm.link2_m, arm.tip_mass_kg, "arm_link_1", -arm.link1_m),
-    )
-    for joint, (link, length, mass, parent, offset_z) in zip(ARM_JOINTS, links, strict=True):
+    parent, offset_z = BASE_LINK, -arm.mount_below_com_m
+    for i, (length, mass) in enumerate(arm_links(p, arm_joints), start=1):
+        link = f"arm_link_{i}"
         out += [
             f'  <link name="{link}">\n',
             _inertial(mass, (0.0, 0.0, -length), (0.0, 0.0, 0.0)),
             _visual(link_rod.format(length=_f(length)), (0.0, 0.0, -length / 2), "arm"),
             _visual('<sphere radius="0.02"/>', (0.0, 0.0, -length), "mass"),
             "  </link>\n",
-            _revolute_joint(joint, parent, link, (0.0, 0.0, offset_z)),
+            _revolute_joint(f"arm_joint_{i}", parent, link, (0.0, 0.0, offset_z)),
         ]
+        parent, offset_z = link, -length
     out += [
         f'  <link name="{TIP_FRAME}"/>\n',
-        _fixed_joint(f"{TIP_FRAME}_joint", "arm_link_2", TIP_FRAME, (0.0, 0.0, -arm.link2_m)),
+        _fixed_joint(f"{TIP_FRAME}_joint", parent, TIP_FRAME, (0.0, 0.0, offset_z)),
         "</robot>\n",
     ]
     return "".join(out)
 
 
-def default_sidecar(params: VehicleParams | None = None) -> RotorSidecar:
+def default_sidecar(params: VehicleParams | None = None, *, arm_joints: int = 2) -> RotorSidecar:
     """The rotor sidecar of the generated robot: spin directions, k_m, thrust limits."""
     p = params or VehicleParams()
     rotors = tuple(
@@ -176,9 +225,9 @@ def default_sidecar(params: VehicleParams | None = None) -> RotorSidecar:
         for k, spin in enumerate(p.spin_directions, start=1)
     )
     return RotorSidecar(
-        robot=ROBOT_NAME,
+        robot=robot_name(p),
         base_link=BASE_LINK,
-        arm_joints=ARM_JOINTS,
+        arm_joints=arm_joint_names(arm_joints),
         yaw_moment_coeff_m=p.yaw_moment_coeff_m,
         gravity_m_s2=p.gravity_m_s2,
         rotors=rotors,
@@ -186,15 +235,17 @@ def default_sidecar(params: VehicleParams | None = None) -> RotorSidecar:
     )
 
 
-def generate_sidecar(params: VehicleParams | None = None) -> str:
-    """TOML text of the rotor sidecar for ``params``."""
-    return format_sidecar(default_sidecar(params))
+def generate_sidecar(params: VehicleParams | None = None, *, arm_joints: int = 2) -> str:
+    """TOML text of the rotor sidecar for ``params`` (and ``arm_joints``)."""
+    return format_sidecar(default_sidecar(params, arm_joints=arm_joints))
 
 
 def write_robot_files(
-    directory: str | Path, params: VehicleParams | None = None
+    directory: str | Path, params: VehicleParams | None = None, *, arm_joints: int = 2
 ) -> tuple[Path, Path]:
-    """Write ``<dir>/aero_pin_hexarotor.urdf`` and ``.rotors.toml`` atomically.
+    """Write ``<dir>/<robot name>.urdf`` and ``.rotors.toml`` atomically (for the default
+    robot ``aero_pin_hexarotor.urdf``; ``arm_joints``: the arm's joint count,
+    :func:`arm_links`).
 
     Returns:
         The two paths written.
@@ -202,8 +253,9 @@ def write_robot_files(
     from aero_pin.io import atomic_write_text
 
     directory = Path(directory)
-    urdf_path = directory / f"{ROBOT_NAME}.urdf"
-    sidecar_path = directory / f"{ROBOT_NAME}.rotors.toml"
-    atomic_write_text(urdf_path, generate_urdf(params))
-    atomic_write_text(sidecar_path, generate_sidecar(params))
+    name = robot_name(params or VehicleParams())
+    urdf_path = directory / f"{name}.urdf"
+    sidecar_path = directory / f"{name}.rotors.toml"
+    atomic_write_text(urdf_path, generate_urdf(params, arm_joints=arm_joints))
+    atomic_write_text(sidecar_path, generate_sidecar(params, arm_joints=arm_joints))
     return urdf_path, sidecar_path

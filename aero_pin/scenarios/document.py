@@ -118,7 +118,7 @@ def scenario_document(scenario: Scenario) -> dict[str, Any]:
             "start_s": float(scenario.arm_term_start_s),
             "end_s": float(scenario.arm_term_end_s),
         },
-        "arm_motion": _arm_motion(scenario.arm_motion),
+        "arm_motion": _arm_motion(scenario.arm_motion) | {"fit": scenario.arm_motion_fit},
     }
 
 
