@@ -61,9 +61,10 @@ import numpy as np
 from aero_pin.control.base import Controller
 from aero_pin.control.feedforward import FeedForward
 from aero_pin.control.gains import NFTSMCGains
-from aero_pin.control.law import ControlLaw, has_kernel_law
+from aero_pin.control.law import ControlLaw, has_kernel_law, inner_timings
 from aero_pin.exceptions import ConfigError, DimensionError
 from aero_pin.kernels import cascade as kernels
+from aero_pin.timing import Timing, require_timing
 
 PAPER_ROWS = [2, 3, 4, 5]
 
@@ -193,7 +194,8 @@ class CascadeLaw(ControlLaw):
         allocation: the (6, n) allocation matrix of n rotors (thrusts -> body wrench about the
             CoM).
         thrust_limits_n: per-rotor (min, max) [N].
-        dt_s: control period [s].
+        timing: the run's timing (the reference filter is discretised at its ``dt_s``; the
+            loop refuses to run the law at another period).
         settings: the cascade's own choices.
     """
 
@@ -202,7 +204,7 @@ class CascadeLaw(ControlLaw):
         controller: Controller,
         allocation: np.ndarray,
         thrust_limits_n: tuple[np.ndarray, np.ndarray],
-        dt_s: float,
+        timing: Timing,
         settings: CascadeSettings | None = None,
         input_gain: np.ndarray | None = None,
         gravity_m_s2: float | None = None,
@@ -218,13 +220,15 @@ class CascadeLaw(ControlLaw):
                 f"{type(self).__name__} overrides {', '.join(overridden)}: the cascade runs as "
                 "compiled kernels that do not call these methods; override __call__ instead"
             )
+        self.timing = require_timing(timing, "the cascade law")
+        dt_s = self.timing.dt_s
         self.controller = controller
         self.feedforward = feedforward or FeedForward()
         self.name = f"cascade-{controller.name}"
         self.settings = settings or CascadeSettings()
         self.allocation = np.asarray(allocation, dtype=float)
         self._pinv = np.linalg.pinv(self.allocation[PAPER_ROWS])
-        self._torque_rows = self.allocation[3:6].copy()
+        self._input_rows = self.allocation[list(PAPER_ROWS)].copy()
         self._t_min, self._t_max = (np.asarray(x, dtype=float) for x in thrust_limits_n)
         omega = self.settings.filter_rad_s
         if omega is None:
@@ -238,7 +242,7 @@ class CascadeLaw(ControlLaw):
             )
         self.filter_rad_s = float(omega)
         self._omega = self.filter_rad_s
-        self._dt = float(dt_s)
+        self._dt = dt_s
         self.tilt_accel_limit_rad_s2 = None
         if input_gain is not None and gravity_m_s2 is not None:
             self.tilt_accel_limit_rad_s2 = tilt_accel_limit_rad_s2(
@@ -247,7 +251,7 @@ class CascadeLaw(ControlLaw):
         self._accel_limit = self.tilt_accel_limit_rad_s2
         self._constants = kernels.pack_constants(
             self._pinv,
-            self._torque_rows,
+            self._input_rows,
             self._t_min,
             self._t_max,
             self._omega,
@@ -255,6 +259,10 @@ class CascadeLaw(ControlLaw):
             self.settings.max_tilt_rad,
             self._accel_limit,
         )
+
+    def part_timings(self) -> dict[str, Timing | None]:
+        """The cascade (its filter's period), its controller and its feed-forward."""
+        return {"the cascade law": self.timing} | inner_timings(self.controller, self.feedforward)
 
     def _errors(self, state: CascadeState, x1, x2, target):
         """``(e, e_dot, xdd_ref)`` (N, 6): the set-points' errors, roll and pitch against the
