@@ -103,11 +103,41 @@ def test_the_hextilt_flies_paper_exp1_with_sized_gains_and_not_without():
     assert sizing.time_scale == pytest.approx(9.479, abs=1e-3)
     assert sizing.nominal.inertia_kg_m2[1] == pytest.approx(0.01939, abs=1e-5)
     scenario = dataclasses.replace(load_scenario("paper-exp1"), duration_s=3.0)
+    # the paper's gains, given as built (a built controller is not resized), with the sized
+    # nominal model the plants now take: still diverges (each half alone is not enough)
     with pytest.raises(SimulationDiverged, match="tilted"):
-        run(run_spec(scenario, "rigid-exact", robot=hextilt), robot=hextilt)
+        run(run_spec(scenario, "rigid-exact", NFTSMC(), robot=hextilt), robot=hextilt)
     sized = _SizedRobot(**{f.name: getattr(hextilt, f.name) for f in dataclasses.fields(hextilt)})
     spec = run_spec(scenario, "rigid-exact", NFTSMC(sizing.nftsmc()), robot=sized)
     x = np.asarray(run(spec, robot=sized).result.x)[:, 0]
     tilt = np.degrees(np.arccos(np.cos(x[:, 3]) * np.cos(x[:, 4])))
     assert tilt.max() < 15.0 and tilt[-500:].max() < 2.0
     np.testing.assert_allclose(x[-1, :2], (0.4, 0.4), atol=0.01)
+
+
+def test_a_run_spec_sizes_a_named_controller_for_its_robot_and_the_hextilt_flies():
+    # the rule is the default: a controller named in a run spec on a rotorcraft plant gets
+    # gains sized for the spec's robot (Table 2 on the paper's vehicle, and on the paper
+    # plant whatever the robot), and the plants' nominal model the sized inertia
+    from aero_pin.control import NFTSMC
+    from aero_pin.robot.loader import load_robot
+    from aero_pin.robot.source import resolve_robot
+    from aero_pin.scenarios import load_scenario
+    from aero_pin.sim import run, run_spec
+
+    scenario = load_scenario("paper-exp1")
+    hextilt = resolve_robot("hextilt")
+    sized = GainSizing.of(hextilt)
+    spec = run_spec(scenario, "multibody", "nftsmc", "fto", robot=hextilt)
+    assert spec.make_controller().gains == sized.nftsmc()
+    assert sized.time_scale > 9.0
+    paper = NFTSMC().gains
+    on_paper = run_spec(scenario, "paper", "nftsmc", "fto", robot=hextilt)
+    assert on_paper.make_controller().gains == paper
+    assert run_spec(scenario, "multibody", robot=load_robot()).make_controller().gains == paper
+    result = run(spec).result
+    assert result.complete
+    x = result.x[:, 0]
+    np.testing.assert_allclose(x[-1, :3], [0.4, 0.4, 0.0], atol=0.005)  # [m]
+    assert np.abs(x[result.t_s > 5.0, 2]).max() < 0.01  # z holds (U_z: the thrusts' z force)
+    assert np.abs(x[:, 3:5]).max() < np.radians(25.0)

@@ -39,6 +39,7 @@ import numpy as np
 import pinocchio as pin
 
 from aero_pin.arrays import require_robot
+from aero_pin.control.base import Controller
 from aero_pin.control.gains import NFTSMCGains, SMCGains
 from aero_pin.exceptions import ConfigError
 from aero_pin.params import CHANNELS, NominalVehicle, VehicleParams
@@ -153,6 +154,22 @@ class GainSizing:
         """``base`` (default the documented SMC gains) with the attitude channels sped up."""
         base = base or SMCGains.default()
         return base if self.time_scale == 1.0 else base.time_scaled(self.channel_scales)
+
+    def sized(self, gains: NFTSMCGains | SMCGains) -> NFTSMCGains | SMCGains:
+        """``gains`` of either controller family, sped up by the rule."""
+        if isinstance(gains, NFTSMCGains):
+            return self.nftsmc(gains)
+        return self.smc(gains)
+
+
+def sized_controller(name: str, robot: AerialRobot) -> Controller:
+    """The shipped controller called ``name`` (:func:`aero_pin.control.make_controller`) with
+    its default gains sized for ``robot`` by the rule (the defaults themselves on the paper's
+    vehicle)."""
+    from aero_pin.control import make_controller
+
+    controller = make_controller(name)
+    return make_controller(name, GainSizing.of(robot).sized(controller.gains))
 
 
 def sized_gains(robot: AerialRobot) -> NFTSMCGains:

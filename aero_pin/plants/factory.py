@@ -11,6 +11,7 @@ import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from aero_pin.control.sizing import sized_nominal_vehicle
 from aero_pin.disturbances import LumpedArmTerm
 from aero_pin.params import VehicleParams
 from aero_pin.plants.base import Plant
@@ -61,7 +62,7 @@ def _rotorcraft_options(scenario: Scenario, seeds: list[int]) -> dict:
 
 def _rigid_lumped(scenario, seeds, params, robot) -> Plant:
     robot = robot or robot_for_params(params)
-    nominal = robot.nominal_vehicle()
+    nominal = sized_nominal_vehicle(robot)
     arm_term = scenario.arm_term_disturbance(nominal)
     return RigidLumpedPlant(
         robot,
@@ -75,7 +76,7 @@ def _rotorcraft_plant(cls, scenario, seeds, params, robot) -> Plant:
     """A rotorcraft plant of class ``cls`` that takes the robot, its nominal model and the
     scenario's common options."""
     robot = robot or robot_for_params(params)
-    return cls(robot, robot.nominal_vehicle(), **_rotorcraft_options(scenario, seeds))
+    return cls(robot, sized_nominal_vehicle(robot), **_rotorcraft_options(scenario, seeds))
 
 
 # Each constructor names its class when called, so a test may put an oracle in its place.
@@ -131,8 +132,9 @@ def make_plant(
         params: the paper plant's vehicle (default Table 1), and the vehicle the robot is
             generated from when ``robot`` is None.
         robot: the robot of the rotorcraft plants (default: generated from ``params``).
-            Their nominal channel model is the robot's own
-            (:meth:`~aero_pin.robot.AerialRobot.nominal_vehicle`).
+            Their nominal channel model is the robot's own, its inertia sized for the arm
+            (:func:`aero_pin.control.sizing.sized_nominal_vehicle`; Table 1 on the paper's
+            vehicle).
 
     Raises:
         UnknownNameError: ``name`` is not a plant; the message lists the valid ones.

@@ -54,6 +54,7 @@ import tomli_w
 
 from aero_pin.control import Controller
 from aero_pin.control.feedforward import FEEDFORWARDS
+from aero_pin.control.sizing import sized_controller
 from aero_pin.exceptions import ConfigError
 from aero_pin.observers import Observer
 from aero_pin.plants.factory import PLANTS
@@ -302,7 +303,10 @@ def run_spec(
         scenario: the scenario (its seed is the default noise seed).
         plant, controller, observer: names, or built controllers/observers (their options
             are recorded; a user's own by its import path and dataclass fields, see
-            :mod:`aero_pin.sim.components`).
+            :mod:`aero_pin.sim.components`). A controller named on a rotorcraft plant gets
+            its default gains sized for the robot (:mod:`aero_pin.control.sizing`; the
+            paper's Table 2 on the paper's vehicle); the ``paper`` plant flies the paper's
+            vehicle and gains.
         robot: a loaded robot or its record (default: the toolkit's hexarotor).
         seeds: noise seeds, one per batch member (default: the scenario's).
         log_every: keep every n-th sample.
@@ -313,6 +317,9 @@ def run_spec(
 
         robot = load_robot()
     source = robot if isinstance(robot, RobotSource) else RobotSource.of(robot)
+    if isinstance(controller, str) and plant != "paper":
+        loaded = robot if isinstance(robot, AerialRobot) else robot_from_source(robot)
+        controller = sized_controller(controller, loaded)
     return RunSpec(
         scenario=scenario,
         plant=plant,

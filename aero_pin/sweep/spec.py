@@ -61,10 +61,11 @@ from typing import Any
 
 import numpy as np
 
+from aero_pin.control.sizing import sized_controller
 from aero_pin.exceptions import ConfigError
 from aero_pin.params import ArmParams, VehicleParams
 from aero_pin.robot.loader import AerialRobot, load_robot_from_text
-from aero_pin.robot.source import SHIPPED_ROBOTS, RobotSource, resolve_robot
+from aero_pin.robot.source import SHIPPED_ROBOTS, RobotSource, resolve_robot, robot_from_source
 from aero_pin.robot.urdf_generator import generate_sidecar, generate_urdf
 from aero_pin.scenarios import Scenario, load_scenario, parse_scenario
 from aero_pin.scenarios.document import scenario_document
@@ -489,11 +490,13 @@ def build_point(sweep: SweepSpec, point: Point, plants: Sequence[str]) -> PointR
         plants = (str(values["plant"]),)
     log_every = int(values.get("log_every", sweep.log_every))
     specs = {}
+    loaded = robot_from_source(robot) if any(p != "paper" for p in plants) else None
     for controller, observer in pairs:
-        c_spec, o_spec = controller_spec(controller), observer_spec(observer)
-        c_spec = _with_options(c_spec, values, "controller.options.", where)
-        o_spec = _with_options(o_spec, values, "observer.options.", where)
+        o_spec = _with_options(observer_spec(observer), values, "observer.options.", where)
         for plant in plants:
+            # as run_spec: a named controller on a rotorcraft plant is sized for its robot
+            built = controller if plant == "paper" else sized_controller(controller, loaded)
+            c_spec = _with_options(controller_spec(built), values, "controller.options.", where)
             spec = RunSpec(
                 scenario=scenario,
                 plant=plant,
