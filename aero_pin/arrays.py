@@ -103,18 +103,3 @@ def require_unit_quaternion(name: str, quat: np.ndarray) -> np.ndarray:
             f"unit quaternion (| |q| - 1 | <= {QUATERNION_TOLERANCE:g}); normalise it first"
         )
     return quat
-
-
-def require_robot(robot: object, where: str) -> None:
-    """Refuse anything but a loaded :class:`~aero_pin.robot.loader.AerialRobot`.
-
-    Raises:
-        InputTypeError: naming what was given.
-    """
-    from aero_pin.robot.loader import AerialRobot
-
-    if not isinstance(robot, AerialRobot):
-        raise InputTypeError(
-            f"{where}: robot = {robot!r} ({type(robot).__name__}); need an AerialRobot "
-            "(aero_pin.load_robot())"
-        )

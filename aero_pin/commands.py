@@ -39,7 +39,7 @@ BUILTIN_COMMANDS: dict[str, tuple[str, str]] = {
         "the main job: run every study and write report.md and summary.json",
     ),
     "simulate": (
-        "aero_pin.sim.command:COMMAND",
+        "aero_pin.simulate:COMMAND",
         "simulate one scenario and write result.npz and metrics.json",
     ),
     "sweep": (

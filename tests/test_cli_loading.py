@@ -114,7 +114,7 @@ def test_simulate_help_imports_the_simulate_module_alone():
     assert report["exit"] == 0
     assert out.startswith("usage: aero-pin simulate")
     assert "--out" in out
-    assert [name for name in COMMAND_MODULES if name in modules] == ["aero_pin.sim.command"]
+    assert [name for name in COMMAND_MODULES if name in modules] == ["aero_pin.simulate"]
     assert "aero_pin.analysis.reproduce" not in modules
 
 
@@ -172,7 +172,7 @@ def test_a_name_registered_twice_is_refused_naming_both_targets(monkeypatch, cap
     assert out == ""
     assert err == (
         "aero-pin: error: command 'simulate' is registered twice in entry-point group "
-        "aero_pin.commands: aero_pin.sim.command:COMMAND and other_plugin.commands:SIMULATE; "
+        "aero_pin.commands: aero_pin.simulate:COMMAND and other_plugin.commands:SIMULATE; "
         "uninstall one of them\n"
     )
 
@@ -187,7 +187,7 @@ def test_a_name_registered_three_times_names_all_three(monkeypatch, capsys):
 
 
 def test_the_same_target_registered_twice_is_one_command(monkeypatch, capsys):
-    _registered(monkeypatch, *BUILTINS, ("simulate", "aero_pin.sim.command:COMMAND"))
+    _registered(monkeypatch, *BUILTINS, ("simulate", "aero_pin.simulate:COMMAND"))
     with pytest.raises(SystemExit) as stop:
         main(["--help"])
     assert stop.value.code == 0

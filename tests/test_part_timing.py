@@ -25,7 +25,7 @@ from aero_pin.robot.loader import NominalVehicle
 from aero_pin.scenarios import load_scenario
 from aero_pin.sim.compiled import compiled_parts
 from aero_pin.sim.loop import LoopTiming, run_closed_loop
-from aero_pin.sim.rotorcraft_loop import rotorcraft_parts
+from aero_pin.sim.rotorcraft_driver import rotorcraft_parts
 from aero_pin.sim.runner import make_law
 from aero_pin.timing import Timing
 

@@ -1,4 +1,4 @@
-"""The compiled rotorcraft loop (:mod:`aero_pin.sim.rotorcraft_loop`) against the Python loop.
+"""The compiled rotorcraft loop (:mod:`aero_pin.sim.rotorcraft_driver`) against the Python loop.
 
 Both loops call the same kernels and the same Pinocchio functions in the same order, so they
 must log the same bits, stop a diverging run at the same sample, and a batch must equal its
@@ -24,7 +24,7 @@ from aero_pin import scenarios
 from aero_pin.control import NFTSMC, SMC
 from aero_pin.control.feedforward import FeedForward
 from aero_pin.exceptions import ConfigError, SimulationDiverged
-from aero_pin.kernels.rotorcraft_loop import MULTIBODY, RIGID
+from aero_pin.kernels.rotorcraft_generator import MULTIBODY, RIGID
 from aero_pin.observers import FiniteTimeObserver, LinearDOB, NoObserver, ReducedObserver
 from aero_pin.plants.factory import make_plant, make_study_plant
 from aero_pin.plants.multibody import MultibodyPlant
@@ -32,7 +32,7 @@ from aero_pin.robot.loader import load_robot
 from aero_pin.scenarios import list_scenarios
 from aero_pin.scenarios.loader import parse_scenario
 from aero_pin.sim.loop import LOGGED, LoopTiming, run_closed_loop
-from aero_pin.sim.rotorcraft_loop import _outputs, _sees_writes, rotorcraft_parts
+from aero_pin.sim.rotorcraft_driver import _outputs, _sees_writes, rotorcraft_parts
 from aero_pin.sim.runner import make_law
 
 EARLY = {"t_step_s = 8.0": "t_step_s = 0.25", "start_s = 8.0": "start_s = 0.25"}
@@ -446,11 +446,11 @@ def test_each_buffer_that_fails_its_check_is_copied_with_the_same_bits(
 ):
     # a single run with one of its Pinocchio buffers failing _sees_writes (a binding that
     # returned a fresh copy at each read, say) copies that one result and logs the same bits
-    from aero_pin.sim import rotorcraft_loop
+    from aero_pin.sim import rotorcraft_driver
 
     scenario = early("paper-exp1", duration_s=0.3)
     python, _ = run(robot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "python")
-    sees_writes = rotorcraft_loop._sees_writes
+    sees_writes = rotorcraft_driver._sees_writes
     for failing in range(checks):
         seen = []
 
@@ -458,7 +458,7 @@ def test_each_buffer_that_fails_its_check_is_copied_with_the_same_bits(
             seen.append(None)
             return len(seen) - 1 != failing and sees_writes(read, call)
 
-        monkeypatch.setattr(rotorcraft_loop, "_sees_writes", check)
+        monkeypatch.setattr(rotorcraft_driver, "_sees_writes", check)
         compiled, _ = run(robot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "compiled")
         assert len(seen) == checks
         assert_same(compiled, python)

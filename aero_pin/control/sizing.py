@@ -38,12 +38,11 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from aero_pin.arrays import require_robot
 from aero_pin.control.base import Controller
 from aero_pin.control.gains import NFTSMCGains, SMCGains
 from aero_pin.exceptions import ConfigError
 from aero_pin.params import CHANNELS, NominalVehicle, VehicleParams
-from aero_pin.robot.loader import AerialRobot
+from aero_pin.robot.loader import AerialRobot, require_robot
 
 ATTITUDE = tuple(CHANNELS.index(ch) for ch in ("phi", "theta", "psi"))
 """Channels the rule speeds up."""

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from aero_pin.arrays import real_vector, require_robot, require_unit_quaternion
-from aero_pin.robot.loader import AerialRobot
+from aero_pin.arrays import real_vector, require_unit_quaternion
+from aero_pin.robot.loader import AerialRobot, require_robot
 
 
 @dataclass(frozen=True)

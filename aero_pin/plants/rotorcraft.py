@@ -96,7 +96,7 @@ class RotorcraftModel:
 
     Each plant builds its own (:meth:`RotorcraftPlant.loop_model`) from the physics it
     implements; the compiled loop packs it for its kernels
-    (:func:`aero_pin.kernels.rotorcraft_loop.pack_model`) and reads nothing else of the
+    (:func:`aero_pin.kernels.rotorcraft_generator.pack_model`) and reads nothing else of the
     plant but its public Pinocchio calls. Arrays are read-only.
 
     Attributes:

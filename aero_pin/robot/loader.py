@@ -530,3 +530,16 @@ def load_hextilt() -> AerialRobot:
     """example-robot-data's ``hextilt_flying_arm_5`` (tilted rotors, a 5-joint arm) with the
     toolkit's rotor sidecar (docs/design.md 2.5)."""
     return load_example_robot("hextilt")
+
+
+def require_robot(robot: object, where: str) -> None:
+    """Refuse anything but a loaded :class:`AerialRobot`.
+
+    Raises:
+        InputTypeError: naming what was given.
+    """
+    if not isinstance(robot, AerialRobot):
+        raise InputTypeError(
+            f"{where}: robot = {robot!r} ({type(robot).__name__}); need an AerialRobot "
+            "(aero_pin.load_robot())"
+        )

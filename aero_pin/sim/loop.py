@@ -314,7 +314,7 @@ def run_closed_loop(
     Two engines give the same numbers bit for bit: a compiled loop, used when plant, law and
     observer all have compiled forms (the paper plant with a built-in channel law:
     :mod:`aero_pin.sim.compiled`; a built-in rotorcraft plant with a built-in cascade:
-    :mod:`aero_pin.sim.rotorcraft_loop`; both with a built-in observer), and this module's
+    :mod:`aero_pin.sim.rotorcraft_driver`; both with a built-in observer), and this module's
     Python loop, which calls each part once per sample and runs any parts.
 
     Args:
@@ -371,7 +371,7 @@ def run_closed_loop(
     if engine != "python":
         parts = compiled_parts(plant, law, observer, law_state, obs_state, timing.timing)
         if parts is None and plant.robot is not None:
-            from aero_pin.sim.rotorcraft_loop import rotorcraft_parts
+            from aero_pin.sim.rotorcraft_driver import rotorcraft_parts
 
             rotorcraft = rotorcraft_parts(plant, law, observer, law_state, obs_state, timing.timing)
         if parts is None and rotorcraft is None and engine == "compiled":
@@ -397,7 +397,7 @@ def run_closed_loop(
             CHECK_EVERY,
         )
     elif rotorcraft is not None:
-        from aero_pin.sim.rotorcraft_loop import run_rotorcraft
+        from aero_pin.sim.rotorcraft_driver import run_rotorcraft
 
         status, log.count = run_rotorcraft(
             plant,

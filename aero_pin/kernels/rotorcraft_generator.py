@@ -1,6 +1,6 @@
 """The rotorcraft closed loop as a compiled generator that pauses for Pinocchio.
 
-:mod:`aero_pin.sim.rotorcraft_loop` runs the sampled-data loop of
+:mod:`aero_pin.sim.rotorcraft_driver` runs the sampled-data loop of
 :func:`aero_pin.sim.loop.run_closed_loop` on a rotorcraft plant with a built-in cascade and
 observer by iterating :func:`run_chunk`, one generator per chunk of samples. The generator
 does all the work of a sample but the Pinocchio calls and the feed-forward:
@@ -433,7 +433,7 @@ def run_chunk(
     log_extra,
 ):  # fmt: skip
     """Samples ``k_first .. k_stop - 1`` of the loop, as a generator that pauses wherever the
-    plant needs Pinocchio (:mod:`aero_pin.sim.rotorcraft_loop` makes those calls and resumes
+    plant needs Pinocchio (:mod:`aero_pin.sim.rotorcraft_driver` makes those calls and resumes
     it). Per sample it pauses after:
 
     1. :func:`sample_observe`: for the envelope check (:data:`CHECK`) when it is due, and for

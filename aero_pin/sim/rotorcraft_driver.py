@@ -7,7 +7,7 @@ subclass may override a method), a :class:`~aero_pin.control.cascade.CascadeLaw`
 NFTSMC or the SMC with no feed-forward or a built-in one, and a built-in observer.
 
 The loop iterates one compiled generator per chunk of the plant's stage tables
-(:func:`aero_pin.kernels.rotorcraft_loop.run_chunk`, 500 samples; the chunks are those
+(:func:`aero_pin.kernels.rotorcraft_generator.run_chunk`, 500 samples; the chunks are those
 :meth:`aero_pin.plants.time_table.StageTable.stages` reads, so the time-only inputs are the
 same numbers). The generator pauses wherever the plant needs Pinocchio, and this module
 makes the calls: the CF4 stage configurations (``integrate``), each stage's dynamics
@@ -42,7 +42,7 @@ from aero_pin.control.feedforward import ExactFeedForward, FeedForward, LumpedFe
 from aero_pin.control.law import has_kernel_law
 from aero_pin.exceptions import DimensionError
 from aero_pin.kernels import lie_group
-from aero_pin.kernels import rotorcraft_loop as kernels
+from aero_pin.kernels import rotorcraft_generator as kernels
 from aero_pin.kernels.pose import POSE_SIZE
 from aero_pin.plants import signals
 from aero_pin.plants.multibody import MultibodyPlant
