@@ -52,6 +52,8 @@ Arrays:
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -425,13 +427,66 @@ def _stage_wrench(s, ic, pc, wrench, rf, W, sig):
                 sig[ARM_WRENCH, b, c] = reaction[c]
 
 
+class LoopConstants(NamedTuple):
+    """What stays fixed over a run: the plant's packed model (``ic``, ``pc``:
+    :func:`pack_model`), the observer's and the cascade's constants, the plant's
+    thrust-to-force map (n, nv), the rigid body's inertia (3, 3) and the thrusts -> (U_z,
+    torques) rows (4, n)."""
+
+    ic: np.ndarray
+    pc: np.ndarray
+    obs_c: np.ndarray
+    cascade_c: np.ndarray
+    allocation_t: np.ndarray
+    inertia: np.ndarray
+    input_rows: np.ndarray
+
+
+class LoopData(NamedTuple):
+    """The data record (after MuJoCo's mjData): the state, the signals, the work buffers the
+    Pinocchio calls write and read, and the logs, each with the batch as its leading axis
+    (the module docstring names each)."""
+
+    Q: np.ndarray
+    V: np.ndarray
+    sig: np.ndarray
+    command: np.ndarray
+    ref: np.ndarray
+    poses: np.ndarray
+    obs_state: np.ndarray
+    law_p: np.ndarray
+    thrust: np.ndarray
+    wrench: np.ndarray
+    extra: np.ndarray
+    W: np.ndarray
+    raw: np.ndarray
+    minv: np.ndarray
+    qs: np.ndarray
+    vf: np.ndarray
+    af: np.ndarray
+    qf: np.ndarray
+    rf: np.ndarray
+    com: np.ndarray
+    vcom: np.ndarray
+    acom: np.ndarray
+    log: np.ndarray
+    log_extra: np.ndarray
+
+
+class LoopChunk(NamedTuple):
+    """The time-only stage tables of one chunk of samples: effectiveness ``rho`` (C, 3, n),
+    ``additive`` (C, 3, M, 6), the rigid body's ``torque`` (C, 3), the scripted ``arm``
+    (C, 3, 3 n_arm) and the ``servo`` reference (C, 3, n_arm)."""
+
+    rho: np.ndarray
+    additive: np.ndarray
+    torque: np.ndarray
+    arm: np.ndarray
+    servo: np.ndarray
+
+
 @njit(cache=True)
-def run_chunk(
-    k_first, k_stop, n, every, check_every, ic, pc, Q, V, sig, command, ref, poses, obs_c,
-    obs_state, law_p, cascade_c, allocation_t, inertia, rho, additive, torque, arm, servo,
-    thrust, wrench, extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, input_rows, log,
-    log_extra,
-):  # fmt: skip
+def run_chunk(k_first, k_stop, n, every, check_every, constants, data, chunk):
     """Samples ``k_first .. k_stop - 1`` of the loop, as a generator that pauses wherever the
     plant needs Pinocchio (:mod:`aero_pin.sim.rotorcraft_driver` makes those calls and resumes
     it). Per sample it pauses after:
@@ -454,23 +509,22 @@ def run_chunk(
     ``qs`` (the stage configuration, multibody) and, at :data:`LOG`, ``rf`` (the arm
     reaction's RNEA) and ``acom``; after :data:`MOVE`, the point in ``com``, ``vcom``.
 
-    Every array argument stays live across every pause; the generator works on borrowed
-    views of them (:mod:`aero_pin.kernels.borrowed`), so a pause counts no references
-    (docs/design.md 4.11).
+    Every array of the three records stays live across every pause; the generator works on
+    borrowed views of them (:mod:`aero_pin.kernels.borrowed`), so a pause counts no
+    references (docs/design.md 4.11).
 
-    Args: as :func:`sample_observe`, :func:`sample_command` and :func:`sample_log`, plus the
-    time-only chunk of the servo reference ``servo`` (C, 3, n_arm), the per-member
-    workspaces ``W`` (N, :data:`WORK_ROWS`, nv) and the arrays named above.
+    Args:
+        k_first, k_stop: the samples. n: the run's last sample. every: the log's decimation.
+        check_every: samples between two envelope checks.
+        constants: :class:`LoopConstants`. data: :class:`LoopData`. chunk: :class:`LoopChunk`
+            (its rows are samples ``k_first ..``).
     """
+    ic, pc, obs_c, cascade_c, allocation_t, inertia, input_rows = borrowed(constants)
     (
-        ic, pc, Q, V, sig, command, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t,
-        inertia, rho, additive, torque, arm, servo, thrust, wrench, extra, W, raw, minv, qs, vf,
-        af, qf, rf, com, vcom, acom, input_rows, log, log_extra,
-    ) = borrowed((
-        ic, pc, Q, V, sig, command, ref, poses, obs_c, obs_state, law_p, cascade_c, allocation_t,
-        inertia, rho, additive, torque, arm, servo, thrust, wrench, extra, W, raw, minv, qs, vf,
-        af, qf, rf, com, vcom, acom, input_rows, log, log_extra,
-    ))  # fmt: skip
+        Q, V, sig, command, ref, poses, obs_state, law_p, thrust, wrench, extra, W, raw, minv,
+        qs, vf, af, qf, rf, com, vcom, acom, log, log_extra,
+    ) = borrowed(data)  # fmt: skip
+    rho, additive, torque, arm, servo = borrowed(chunk)
     kind = ic[KIND]
     for k in range(k_first, k_stop):
         i = k - k_first

@@ -199,20 +199,27 @@ def run_rotorcraft(
     if multibody:
         move_point, log_point = _multibody_point_calls(plant, Q, V, W, points, rf_rows)
         move_point()
+    fixed = kernels.LoopConstants(
+        ints,
+        floats,
+        parts.obs_constants,
+        parts.cascade_constants,
+        constants.allocation_t,
+        constants.inertia_kg_m2,
+        constants.input_allocation,
+    )
+    data = kernels.LoopData(
+        Q, V, sig, command, ref, poses, parts.obs_state, parts.law_params, thrust, wrench,
+        extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, log.buffer, extra_log,
+    )  # fmt: skip
     while k0 <= n and not status:
         tables = chunks.at(k0)
         rho, additive, torque, arm, servo = (
             tables[name] for name in ("rho", "additive", "torque", "arm", "servo")
         )
         k_stop = min(n + 1, k0 + arm.shape[0])
-        for event in kernels.run_chunk(
-            k0, k_stop, n, every, check_every, ints, floats, Q, V, sig, command, ref, poses,
-            parts.obs_constants, parts.obs_state, parts.law_params, parts.cascade_constants,
-            constants.allocation_t, constants.inertia_kg_m2, rho, additive, torque, arm, servo,
-            thrust,
-            wrench, extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom,
-            constants.input_allocation, log.buffer, extra_log,
-        ):  # fmt: skip
+        chunk = kernels.LoopChunk(rho, additive, torque, arm, servo)
+        for event in kernels.run_chunk(k0, k_stop, n, every, check_every, fixed, data, chunk):
             if event < LOG or event >= RNEA:  # a stage's Pinocchio calls
                 stage_calls[event]()
             elif event == MOVE:
