@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from aero_pin.exceptions import ConfigError
-from aero_pin.robot.loader import CONTROL_ROWS, AerialRobot, control_rank
+from aero_pin.robot.loader import CONTROL_ROWS, AerialRobot
 from aero_pin.scenarios import Scenario
 
 
@@ -40,7 +40,7 @@ def require_flyable(robot: AerialRobot, study: str) -> None:
     Raises:
         ConfigError: naming the study, the rotor count and the rank.
     """
-    rank = control_rank(robot.allocation)
+    rank = robot.control_rank()
     if rank < len(CONTROL_ROWS):
         raise ConfigError(
             f"{study} cannot use robot {robot.name!r}: its {robot.n_rotors} rotors' allocation "

@@ -116,6 +116,13 @@ class AerialRobot:
         """Number of arm joints."""
         return len(self.arm_joint_names)
 
+    def control_rank(self) -> int:
+        """:func:`control_rank` of the allocation, torque rows over the longest rotor arm:
+        4 when the rotors control thrust, roll, pitch and yaw independently."""
+        return control_rank(
+            self.allocation, length_scale_m(self.rotor_positions_m, self.airframe_com_m)
+        )
+
     @property
     def n_rotors(self) -> int:
         """Number of rotors (the sidecar's; every rotor array is this wide)."""
@@ -432,7 +439,7 @@ def assemble_robot(
         about_point_m=com,
     )
     if check_physical:
-        require_controllable(alloc, where)
+        require_controllable(alloc, length_scale_m(positions, com), where)
     return AerialRobot(
         name=model.name,
         model=model,
@@ -463,21 +470,34 @@ RANK_TOLERANCE = 1e-9
 """Relative singular-value threshold of the rank check (of the largest singular value)."""
 
 
-def control_rank(allocation: np.ndarray) -> int:
-    """Rank of the allocation's thrust and torque rows (:data:`CONTROL_ROWS`), (6, n) in."""
+def length_scale_m(positions_m: np.ndarray, com_m: np.ndarray) -> float:
+    """The longest rotor arm from the airframe CoM [m] (1 when every rotor sits on it): what
+    the torque rows are divided by so that every row of the allocation is in N."""
+    arms = np.linalg.norm(np.asarray(positions_m) - np.asarray(com_m), axis=1)
+    return float(arms.max()) if arms.size and arms.max() > 0 else 1.0
+
+
+def control_rank(allocation: np.ndarray, length_scale: float = 1.0) -> int:
+    """Rank of the allocation's thrust and torque rows (:data:`CONTROL_ROWS`; ``allocation``
+    (6, n)), its torque rows divided by ``length_scale`` [m] (:func:`length_scale_m`) so that
+    the rows compare in N; singular values within :data:`RANK_TOLERANCE` of the largest count
+    as zero."""
     rows = np.asarray(allocation, dtype=float)[list(CONTROL_ROWS)]
+    rows = rows * np.array([1.0] + [1.0 / length_scale] * 3)[:, None]
     singular = np.linalg.svd(rows, compute_uv=False)
-    return int(np.sum(singular > RANK_TOLERANCE * max(float(singular[0]), 1e-300)))
+    if singular.size == 0 or singular[0] == 0:
+        return 0
+    return int(np.sum(singular > RANK_TOLERANCE * singular[0]))
 
 
-def require_controllable(allocation: np.ndarray, where: str) -> None:
+def require_controllable(allocation: np.ndarray, length_scale: float, where: str) -> None:
     """Refuse a rotor layout whose thrusts cannot produce every combination of thrust, roll,
-    pitch and yaw torque (the rank of :data:`CONTROL_ROWS` must be 4).
+    pitch and yaw torque (:func:`control_rank` must be 4).
 
     Raises:
         RobotModelError: naming the rank and the rotor count.
     """
-    rank = control_rank(allocation)
+    rank = control_rank(allocation, length_scale)
     if rank < len(CONTROL_ROWS):
         raise RobotModelError(
             f"{where}: the {allocation.shape[1]} rotors' allocation has rank {rank} on thrust "

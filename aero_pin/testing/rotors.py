@@ -17,14 +17,20 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import linprog
 
-from aero_pin.robot.loader import AerialRobot
+from aero_pin.robot.loader import (
+    CONTROL_ROWS,
+    RANK_TOLERANCE,
+    AerialRobot,
+    control_rank,
+    length_scale_m,
+)
 from aero_pin.testing.result import CheckResult, asserting, fmt
 
 AXIS_NAMES = ("fx", "fy", "fz", "tx", "ty", "tz")
-ATTITUDE_ROWS = (2, 3, 4, 5)
+ATTITUDE_ROWS = CONTROL_ROWS
 """Rows a multirotor must produce independently: thrust fz and the torques tx, ty, tz."""
 EXACT_TOLERANCE = 1e-10
-RANK_RTOL = 1e-9
+RANK_RTOL = RANK_TOLERANCE
 LP_TOL = 1e-9
 
 
@@ -65,8 +71,7 @@ def _frame_axes(robot: AerialRobot) -> np.ndarray:
 
 
 def _length_scale(robot: AerialRobot) -> float:
-    arms = np.linalg.norm(robot.rotor_positions_m - robot.airframe_com_m, axis=1)
-    return float(arms.max()) if arms.max() > 0 else 1.0
+    return length_scale_m(robot.rotor_positions_m, robot.airframe_com_m)
 
 
 def _scaled(robot: AerialRobot, matrix: np.ndarray) -> np.ndarray:
@@ -248,7 +253,7 @@ def check_allocation_rank(robot: AerialRobot) -> CheckResult:
     rows); the result says which of the six wrench directions the rotors can produce."""
     A = _scaled(robot, robot.allocation)
     rank6, s6, basis = _rank(A)
-    rank4, s4, _ = _rank(A[list(ATTITUDE_ROWS)])
+    rank4 = robot.control_rank()
     produced: list[str] = []
     coupled: list[str] = []
     impossible: list[str] = []
@@ -562,7 +567,7 @@ def check_single_rotor_loss(
     for k in range(n):
         keep = [j for j in range(n) if j != k]
         Ak, lo_k, hi_k = A[:, keep], lo[keep], hi[keep]
-        rank4, _, _ = _rank(_scaled(robot, Ak)[list(ATTITUDE_ROWS)])
+        rank4 = control_rank(Ak, _length_scale(robot))
         delta, T = _max_interior(robot, Ak, w, lo_k, hi_k)
         ok = rank4 == 4 and delta > LP_TOL
         entry = {"attitude_rank": rank4, "interior_margin": delta, "survivable": ok}
