@@ -107,9 +107,9 @@ def coarse_sweeps_section(
     (vm, vm_out, vm_text, vm_images, vm_rel), (fe, fe_out, fe_text, fe_images, fe_rel) = parts[:2]
     (cmp, cmp_out, cmp_text, cmp_images, cmp_rel) = parts[2]
     own = "the default hexarotor" if robot is None else robot.name
-    other = compared_robot(robot)
+    other = cmp.robot  # the compared robot's record, as the sweep flew it
     comparison = envelope_comparison(
-        summary[fe.name], summary[cmp.name], own, f"the {other.source} ({other.name})"
+        summary[fe.name], summary[cmp.name], own, f"the {other.origin} ({other.name})"
     )
     robot_note = (
         ""
@@ -139,7 +139,7 @@ at a thrust limit for more than 0.5 s. {fe_text}
 
 {fe_images}
 
-**The same envelope on the {other.source}** ({cmp_out.n_points} points; tables in
+**The same envelope on the {other.origin}** ({cmp_out.n_points} points; tables in
 `{cmp_rel.as_posix()}/`): the same airframe, arm and controllers with {other.n_rotors}
 rotors. {cmp_text}
 

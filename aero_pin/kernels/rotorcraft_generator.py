@@ -32,7 +32,7 @@ Arrays:
   stage of a logged sample, from the driver (for one member, Pinocchio's own ``com[0]``,
   ``vcom[0]``, ``acom[0]``, read in place);
 * ``ref`` (3, N, 2): the attitude-reference filter's value, rate and acceleration;
-* ``ic``, ``pc``: the plant's :class:`~aero_pin.plants.rotorcraft.RotorcraftModel` packed by
+* ``ic``, ``pc``: the plant's :class:`~aero_pin.plants.loop_model.RotorcraftModel` packed by
   :func:`pack_model`: integers (:data:`OBS_CODE` .. :data:`COL_AREF`, then from
   :data:`ARM_Q` the arm's q indices and its v indices) and floats (:data:`FLOAT_LAYOUT`);
 * ``W`` (N, :data:`WORK_ROWS`, nv): each member's CF4 workspace
@@ -112,7 +112,7 @@ FLOAT_LAYOUT = (
     ("thrust_min_n", -1),
     ("thrust_max_n", -1),
 )
-"""``pc``: the float fields of :class:`aero_pin.plants.rotorcraft.RotorcraftModel` the
+"""``pc``: the float fields of :class:`aero_pin.plants.loop_model.RotorcraftModel` the
 kernels read, in order, with their widths (-1: one per rotor, last; a field the plant does
 not have is zeros): gravity [m/s^2], the rigid body's mass [kg], the servo's k_p [1/s^2] and
 k_d [1/s], the nominal input gains and Euler coefficients, the channel point and the rigid
@@ -120,15 +120,17 @@ body's base offset in the base frame [m], the CF4 constants, the rigid-exact twi
 the arm reaction's wrench map (6 x 6 each, row-major), and the rotor limits [N]."""
 
 
-def _float_offsets() -> dict[str, int]:
+def _float_slices(n_rotors: int) -> dict[str, slice]:
+    """Each field of :data:`FLOAT_LAYOUT` in ``pc`` for ``n_rotors`` rotors."""
     out, start = {}, 0
     for name, width in FLOAT_LAYOUT:
-        out[name] = start
-        start += max(width, 0)
+        width = n_rotors if width < 0 else width
+        out[name] = slice(start, start + width)
+        start += width
     return out
 
 
-_OFFSETS = _float_offsets()
+_OFFSETS = {name: where.start for name, where in _float_slices(0).items()}
 GRAVITY, MASS = _OFFSETS["gravity_m_s2"], _OFFSETS["mass_kg"]
 KP, KD = _OFFSETS["servo_kp"], _OFFSETS["servo_kd"]
 GAIN, GYRO = _OFFSETS["input_gain"], _OFFSETS["gyro_coeff"]
@@ -141,13 +143,13 @@ LIMITS = _OFFSETS["thrust_min_n"]
 
 def float_count(n_rotors: int) -> int:
     """The length of ``pc`` for ``n_rotors`` rotors."""
-    return sum(n_rotors if width < 0 else width for _, width in FLOAT_LAYOUT)
+    return _float_slices(n_rotors)[FLOAT_LAYOUT[-1][0]].stop
 
 
 def pack_model(
     model, columns: dict[str, slice], obs_code: int, law_code: int, has_ff: bool
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``(ic, pc)``: a :class:`aero_pin.plants.rotorcraft.RotorcraftModel`, the log's layout
+    """``(ic, pc)``: a :class:`aero_pin.plants.loop_model.RotorcraftModel`, the log's layout
     and the codes of the law and the observer as the kernels read them (:data:`FLOAT_LAYOUT`
     and the integer constants :data:`OBS_CODE` .. :data:`ARM_Q`).
 
@@ -180,17 +182,11 @@ def pack_model(
     ic[COL_AREF] = columns["attitude_reference_rad"].start
     ic[ARM_Q : ARM_Q + n_arm] = model.arm_q_idx
     ic[ARM_Q + n_arm :] = model.arm_v_idx
-    values = {
-        "reaction_to_com": None if model.reaction is None else model.reaction.to_com,
-        **{name: getattr(model, name) for name, _ in FLOAT_LAYOUT if name != "reaction_to_com"},
-    }
     pc = np.zeros(float_count(n_rotors))
-    start = 0
-    for name, width in FLOAT_LAYOUT:
-        width = n_rotors if width < 0 else width
-        if values[name] is not None:
-            pc[start : start + width] = np.ravel(values[name])
-        start += width
+    for name, where in _float_slices(n_rotors).items():
+        value = getattr(model, name)
+        if value is not None:
+            pc[where] = np.ravel(value)
     return ic, pc
 
 

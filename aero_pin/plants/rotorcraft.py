@@ -32,7 +32,6 @@ held conversion is off by O(h |omega|) ~ 1e-3 of d inside a 1 ms period).
 from __future__ import annotations
 
 from abc import abstractmethod
-from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -56,6 +55,7 @@ from aero_pin.kernels.pose import POSE_SIZE, poses_of
 from aero_pin.kernels.rotorcraft import RIGID
 from aero_pin.params import ChannelVehicle
 from aero_pin.plants.base import ChannelModel, Plant
+from aero_pin.plants.loop_model import RotorcraftModel, read_only
 from aero_pin.plants.time_table import StageTable
 from aero_pin.robot.loader import AerialRobot
 from aero_pin.robot.virtual_input import as_thrusts
@@ -74,94 +74,6 @@ def contiguous_index(indices: np.ndarray) -> slice | np.ndarray:
     if idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
         return slice(int(idx[0]), int(idx[0]) + idx.size)
     return idx
-
-
-def read_only(array: Any) -> np.ndarray:
-    """A read-only float64 copy of ``array``."""
-    out = np.array(array, dtype=float)
-    out.setflags(write=False)
-    return out
-
-
-def _read_only_indices(indices: Any) -> np.ndarray:
-    out = np.array(indices, dtype=np.int64)
-    out.setflags(write=False)
-    return out
-
-
-@dataclass(frozen=True, eq=False)
-class RotorcraftModel:
-    """The constants of one rotorcraft run, sized from the robot (after MuJoCo's model / data
-    split: this is the model; the state and the loop's work arrays are the data).
-
-    Each plant builds its own (:meth:`RotorcraftPlant.loop_model`) from the physics it
-    implements; the compiled loop packs it for its kernels
-    (:func:`aero_pin.kernels.rotorcraft_generator.pack_model`) and reads nothing else of the
-    plant but its public Pinocchio calls. Arrays are read-only.
-
-    Attributes:
-        kind: :data:`~aero_pin.kernels.rotorcraft.RIGID`, ``RIGID_EXACT`` or ``MULTIBODY``.
-        n_rotors: rotors of the robot; every rotor array is this wide.
-        arm_q_idx, arm_v_idx: the arm joints' indices in the plant's q and v (empty arrays
-            for a rigid body: then they index the full robot's model).
-        gravity_m_s2: |g| of the nominal model [m/s^2].
-        input_gain, gyro_coeff: the nominal channel model's g and Euler coefficients (6,).
-        channel_point_m: the point the position channels measure, in the base frame (3,)
-            [m] (the system CoM at the arm's start on multibody, else the airframe CoM).
-        thrust_min_n, thrust_max_n: rotor limits (n,) [N].
-        allocation_t: thrusts -> generalised force on the plant's model (n, nv).
-        input_allocation: thrusts -> the paper's inputs U_z (the body-z force) and the body
-            torques about the airframe CoM (4, n): allocation rows 2..5.
-        cf4_constants: the integrator's constants (:mod:`aero_pin.kernels.lie_group`).
-        fold_mode: what the additive accelerations become
-            (:data:`aero_pin.kernels.rotorcraft.FOLD_EXTRA` or ``FOLD_RIGID``).
-        has_extra: additive accelerations are kept as base accelerations (FOLD_EXTRA with
-            some additive term).
-        mass_kg, inertia_kg_m2: a rigid body's mass [kg] and inertia (3, 3) [kg m^2].
-        base_offset_m: a rigid body's airframe CoM in the base-link frame (3,) [m] when it is
-            off the origin (the logged base position is then ``Q - R c``), else None.
-        arm_from_state: the logged arm angles are the state's (multibody), else the script's.
-        servo_kp, servo_kd: the multibody arm servo's gains [1/s^2], [1/s].
-        servo_closed_form: solve the servo for one or two joints in closed form.
-        twist_to_base: rigid-exact: the airframe twist at its CoM -> at the base-link
-            origin (6, 6), else None.
-        reaction: the arm's reaction wrench model (rigid-exact, multibody), else None.
-    """
-
-    kind: int
-    n_rotors: int
-    arm_q_idx: np.ndarray
-    arm_v_idx: np.ndarray
-    gravity_m_s2: float
-    input_gain: np.ndarray
-    gyro_coeff: np.ndarray
-    channel_point_m: np.ndarray
-    thrust_min_n: np.ndarray
-    thrust_max_n: np.ndarray
-    allocation_t: np.ndarray
-    input_allocation: np.ndarray
-    cf4_constants: np.ndarray
-    fold_mode: int
-    has_extra: bool
-    mass_kg: float = 0.0
-    inertia_kg_m2: np.ndarray = field(default_factory=lambda: read_only(np.zeros((3, 3))))
-    base_offset_m: np.ndarray | None = None
-    arm_from_state: bool = False
-    servo_kp: float = 0.0
-    servo_kd: float = 0.0
-    servo_closed_form: bool = True
-    twist_to_base: np.ndarray | None = None
-    reaction: ArmReaction | None = None
-
-    @property
-    def n_arm(self) -> int:
-        """Number of arm joints."""
-        return len(self.arm_q_idx)
-
-    @property
-    def channel_point_is_origin(self) -> bool:
-        """The position channels measure the base-link origin itself."""
-        return not np.any(self.channel_point_m)
 
 
 class StepInputs(NamedTuple):
@@ -373,14 +285,14 @@ class RotorcraftPlant(Plant[RotorcraftState]):
         return {
             "kind": RIGID,
             "n_rotors": self.n_rotors,
-            "arm_q_idx": _read_only_indices(robot.arm_q_idx),
-            "arm_v_idx": _read_only_indices(robot.arm_v_idx),
+            "arm_q_idx": read_only(robot.arm_q_idx, np.int64),
+            "arm_v_idx": read_only(robot.arm_v_idx, np.int64),
             "gravity_m_s2": float(self.nominal.gravity_m_s2),
             "input_gain": read_only(self._gain),
             "gyro_coeff": read_only(self._gyro),
             "channel_point_m": read_only(self._com_array),
-            "thrust_min_n": read_only(np.broadcast_to(self._thrust_min, (self.n_rotors,))),
-            "thrust_max_n": read_only(np.broadcast_to(self._thrust_max, (self.n_rotors,))),
+            "thrust_min_n": read_only(self._thrust_min),
+            "thrust_max_n": read_only(self._thrust_max),
             "allocation_t": read_only(self._allocation_t),
             "input_allocation": read_only(self._input_allocation),
             "cf4_constants": read_only(self._cf4.constants),

@@ -117,10 +117,9 @@ class _Chunks:
         self._no_torque = np.zeros((self.size, 3))
         self._no_servo = np.zeros((self.size, 3, 0))
 
-    def at(self, k_first: int) -> dict[str, np.ndarray]:
-        """The chunks starting at step ``k_first``: rho (C, 3, n), additive (C, 3, M, 6),
-        torque (C, 3), arm (C, 3, 3 n_arm), servo (C, 3, n_arm); a stand-in has the full
-        chunk length."""
+    def at(self, k_first: int) -> kernels.LoopChunk:
+        """The chunks starting at step ``k_first`` (a ``LoopChunk``); a stand-in has the
+        full chunk length."""
         tables = self.tables
         out = {"arm": tables["arm"].chunk(k_first)}
         for name, stand_in in (
@@ -140,7 +139,7 @@ class _Chunks:
                     f"has {self.n_batch} members; give one noise seed per member"
                 )
             out["additive"] = additive
-        return out
+        return kernels.LoopChunk(**out)
 
 
 def run_rotorcraft(
@@ -213,12 +212,8 @@ def run_rotorcraft(
         extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, log.buffer, extra_log,
     )  # fmt: skip
     while k0 <= n and not status:
-        tables = chunks.at(k0)
-        rho, additive, torque, arm, servo = (
-            tables[name] for name in ("rho", "additive", "torque", "arm", "servo")
-        )
-        k_stop = min(n + 1, k0 + arm.shape[0])
-        chunk = kernels.LoopChunk(rho, additive, torque, arm, servo)
+        chunk = chunks.at(k0)
+        k_stop = min(n + 1, k0 + chunk.arm.shape[0])
         for event in kernels.run_chunk(k0, k_stop, n, every, check_every, fixed, data, chunk):
             if event < LOG or event >= RNEA:  # a stage's Pinocchio calls
                 stage_calls[event]()
