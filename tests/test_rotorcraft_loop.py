@@ -1,6 +1,7 @@
-"""The compiled rotorcraft loop (:mod:`aero_pin.sim.rotorcraft_driver`) against the Python loop.
+"""The compiled rotorcraft loop (:mod:`aero_pin.sim.rotorcraft_driver`) against the Python loop
+with the Python period (:mod:`oracles.rotorcraft_period`, the plants' period written in Python).
 
-Both loops call the same kernels and the same Pinocchio functions in the same order, so they
+Both call the same kernels and the same Pinocchio functions in the same order, so they
 must log the same bits, stop a diverging run at the same sample, and a batch must equal its
 members. The scenarios are the shipped ones with their faults, arm terms and noise moved to
 the first second, so that a short run crosses every onset.
@@ -19,20 +20,21 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from oracles.rotorcraft_period import python_period
 
 from aero_pin import scenarios
 from aero_pin.control import NFTSMC, SMC
 from aero_pin.control.feedforward import FeedForward
 from aero_pin.exceptions import ConfigError, SimulationDiverged
-from aero_pin.kernels.rotorcraft_generator import MULTIBODY, RIGID
 from aero_pin.observers import FiniteTimeObserver, LinearDOB, NoObserver, ReducedObserver
 from aero_pin.plants.factory import make_plant, make_study_plant
 from aero_pin.plants.multibody import MultibodyPlant
+from aero_pin.plants.period import LawBlock, ObserverBlock, PeriodRunner, sees_writes
 from aero_pin.robot.loader import load_robot
 from aero_pin.scenarios import list_scenarios
 from aero_pin.scenarios.loader import parse_scenario
 from aero_pin.sim.loop import LOGGED, LoopTiming, run_closed_loop
-from aero_pin.sim.rotorcraft_driver import _outputs, _sees_writes, rotorcraft_parts
+from aero_pin.sim.rotorcraft_driver import rotorcraft_parts
 from aero_pin.sim.runner import make_law
 
 EARLY = {"t_step_s = 8.0": "t_step_s = 0.25", "start_s = 8.0": "start_s = 0.25"}
@@ -60,6 +62,8 @@ def run(robot, scenario, plant_name, controller, observer, engine, seeds=(0,), l
         plant = make_study_plant(plant_name, scenario, seeds, robot)
     else:
         plant = make_plant(plant_name, scenario, seeds, robot=robot)
+    if engine == "python":
+        plant = python_period(plant)
     law = make_law(plant, controller, scenario.timing)
     x0, v0 = scenario.initial_state(len(seeds))
     timing = LoopTiming(scenario.duration_s, scenario.dt_s, log_every)
@@ -221,20 +225,35 @@ def test_parts_without_a_compiled_form_run_in_the_python_loop(robot):
     obs_state = obs.init_state(x2, plant.nominal.drift(x2), plant.nominal.input_gain)
     assert rotorcraft_parts(plant, law, obs, law_state, obs_state, scenario.timing) is not None
 
-    class Servoed(MultibodyPlant):  # a subclass may override a stage
+    # each part says itself: a subclass that only inherits keeps its compiled form, one that
+    # replaces a method that form implements runs through its own methods
+    class Renamed(MultibodyPlant):
         pass
+
+    class Stepped(MultibodyPlant):
+        def step(self, state, k, u):
+            return super().step(state, k, u)
 
     class Halved(FiniteTimeObserver):
-        pass
+        def step(self, state, x2, u_prev, f, g, timing):
+            state, gamma_hat = super().step(state, x2, u_prev, f, g, timing)
+            return state, 0.5 * gamma_hat
 
     class Pushed(FeedForward):
-        pass
+        def __call__(self, k, x1, x2):
+            return np.ones_like(x1)
 
-    sub = Servoed(robot, plant.params, dt_s=1e-3, duration_s=0.2)
-    assert rotorcraft_parts(sub, law, obs, law_state, obs_state, scenario.timing) is None
-    assert rotorcraft_parts(plant, law, Halved(), law_state, obs_state, scenario.timing) is None
-    pushed = make_law(plant, NFTSMC(), scenario.timing, Pushed())
-    assert rotorcraft_parts(plant, pushed, obs, law_state, obs_state, scenario.timing) is None
+    timing = scenario.timing
+    same = Renamed(robot, plant.params, dt_s=1e-3, duration_s=0.2)
+    assert rotorcraft_parts(same, law, obs, law_state, obs_state, timing) is not None
+    sub = Stepped(robot, plant.params, dt_s=1e-3, duration_s=0.2)
+    assert rotorcraft_parts(sub, law, obs, law_state, obs_state, timing) is None
+    assert rotorcraft_parts(plant, law, Halved(), law_state, obs_state, timing) is None
+    # a feed-forward is called at a pause of the compiled loop: any one runs there
+    pushed = make_law(plant, NFTSMC(), timing, Pushed())
+    parts = rotorcraft_parts(plant, pushed, obs, law_state, obs_state, timing)
+    assert parts is not None and not parts.feedforward.adds_nothing
+    assert FeedForward().adds_nothing
     with pytest.raises(ConfigError, match="no compiled form"):
         run_closed_loop(
             plant,
@@ -281,6 +300,8 @@ def both_engines(
     results = []
     for engine in ("compiled", "python"):
         plant = build_plant()
+        if engine == "python":
+            plant = python_period(plant)
         law = make_law(plant, controller, scenario.timing)
         x0, v0 = scenario.initial_state(n_batch)
         timing = LoopTiming(duration_s or scenario.duration_s, scenario.dt_s, log_every)
@@ -382,6 +403,8 @@ def test_a_feedforward_gives_the_same_bits_in_both_loops(robot, plant_name, feed
     results = []
     for engine in ("compiled", "python"):
         plant = make_plant(plant_name, scenario, seeds, robot=robot)
+        if engine == "python":
+            plant = python_period(plant)
         iyy = 1.0 / float(plant.nominal.input_gain[4])
         mass = 1.0 / float(plant.nominal.input_gain[0])
         context = FeedForwardContext(
@@ -405,37 +428,44 @@ def test_a_feedforward_gives_the_same_bits_in_both_loops(robot, plant_name, feed
     assert_same(*results)
 
 
+def _runner(plant, n_batch):
+    """The plant's period runner for ``n_batch`` members under given commands."""
+    log = np.empty((1, n_batch, 36))
+    return PeriodRunner(plant, n_batch, LawBlock.given(n_batch), ObserverBlock.none(n_batch), log)
+
+
 def test_one_member_reads_pinocchios_output_in_place_and_a_batch_copies(robot):
     # a single run reads each result where Pinocchio wrote it, in the plant's Data objects
-    # (_sees_writes checks each buffer once); a batch gets rows of its own to copy into
+    # (sees_writes checks each buffer once); a batch gets rows of its own to copy into
     scenario = scenarios.load_scenario("paper-exp1")
     plant = make_plant("multibody", scenario, [0], robot=robot)
-    single = _outputs(plant, MULTIBODY, 1)
-    assert sorted(single) == ["Minv", "acom", "com", "ddq", "tau", "vcom"]
-    assert all(rows == [None] for _, rows in single.values())
+    single = _runner(plant, 1)
+    assert sorted(plant.result_buffers(1)) == ["Minv", "acom", "com", "ddq", "tau", "vcom"]
+    assert all(rows == [None] for rows in single.pauses.rows.values())
     model, data = plant.model, plant.data
     q, v = robot.configuration(), np.linspace(-1.0, 1.0, model.nv)
     returned = pin.aba(model, data, q, v, np.arange(1.0, model.nv + 1), pin.Convention.WORLD)
-    assert np.array_equal(single["ddq"][0][0], returned)
+    assert np.array_equal(single.data.raw[0], returned)
     minv = pin.computeMinverse(model, data)  # the whole symmetric matrix, in place too
-    assert np.array_equal(single["Minv"][0][0], minv) and np.array_equal(minv, minv.T)
-    data = plant.point_at(q, v, returned)
-    assert np.array_equal(single["vcom"][0][0], data.vcom[0])
-    assert np.any(single["vcom"][0][0] != 0.0)
+    assert np.array_equal(single.data.minv[0], minv) and np.array_equal(minv, minv.T)
+    com = plant.point_at(q, v, returned)
+    assert np.array_equal(single.data.vcom[0], com.vcom[0])
+    assert np.any(single.data.vcom[0] != 0.0)
 
-    batch = _outputs(make_plant("multibody", scenario, [0, 1, 2], robot=robot), MULTIBODY, 3)
-    for name, (array, rows) in batch.items():
-        assert array.shape[0] == 3 and all(row.base is array for row in rows), name
-    assert batch["Minv"][0].shape == (3, model.nv, model.nv)
+    batch = _runner(make_plant("multibody", scenario, [0, 1, 2], robot=robot), 3)
+    for name, rows in batch.pauses.rows.items():
+        assert all(row is not None for row in rows), name
+    assert batch.data.minv.shape == (3, model.nv, model.nv)
+    assert all(row.base is batch.data.minv for row in batch.pauses.rows["Minv"])
 
-    rigid = _outputs(make_plant("rigid-lumped", scenario, [0], robot=robot), RIGID, 1)
-    assert rigid["tau"][0].shape == (1, 0) and rigid["com"][0].shape == (0, 3)
+    rigid = _runner(make_plant("rigid-lumped", scenario, [0], robot=robot), 1)
+    assert rigid.data.rf.shape == (1, 0) and rigid.data.com.shape == (0, 3)
 
     # a buffer read afresh as a new array, or one the call does not write, is copied
     fixed = np.ones(3)
-    assert not _sees_writes(lambda: np.ones(3), lambda: np.ones(3))
-    assert not _sees_writes(lambda: fixed, lambda: 2.0 * fixed)
-    assert _sees_writes(lambda: fixed, lambda: fixed.copy())
+    assert not sees_writes(lambda: np.ones(3), lambda: np.ones(3))
+    assert not sees_writes(lambda: fixed, lambda: 2.0 * fixed)
+    assert sees_writes(lambda: fixed, lambda: fixed.copy())
 
 
 @pytest.mark.parametrize(
@@ -444,21 +474,21 @@ def test_one_member_reads_pinocchios_output_in_place_and_a_batch_copies(robot):
 def test_each_buffer_that_fails_its_check_is_copied_with_the_same_bits(
     robot, plant_name, checks, monkeypatch
 ):
-    # a single run with one of its Pinocchio buffers failing _sees_writes (a binding that
+    # a single run with one of its Pinocchio buffers failing sees_writes (a binding that
     # returned a fresh copy at each read, say) copies that one result and logs the same bits
-    from aero_pin.sim import rotorcraft_driver
+    from aero_pin.plants import period
 
     scenario = early("paper-exp1", duration_s=0.3)
     python, _ = run(robot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "python")
-    sees_writes = rotorcraft_driver._sees_writes
+    original = period.sees_writes
     for failing in range(checks):
         seen = []
 
         def check(read, call, failing=failing, seen=seen):
             seen.append(None)
-            return len(seen) - 1 != failing and sees_writes(read, call)
+            return len(seen) - 1 != failing and original(read, call)
 
-        monkeypatch.setattr(rotorcraft_driver, "_sees_writes", check)
+        monkeypatch.setattr(period, "sees_writes", check)
         compiled, _ = run(robot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "compiled")
         assert len(seen) == checks
         assert_same(compiled, python)

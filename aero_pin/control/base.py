@@ -132,6 +132,12 @@ class Controller(ABC):
         for the sliding variable (logged, never scored)."""
         return self.control(state, e, e_dot, xdd_ref, f, g, gamma_hat), np.zeros_like(e)
 
+    def kernel_law_code(self) -> int | None:
+        """The code of the channel-law kernel (:mod:`aero_pin.kernels.channel_laws`) this
+        controller's :meth:`compute` is, which the compiled loops then run on its packed
+        state; None (the default) when the loops must call :meth:`compute`."""
+        return None
+
 
 StateT = TypeVar("StateT", bound=ControllerState)
 """The state type of one sliding-mode controller."""

@@ -54,10 +54,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
+from aero_pin.compiled_form import overrides
 from aero_pin.control.base import Controller
 from aero_pin.control.feedforward import FeedForward
 from aero_pin.control.gains import NFTSMCGains
@@ -183,6 +184,17 @@ class CascadeState:
     k: int = 0
 
 
+class CascadeKernel(NamedTuple):
+    """A cascade's compiled form: the channel law's kernel code and packed state (N, rows,
+    6), the cascade's constant block (:mod:`aero_pin.kernels.cascade`) and the reference
+    filter's start (3, N, 2): value, rate, acceleration [rad, rad/s, rad/s^2]."""
+
+    law_code: int
+    params: np.ndarray
+    constants: np.ndarray
+    reference: np.ndarray
+
+
 class CascadeLaw(ControlLaw):
     """Position and attitude sliding-mode control, inversion, reference filter, allocation.
 
@@ -275,6 +287,21 @@ class CascadeLaw(ControlLaw):
         seed = CascadeState(None, ref, zero, zero)
         e, e_dot, _ = self._errors(seed, x1, x2, target)
         return CascadeState(self.controller.init_state(e, e_dot), ref, zero, zero)
+
+    def kernel_form(self, state: CascadeState) -> CascadeKernel | None:
+        """The compiled form from the start ``state`` (:class:`CascadeKernel`), or None when
+        the controller's law has no kernel or a subclass replaces this class's sample."""
+        if overrides(self, CascadeLaw, ("start", "__call__", "log_extra")):
+            return None
+        if not has_kernel_law(self.controller):
+            return None
+        reference = np.stack((state.ref, state.ref_rate, state.ref_accel))
+        return CascadeKernel(
+            self.controller.law_code,
+            state.controller.packed,
+            self._constants,
+            np.ascontiguousarray(reference, dtype=float),
+        )
 
     def log_extra(self, state: CascadeState, target: np.ndarray) -> dict[str, np.ndarray]:
         """``attitude_reference_rad`` (N, 3): the roll and pitch references this sample's

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aero_pin.compiled_form import overrides
 from aero_pin.coupling.arm_motion import CycloidMotion
 from aero_pin.coupling.reaction import ArmReaction
 from aero_pin.disturbances.arm import LumpedArmTerm
@@ -48,6 +49,13 @@ class FeedForward:
     def __call__(self, k: int, x1: np.ndarray, x2: np.ndarray) -> np.ndarray | None:
         """``w`` (N, 6) at sample ``k`` from the measured channels, or None for zero."""
         return None
+
+    @property
+    def adds_nothing(self) -> bool:
+        """``w`` is zero at every sample (this class's own call): the loops need not call
+        it. Every other feed-forward, a user's included, is called at each sample (the
+        compiled loops call it at a pause)."""
+        return not overrides(self, FeedForward, ("__call__",))
 
 
 class LumpedFeedForward(FeedForward):

@@ -14,10 +14,11 @@ check every one against the run's before it starts.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Any, TypeGuard
+from typing import Any, NamedTuple, TypeGuard
 
 import numpy as np
 
+from aero_pin.compiled_form import overrides
 from aero_pin.control.base import Controller
 from aero_pin.control.feedforward import FeedForward
 from aero_pin.control.nftsmc import NFTSMC
@@ -60,11 +61,24 @@ class ControlLaw(ABC):
         ``state``: name -> (N, m) array. The default logs nothing."""
         return {}
 
+    def kernel_form(self, state: Any) -> Any:
+        """How the compiled loops run this law from its start ``state``, or None when they
+        call it (the default: a user's law needs nothing more)."""
+        return None
+
 
 def has_kernel_law(controller: Controller) -> TypeGuard[NFTSMC | SMC]:
-    """Whether ``controller`` is exactly a built-in law (the NFTSMC or the SMC class itself),
-    whose compiled form the loops run; a subclass may override the law and runs in Python."""
-    return type(controller) in (NFTSMC, SMC)
+    """Whether ``controller``'s law is a kernel the compiled loops run: it says so itself
+    (``kernel_law_code()`` is not None; a subclass that replaces ``compute`` says None)."""
+    return controller.kernel_law_code() is not None
+
+
+class ChannelKernel(NamedTuple):
+    """A channel law's compiled form: the controller's kernel code and its packed state
+    (N, rows, 6)."""
+
+    law_code: int
+    params: np.ndarray
 
 
 class ChannelLaw(ControlLaw):
@@ -85,13 +99,15 @@ class ChannelLaw(ControlLaw):
         self._zeros = np.zeros_like(x1)
         return self.controller.init_state(target - x1, -x2), 0
 
-    def kernel_form(self, state) -> tuple[int, np.ndarray] | None:
-        """``(law code, parameter block)`` for the compiled loop, or None when this law has
-        no compiled form: a user's controller (a subclass of a built-in one too: it may
-        override the law), or a feed-forward."""
-        if not has_kernel_law(self.controller) or type(self.feedforward) is not FeedForward:
+    def kernel_form(self, state) -> ChannelKernel | None:
+        """The compiled form (:class:`ChannelKernel`), or None when this law has none: a
+        controller without a kernel law, a feed-forward, or a subclass that replaces this
+        class's sample."""
+        if overrides(self, ChannelLaw, ("start", "__call__")) or not self.feedforward.adds_nothing:
             return None
-        return self.controller.law_code, state[0].packed
+        if not has_kernel_law(self.controller):
+            return None
+        return ChannelKernel(self.controller.law_code, state[0].packed)
 
     def __call__(self, state, x1, x2, target, f, g, gamma_hat):
         controller_state, k = state

@@ -45,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from aero_pin.compiled_form import overrides
 from aero_pin.control.base import (
     ControllerState,
     SlidingModeController,
@@ -164,6 +165,10 @@ class NFTSMC(SlidingModeController[NFTSMCState]):
         packed = np.stack([fields[name] for name in channel_laws.NFTSMC_ROWS], axis=1)
         packed.setflags(write=False)
         return NFTSMCState(s0=s0, packed=packed, **fields)
+
+    def kernel_law_code(self) -> int | None:
+        """This law's kernel code, unless a subclass replaces :meth:`compute`."""
+        return None if overrides(self, NFTSMC, ("compute",)) else self.law_code
 
     def compute(
         self,

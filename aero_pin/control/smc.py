@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from aero_pin.compiled_form import overrides
 from aero_pin.control.base import (
     ControllerState,
     SlidingModeController,
@@ -84,6 +85,10 @@ class SMC(SlidingModeController[SMCState]):
         packed = np.stack([fields[name] for name in channel_laws.SMC_ROWS], axis=1)
         packed.setflags(write=False)
         return SMCState(s0=s0, packed=packed, **fields)
+
+    def kernel_law_code(self) -> int | None:
+        """This law's kernel code, unless a subclass replaces :meth:`compute`."""
+        return None if overrides(self, SMC, ("compute",)) else self.law_code
 
     def compute(
         self,

@@ -95,6 +95,10 @@ angles, the rotor thrusts and effectiveness, the arm wrench, the attitude refere
 schema :mod:`aero_pin.plants.signals`); from :data:`ARM_Q` the arm's q indices (n_arm), then
 its v indices (n_arm)."""
 
+GIVEN_COMMAND = -1
+"""The law code of a period whose commanded thrusts are given in ``command`` (no cascade
+runs, and the cascade's attitude reference is not logged)."""
+
 CF4_CONSTANTS = lie_group.CONSTANTS
 
 FLOAT_LAYOUT = (
@@ -221,7 +225,7 @@ def sample_observe(k, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_
     if k > 0:
         gain = pc[GAIN : GAIN + 6]
         observer_into(ic[OBS_CODE], obs_c, obs_state, x2, sig[U], f, gain, gamma_hat)
-    if row >= 0:
+    if row >= 0 and ic[LAW_CODE] != GIVEN_COMMAND:
         aref = ic[COL_AREF]
         for b in range(n):
             log_extra[row, b, aref] = ref[0, b, 0]
@@ -248,11 +252,12 @@ def sample_command(
         thrust, wrench, extra: out, as :func:`aero_pin.kernels.rotorcraft.prepare_batch`.
     """
     x1, x2, n_rotors = sig[X1], sig[X2], ic[N_ROTORS]
-    cascade_into(
-        ic[LAW_CODE], law_p, cascade_c, has_w, sig[W_FF] if has_w else x1, x1, x2, sig[TARGET],
-        ref[0], ref[1], ref[2], sig[F], pc[GAIN : GAIN + 6], sig[GAMMA_HAT], command, sig[U],
-        sig[S],
-    )  # fmt: skip
+    if ic[LAW_CODE] != GIVEN_COMMAND:
+        cascade_into(
+            ic[LAW_CODE], law_p, cascade_c, has_w, sig[W_FF] if has_w else x1, x1, x2,
+            sig[TARGET], ref[0], ref[1], ref[2], sig[F], pc[GAIN : GAIN + 6], sig[GAMMA_HAT],
+            command, sig[U], sig[S],
+        )  # fmt: skip
     prepare_batch(
         command,
         rho[i],
@@ -482,7 +487,7 @@ class LoopChunk(NamedTuple):
 
 
 @njit(cache=True)
-def run_chunk(k_first, k_stop, n, every, check_every, constants, data, chunk):
+def run_chunk(k_first, k_stop, n, every, first_row, check_every, constants, data, chunk):
     """Samples ``k_first .. k_stop - 1`` of the loop, as a generator that pauses wherever the
     plant needs Pinocchio (:mod:`aero_pin.sim.rotorcraft_driver` makes those calls and resumes
     it). Per sample it pauses after:
@@ -510,7 +515,9 @@ def run_chunk(k_first, k_stop, n, every, check_every, constants, data, chunk):
     references (docs/design.md 4.11).
 
     Args:
-        k_first, k_stop: the samples. n: the run's last sample. every: the log's decimation.
+        k_first, k_stop: the samples. n: the run's last sample. every: the log's decimation
+            (0: nothing is logged). first_row: the log row of sample k is
+            ``k // every - first_row`` (the buffers may start at a later row).
         check_every: samples between two envelope checks.
         constants: :class:`LoopConstants`. data: :class:`LoopData`. chunk: :class:`LoopChunk`
             (its rows are samples ``k_first ..``).
@@ -524,7 +531,7 @@ def run_chunk(k_first, k_stop, n, every, check_every, constants, data, chunk):
     kind = ic[KIND]
     for k in range(k_first, k_stop):
         i = k - k_first
-        row = k // every if k % every == 0 else -1
+        row = k // every - first_row if every > 0 and k % every == 0 else -1
         sample_observe(
             k, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_state, log_extra
         )

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from aero_pin.arrays import batch_arrays
+from aero_pin.compiled_form import overrides
 from aero_pin.exceptions import ConfigError, DimensionError
 from aero_pin.kernels.observers import observer_batch
 from aero_pin.params import CHANNELS
@@ -102,6 +103,14 @@ class Observer(ABC):
             The new state and gamma_hat_k, shape (N, 6) [m/s^2, rad/s^2].
         """
 
+    def kernel_form(
+        self, state: Any, timing: Timing, n_batch: int
+    ) -> tuple[int, np.ndarray, np.ndarray] | None:
+        """How the compiled loops run this observer: ``(kernel code, constants, packed
+        state (N, rows, 6))`` (:mod:`aero_pin.kernels.observers`), or None when they call
+        :meth:`step` (the default: a user's observer needs nothing more)."""
+        return None
+
     def initial_estimate(self, state: Any) -> np.ndarray:
         """The estimate at t_0: exactly zero, shape (N, 6) [m/s^2, rad/s^2]."""
         return np.zeros((batch_size(state), N_CHANNELS))
@@ -172,6 +181,13 @@ class CompiledObserver(Observer):
             consts.setflags(write=False)
             self._cache[dt_s] = consts
         return consts
+
+    def kernel_form(self, state: Any, timing: Timing, n_batch: int):
+        """``(kernel_code, constants, packed state)``: the step is the kernel, unless a
+        subclass replaces :meth:`step` (then None: the loop calls it)."""
+        if overrides(self, CompiledObserver, ("step",)):
+            return None
+        return self.kernel_code, self.kernel_constants(timing), self.pack_state(state)
 
     def step(self, state, x2, u_prev, f, g, timing):
         block = self.pack_state(state)

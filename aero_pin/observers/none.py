@@ -7,6 +7,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from aero_pin.compiled_form import overrides
+from aero_pin.kernels import observers as observer_kernels
 from aero_pin.observers.base import Observer, check_init_inputs
 from aero_pin.timing import Timing
 
@@ -28,6 +30,13 @@ class NoObserver(Observer):
         zero = np.zeros_like(x2_0)
         zero.flags.writeable = False
         return NoObserverState(zero)
+
+    def kernel_form(self, state: NoObserverState, timing: Timing, n_batch: int):
+        """The kernels' no-observer stand-ins (gamma_hat = 0), unless a subclass replaces
+        :meth:`step`."""
+        if overrides(self, NoObserver, ("step",)):
+            return None
+        return observer_kernels.NONE, np.zeros(1), np.zeros((n_batch, 1, 6))
 
     def step(
         self,

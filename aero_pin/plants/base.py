@@ -139,3 +139,9 @@ class Plant(ABC, Generic[StateT]):
         widths and units declared there). The default logs nothing.
         """
         return {}
+
+    @property
+    def runs_compiled(self) -> bool:
+        """Whether the compiled loops may run this plant's period in place of calling
+        :meth:`step` (each plant kind says so itself; a user's plant: False)."""
+        return False

@@ -44,6 +44,7 @@ The reported arm wrench is the reaction of
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -55,14 +56,12 @@ from aero_pin.disturbances import Disturbance, FaultModel
 from aero_pin.dynamics.cf4 import CommutatorFreeRK4
 from aero_pin.dynamics.lie_rk4 import lie_rk4_step
 from aero_pin.exceptions import ConfigError
-from aero_pin.kernels.rotorcraft import MULTIBODY, servo_accel
+from aero_pin.kernels.lie_group import ACC
+from aero_pin.kernels.rotorcraft import MULTIBODY
+from aero_pin.kernels.rotorcraft_generator import LOG, MOVE
 from aero_pin.params import ChannelVehicle, VehicleParams
-from aero_pin.plants.rotorcraft import (
-    RotorcraftPlant,
-    RotorcraftState,
-    StepInputs,
-    contiguous_index,
-)
+from aero_pin.plants.period import CONFIG_ORIGIN, Buffers, Pauses
+from aero_pin.plants.rotorcraft import RotorcraftPlant, RotorcraftState
 from aero_pin.plants.time_table import StageTable
 from aero_pin.robot.loader import AerialRobot
 
@@ -139,11 +138,7 @@ class MultibodyPlant(RotorcraftPlant):
         )
         self.kp = servo_bandwidth_rad_s**2
         self.kd = 2.0 * servo_bandwidth_rad_s
-        self._aq = contiguous_index(robot.arm_q_idx)
         self._closed_form = True  # the servo's closed form for one or two joints (tests: False)
-        self._arm_q_array = np.asarray(robot.arm_q_idx, dtype=np.int64)
-        self._arm_v_array = np.asarray(robot.arm_v_idx, dtype=np.int64)
-        self._no_extra = np.zeros(6)
         self._com_data = robot.model.createData()
         self.reaction = ArmReaction(robot)
         kp, kd, motion = self.kp, self.kd, self.arm_motion
@@ -163,14 +158,6 @@ class MultibodyPlant(RotorcraftPlant):
             self._point_into(Q[b], V[b], pos[b], vel[b])
         return pos, vel
 
-    def _position_point_accel(self, state: RotorcraftState, a1: list[np.ndarray]) -> np.ndarray:
-        """World acceleration of the system CoM at the first-stage accelerations."""
-        Q, V = state
-        out = np.empty((len(Q), 3))
-        for b in range(len(Q)):
-            self._point_accel_into(Q[b], V[b], a1[b], out[b])
-        return out
-
     def point_at(self, q, v, a=None) -> pin.Data:
         """Pinocchio's centre-of-mass call for one member at (q, v) (and a): the data whose
         ``com[0]``, ``vcom[0]`` (and ``acom[0]``) are then the system CoM, its velocity
@@ -188,10 +175,6 @@ class MultibodyPlant(RotorcraftPlant):
         position[...] = data.com[0]
         velocity[...] = data.vcom[0]
 
-    def _point_accel_into(self, q, v, a, out) -> None:
-        """One member's system CoM acceleration at (q, v, a) into ``out`` (3,) [m/s^2]."""
-        out[...] = self.point_at(q, v, a).acom[0]
-
     def _model_fields(self) -> dict[str, Any]:
         return {
             **super()._model_fields(),
@@ -207,39 +190,94 @@ class MultibodyPlant(RotorcraftPlant):
         q0 = [float(x) for x in self.arm_motion.q0_rad]
         return q0, [0.0] * len(q0)
 
-    def _stage_accel(self, inputs: StepInputs, b: int, j: int, q: np.ndarray, v: np.ndarray):
-        """The servoed acceleration (nv,): two Pinocchio calls, ABA then the reusing Minv,
-        and the servo's correction (:func:`aero_pin.kernels.rotorcraft.servo_accel`)."""
+    def result_buffers(self, n_batch: int) -> Buffers:
+        """The ABA's ``ddq``, the reusing ``Minv``, the channel point's ``com``, ``vcom``,
+        ``acom`` (its CoM data's element 0) and the arm reaction's RNEA ``tau``."""
         model, data = self.model, self.data
-        # a0: rotor wrench on the base, zero arm torques. WORLD: see the module docstring.
-        a0 = pin.aba(model, data, q, v, inputs.wrench[b][j], pin.Convention.WORLD)
-        minv = pin.computeMinverse(model, data)
-        extra, servo = inputs.extra, inputs.servo
-        assert servo is not None  # this plant always has its servo table
-        out = np.empty(model.nv)
-        servo_accel(
-            a0,
-            minv,
-            q,
-            v,
-            servo[j],
-            self._arm_q_array,
-            self._arm_v_array,
-            self.kp,
-            self.kd,
-            self._no_extra if extra is None else extra[b][j],
-            extra is not None,
-            self._closed_form,
-            out,
-        )
-        return out
+        q = pin.neutral(model)
+        v, a = np.linspace(0.1, 0.6, model.nv), np.linspace(1.0, 2.0, model.nv)
+        buffers = super().result_buffers(n_batch)
+        aba = buffers["ddq"][1]
 
-    def _q_arm(self, state: RotorcraftState, inputs: StepInputs) -> np.ndarray:
-        return state[0][:, self._aq]
+        def minverse() -> np.ndarray:  # reuses the ABA (WORLD: docs/design.md 5.9)
+            aba()
+            return pin.computeMinverse(model, data)
 
-    def _arm_wrench(self, state, inputs, a1):
-        Q, V = state
-        return np.array([self.reaction(Q[b], V[b], a1[b]) for b in range(len(Q))])
+        def point() -> None:  # writes com[0], vcom[0], acom[0]; the checks read them afresh
+            self.point_at(q, v, a)
+
+        com_data = self.point_at(q, v)
+        buffers["Minv"] = (lambda: data.Minv, minverse)
+        for name in ("com", "vcom", "acom"):
+
+            def read_point(name: str = name) -> np.ndarray:
+                return getattr(com_data, name)[0]
+
+            buffers[name] = (read_point, point)
+        reaction = self.reaction
+        rq, rv = pin.neutral(reaction.model), np.linspace(0.1, 0.6, reaction.model.nv)
+
+        def rnea() -> np.ndarray:
+            return pin.rnea(reaction.model, reaction.data, rq, rv, rv)
+
+        buffers["tau"] = (lambda: reaction.data.tau, rnea)
+        return buffers
+
+    def pause_calls(self, pauses: Pauses) -> dict[int, Callable[[], None]]:
+        """Per stage s (event s): the stage configuration, the ABA with zero arm torque and
+        the reusing Minv (the generator then solves the servo); after each move
+        (``MOVE``): the system CoM and its velocity (the channel point); at a logged
+        sample (``LOG``): its acceleration at the first stage and the RNEA of the arm's
+        reaction there; for every member."""
+        model, data, d = self.model, self.data, pauses.data
+        aba, minverse, integrate = pin.aba, pin.computeMinverse, pin.integrate
+        world, rows = pin.Convention.WORLD, pauses.rows
+
+        def stage_call(s: int) -> Callable[[], None]:
+            o = CONFIG_ORIGIN[s]
+            at = [(*m[:5], rows["Minv"][m.member], d.qs[m.member]) for m in pauses.stage(s)]
+
+            def call() -> None:
+                for c, move, v, w, out, minv_out, q_out in at:
+                    if move is not None:
+                        c[s] = integrate(model, c[o], move)
+                    q = c[s]
+                    a = aba(model, data, q, v, w, world)
+                    if out is not None:
+                        out[...] = a
+                    m = minverse(model, data)  # reuses that ABA (WORLD: docs/design.md 5.9)
+                    if minv_out is not None:
+                        minv_out[...] = m
+                    q_out[...] = q
+
+            return call
+
+        point_at, reaction, rnea = self.point_at, self.reaction, pin.rnea
+        position, velocity, accel = rows["com"], rows["vcom"], rows["acom"]
+        a1, states = d.W[:, ACC], list(zip(d.Q, d.V, strict=True))
+        members = pauses.members
+
+        def move_point() -> None:
+            for b in members:
+                com = point_at(*states[b])
+                if position[b] is not None:
+                    position[b][...] = com.com[0]
+                if velocity[b] is not None:
+                    velocity[b][...] = com.vcom[0]
+
+        def log_point() -> None:
+            for b in members:
+                q, v = states[b]
+                com = point_at(q, v, a1[b])
+                if accel[b] is not None:
+                    accel[b][...] = com.acom[0]
+                tau = rnea(reaction.model, reaction.data, q, v, a1[b])
+                if rows["tau"][b] is not None:
+                    rows["tau"][b][...] = tau
+
+        calls = {s: stage_call(s) for s in range(4)}
+        calls[MOVE], calls[LOG] = move_point, log_point
+        return calls
 
 
 def bare_loop_seconds(

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from aero_pin.compiled_form import overrides
 from aero_pin.disturbances import Disturbance, FaultModel, FaultTarget, NoDisturbance
 from aero_pin.disturbances.targets import effectiveness_for
 from aero_pin.exceptions import DimensionError
@@ -69,6 +70,11 @@ class PaperPlant(Plant[PaperState]):
         # Gravity is time-invariant forcing: fold it into a second table used by the RK4.
         offset = self.nominal.gravity_offset
         self._forcing = StageTable(lambda t: additive(t) + offset, dt_s, last)
+
+    @property
+    def runs_compiled(self) -> bool:
+        """True: the paper loop's kernel is this period, unless a subclass replaces it."""
+        return not overrides(self, PaperPlant, ("step", "true_gamma", "channels", "kernel_tables"))
 
     def initial_state(self, x1: np.ndarray, x2: np.ndarray) -> PaperState:
         return np.array(x1, dtype=float), np.array(x2, dtype=float)

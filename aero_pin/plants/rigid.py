@@ -22,6 +22,7 @@ airframe CoM; rotor effectiveness, limits and additive accelerations are those o
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -30,20 +31,11 @@ import pinocchio as pin
 from aero_pin.coupling.arm_motion import CycloidMotion
 from aero_pin.coupling.reaction import ArmReaction
 from aero_pin.disturbances import Disturbance, FaultModel, LumpedArmTerm
-from aero_pin.kernels.rotorcraft import (
-    FOLD_RIGID,
-    RIGID_EXACT,
-    base_position_batch,
-    twist_at_base,
-)
+from aero_pin.kernels.rotorcraft import FOLD_RIGID, RIGID_EXACT
+from aero_pin.kernels.rotorcraft_generator import RNEA, TOTAL
 from aero_pin.params import CHANNELS, ChannelVehicle, VehicleParams
-from aero_pin.plants.rotorcraft import (
-    RotorcraftPlant,
-    RotorcraftState,
-    StepInputs,
-    contiguous_index,
-    read_only,
-)
+from aero_pin.plants.period import CONFIG_ORIGIN, Buffers, Pauses
+from aero_pin.plants.rotorcraft import RotorcraftPlant, read_only
 from aero_pin.plants.time_table import StageTable
 from aero_pin.robot.loader import AerialRobot
 
@@ -118,16 +110,26 @@ class _RigidPlant(RotorcraftPlant):
             "base_offset_m": offset,
         }
 
-    def _stage_accel(self, inputs: StepInputs, b: int, j: int, q: np.ndarray, v: np.ndarray):
-        return pin.aba(self.model, self.data, q, v, inputs.wrench[b][j], pin.Convention.WORLD)
+    def pause_calls(self, pauses: Pauses) -> dict[int, Callable[[], None]]:
+        """Each stage's configuration (``integrate``) and the ABA under the stage wrench, in
+        the WORLD convention, for every member."""
+        model, data = self.model, self.data
+        aba, integrate, world = pin.aba, pin.integrate, pin.Convention.WORLD
 
-    def _base_position(self, state: RotorcraftState) -> np.ndarray:
-        """Base-link origin = CoM - R c (c: the airframe CoM in the base-link frame)."""
-        if self._airframe_com_is_origin:
-            return state[0][:, :3]
-        out = np.empty((state[0].shape[0], 3))
-        base_position_batch(state[0], self._pose_array(state), self._airframe_com, out)
-        return out
+        def stage_call(s: int) -> Callable[[], None]:
+            o, at = CONFIG_ORIGIN[s], pauses.stage(s)  # unpacked as the MemberStage fields
+
+            def call() -> None:
+                for c, move, v, w, out, _ in at:
+                    if move is not None:
+                        c[s] = integrate(model, c[o], move)
+                    a = aba(model, data, c[s], v, w, world)
+                    if out is not None:
+                        out[...] = a
+
+            return call
+
+        return {s: stage_call(s) for s in range(4)}
 
 
 class RigidLumpedPlant(_RigidPlant):
@@ -178,12 +180,6 @@ class RigidLumpedPlant(_RigidPlant):
             lumped = StageTable(lambda t: iyy * arm_term(t)[..., 0, PITCH], self.dt_s, last)
             self._torque_table = lumped
 
-    def _arm_wrench(self, state, inputs, a1):
-        out = np.zeros((state[0].shape[0], 6))
-        if self._torque_table is not None:
-            out[:, TY] = self._torque_table.stages(inputs.k)[0]
-        return out
-
 
 class RigidExactPlant(_RigidPlant):
     """``rigid-exact``: the airframe's own mass and inertia plus the exact arm reaction wrench.
@@ -227,18 +223,10 @@ class RigidExactPlant(_RigidPlant):
             duration_s,
         )
         self.reaction = ArmReaction(robot)
-        full = robot.model
-        self._q_full = pin.neutral(full)
-        self._v_full = np.zeros(full.nv)
-        self._a_full = np.zeros(full.nv)
         com = robot.airframe_com_m
         # twist at the CoM -> twist at the base-link origin (same axes), used when the CoM is
         # off that origin (self.reaction.has_offset)
         self._twist_to_base = np.ascontiguousarray(pin.SE3(np.eye(3), com).toActionMatrix())
-        n = robot.n_arm
-        self._arm_slices = (slice(0, n), slice(n, 2 * n), slice(2 * n, 3 * n))
-        self._aq = contiguous_index(robot.arm_q_idx)
-        self._av = contiguous_index(robot.arm_v_idx)
 
     def _model_fields(self) -> dict[str, Any]:
         return {
@@ -248,29 +236,59 @@ class RigidExactPlant(_RigidPlant):
             "reaction": self.reaction,
         }
 
-    def arm_reaction(self, j_arm: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """The arm's wrench on the airframe (6,) [N, N m] for the body state (q, v).
+    def result_buffers(self, n_batch: int) -> Buffers:
+        """The ABA's ``ddq`` and the arm reaction's RNEA ``tau``."""
+        reaction = self.reaction
+        rq, rv = pin.neutral(reaction.model), np.linspace(0.1, 0.6, reaction.model.nv)
 
-        Args:
-            j_arm: scripted ``[q, v, a]`` of the arm (3 n_arm,).
-            q: the body's configuration (7,); v: its twist at the CoM (6,).
-        """
-        sq, sv, sa = self._arm_slices
-        q_full, v_full, a_full = self._q_full, self._v_full, self._a_full
-        q_full[3:7] = q[3:7]
-        q_full[self._aq] = j_arm[sq]
-        twist_at_base(self._twist_to_base, self.reaction.has_offset, v, v_full)
-        v_full[self._av] = j_arm[sv]
-        a_full[self._av] = j_arm[sa]
-        return self.reaction(q_full, v_full, a_full)
+        def rnea() -> np.ndarray:
+            return pin.rnea(reaction.model, reaction.data, rq, rv, rv)
 
-    def _stage_accel(self, inputs: StepInputs, b: int, j: int, q: np.ndarray, v: np.ndarray):
-        wrench = inputs.wrench[b][j] + self.arm_reaction(inputs.arm[j], q, v)
-        return pin.aba(self.model, self.data, q, v, wrench, pin.Convention.WORLD)
+        return {**super().result_buffers(n_batch), "tau": (lambda: reaction.data.tau, rnea)}
 
-    def _arm_wrench(self, state, inputs, a1):
-        Q, V = state
-        return np.array([self.arm_reaction(inputs.arm[0], Q[b], V[b]) for b in range(len(Q))])
+    def pause_calls(self, pauses: Pauses) -> dict[int, Callable[[], None]]:
+        """Per stage s, event ``RNEA + s``: the stage configuration and the arm reaction's
+        RNEA on the full robot at the airframe's attitude, its twist at the base-link
+        origin and the scripted arm (the generator made those inputs; zero airframe
+        acceleration); then event s: the ABA on the stage wrench (rotors plus reaction, the
+        generator's sum), for every member."""
+        model, data, d = self.model, self.data, pauses.data
+        aba, rnea, integrate, world = pin.aba, pin.rnea, pin.integrate, pin.Convention.WORLD
+        reaction_model, reaction_data = self.reaction.model, self.reaction.data
+        rnea_rows = pauses.rows["tau"]
+
+        def rnea_call(s: int) -> Callable[[], None]:
+            o = CONFIG_ORIGIN[s]
+            at = [
+                (m.configs, m.move, d.qf[b, 3:7], rnea_rows[b], (d.qf[b], d.vf[b], d.af[b]))
+                for b, m in enumerate(pauses.stage(s))
+            ]
+
+            def call() -> None:
+                for c, move, attitude, out, inputs in at:
+                    if move is not None:
+                        c[s] = integrate(model, c[o], move)
+                    attitude[...] = c[s][3:7]  # the airframe attitude of the stage
+                    tau = rnea(reaction_model, reaction_data, *inputs)
+                    if out is not None:
+                        out[...] = tau
+
+            return call
+
+        def aba_call(s: int) -> Callable[[], None]:
+            at = [(m.configs, m.velocity, d.W[m.member, TOTAL], m.ddq) for m in pauses.stage(s)]
+
+            def call() -> None:
+                for c, v, w, out in at:
+                    a = aba(model, data, c[s], v, w, world)
+                    if out is not None:
+                        out[...] = a
+
+            return call
+
+        calls = {s: aba_call(s) for s in range(4)}
+        calls.update({RNEA + s: rnea_call(s) for s in range(4)})
+        return calls
 
 
 def planned_pitch_moment(robot: AerialRobot, motion: CycloidMotion):

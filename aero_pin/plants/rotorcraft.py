@@ -32,11 +32,13 @@ held conversion is off by O(h |omega|) ~ 1e-3 of d inside a 1 ms period).
 from __future__ import annotations
 
 from abc import abstractmethod
-from typing import Any, NamedTuple
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from aero_pin.compiled_form import overrides
 from aero_pin.coupling.arm_motion import CycloidMotion
 from aero_pin.coupling.reaction import ArmReaction
 from aero_pin.disturbances import (
@@ -56,6 +58,14 @@ from aero_pin.kernels.rotorcraft import RIGID
 from aero_pin.params import ChannelVehicle
 from aero_pin.plants.base import ChannelModel, Plant
 from aero_pin.plants.loop_model import RotorcraftModel, read_only
+from aero_pin.plants.period import (
+    Buffers,
+    LawBlock,
+    ObserverBlock,
+    Pauses,
+    PeriodOutcome,
+    PeriodRunner,
+)
 from aero_pin.plants.time_table import StageTable
 from aero_pin.robot.loader import AerialRobot
 from aero_pin.robot.virtual_input import as_thrusts
@@ -74,31 +84,6 @@ def contiguous_index(indices: np.ndarray) -> slice | np.ndarray:
     if idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
         return slice(int(idx[0]), int(idx[0]) + idx.size)
     return idx
-
-
-class StepInputs(NamedTuple):
-    """What one control period applies, at the RK stage-table times (t, t + h/2, t + h).
-
-    The Python loop builds one per period (:meth:`RotorcraftPlant._prepare`).
-
-    Attributes:
-        k: the control step.
-        thrust: applied rotor thrusts (3, N, n) [N] (a view of an (N, 3, n) array).
-        effectiveness: rho per rotor (3, n).
-        arm: the scripted arm ``[q, v, a]`` (3, 3 n_arm) [rad, rad/s, rad/s^2].
-        wrench: the generalised force on the model per member and stage (N, 3, nv)
-            [N, N m]: the rotors' on the base joint plus what the plant folds in.
-        extra: additive base accelerations per member and stage (N, 3, 6), or None.
-        servo: plant-specific time-only terms (the multibody servo's reference), or None.
-    """
-
-    k: int
-    thrust: np.ndarray
-    effectiveness: np.ndarray
-    arm: np.ndarray
-    wrench: np.ndarray
-    extra: np.ndarray | None
-    servo: np.ndarray | None
 
 
 class RotorcraftPlant(Plant[RotorcraftState]):
@@ -184,16 +169,13 @@ class RotorcraftPlant(Plant[RotorcraftState]):
         self._additive = StageTable(additive, self.dt_s, last) if additive.terms else None
         motion = self.arm_motion
         self._arm = StageTable(lambda t: np.concatenate(motion(t), axis=-1), self.dt_s, last)
-        self._healthy = np.ones((3, self.n_rotors))
-        self._no_additive = np.zeros((0, 1, 6))
-        self._no_torque = np.zeros(3)
         self._com_array = np.array(self._com)
         self._gyro = np.ascontiguousarray(self.nominal.gyro_coeff, dtype=float)
         self._gain = np.ascontiguousarray(self.nominal.input_gain, dtype=float)
-        self._no_point = np.zeros((0, 3))
         self._pose_array_cache: tuple | None = None
         self._channel_cache: tuple | None = None
-        self._stage_cache: tuple | None = None
+        self._period_cache: tuple | None = None
+        self._runners: dict[int, PeriodRunner] = {}
 
     # -- state <-> channels ------------------------------------------------------------------
 
@@ -254,20 +236,11 @@ class RotorcraftPlant(Plant[RotorcraftState]):
         the fixed point ``com_in_base_m``."""
         return None
 
-    def _position_point_accel(self, state: RotorcraftState, a1: list[np.ndarray]):
-        """Hook: world acceleration (N, 3) of :meth:`_position_point` at the accelerations
-        ``a1``; None with the default fixed point."""
-        return None
-
     def rotations(self, state: RotorcraftState) -> np.ndarray:
         """The airframe attitudes R_body_to_world (N, 3, 3)."""
         return self._pose_array(state)[:, :9].reshape(-1, 3, 3)
 
     # -- per-period inputs -------------------------------------------------------------------
-
-    def _servo_terms(self, k: int) -> np.ndarray | None:
-        """The multibody servo's time-only terms of period k (:attr:`_servo_table`), or None."""
-        return None if self._servo_table is None else self._servo_table.stages(k)
 
     reaction: ArmReaction | None = None
     """The arm's reaction wrench model, on the plants that compute it (rigid-exact,
@@ -303,9 +276,8 @@ class RotorcraftPlant(Plant[RotorcraftState]):
     def stage_tables(self) -> dict[str, StageTable | None]:
         """The plant's time-only stage tables: effectiveness ``rho``, ``additive``
         accelerations, scripted ``arm`` motion, the rigid body's ``torque`` and the
-        multibody ``servo`` reference (None for one the plant does not have). Their rows are
-        what :meth:`_prepare` reads for a period (and the compiled loop reads a chunk at a
-        time)."""
+        multibody ``servo`` reference (None for one the plant does not have). The generator
+        reads their rows a chunk (or one period) at a time."""
         return {
             "rho": self._rho,
             "additive": self._additive,
@@ -314,153 +286,79 @@ class RotorcraftPlant(Plant[RotorcraftState]):
             "servo": self._servo_table,
         }
 
-    def _stage_torque(self, k: int) -> np.ndarray:
-        """The time-only body-y torque per RK stage (3,) [N m] a rigid body adds to its
-        wrench (:attr:`_torque_table`; zeros without one)."""
-        return self._no_torque if self._torque_table is None else self._torque_table.stages(k)
+    # -- the control period (run by the compiled generator) ---------------------------------
 
-    def _prepare(self, state: RotorcraftState, k: int, u: np.ndarray) -> StepInputs:
-        """The applied thrusts and stage wrenches of period ``k`` for commanded thrusts ``u``:
-        ``T = clip(rho T_cmd, T_min, T_max)`` per stage, the wrench of the thrusts on the
-        model, and the additive channel accelerations as base accelerations
-        ``[R^T d_lin - W d_ang x c ; W d_ang]`` (held at the period's starting attitude),
-        kept apart or folded into a rigid body's wrench (:attr:`_fold_mode`)."""
+    def result_buffers(self, n_batch: int) -> Buffers:
+        """The Pinocchio results the period reads (:data:`aero_pin.plants.period.Buffers`):
+        the stage ABA's ``ddq``; a subclass adds its own."""
+        model, data = self.model, self.data
+        q = pin.neutral(model)
+        v, a = np.linspace(0.1, 0.6, model.nv), np.linspace(1.0, 2.0, model.nv)
+
+        def aba() -> np.ndarray:
+            return pin.aba(model, data, q, v, a, pin.Convention.WORLD)
+
+        return {"ddq": (lambda: data.ddq, aba)}
+
+    @abstractmethod
+    def pause_calls(self, pauses: Pauses) -> dict[int, Callable[[], None]]:
+        """The plant's Pinocchio calls for the generator's pauses, for every member:
+        ``calls[event]()`` for each stage s (event s; rigid-exact also ``RNEA + s``), and
+        optionally ``MOVE`` (after the configuration's final move) and ``LOG`` (a logged
+        sample's calls after the first stage). Each call reads and writes the arrays of
+        ``pauses`` (:class:`aero_pin.plants.period.Pauses`)."""
+
+    def period(
+        self, state: RotorcraftState, k: int, u: np.ndarray, integrate: bool = True
+    ) -> PeriodOutcome:
+        """Period ``k`` from ``state`` under the commanded thrusts ``u`` (N, n) [N]: the
+        generator of the compiled loop run for one period (:class:`PeriodOutcome`), cached
+        for the last (state, k, u). ``integrate``: also integrate it (when False and ``k``
+        is not the plant's last sample, the period is integrated anyway)."""
         thrust_cmd = as_thrusts(u, self.n_rotors)
         n = state[0].shape[0]
         if thrust_cmd.shape[0] != n:
             raise DimensionError(f"u has {thrust_cmd.shape[0]} rows but the state has {n} members")
-        rho = self._healthy if self._rho is None else self._rho.stages(k)
-        if self._additive is None:
-            additive = self._no_additive
-        else:
-            additive = self._additive.stages(k).reshape(3, -1, 6)
-            if additive.shape[1] not in (1, n):
-                raise DimensionError(
-                    f"the additive accelerations have {additive.shape[1]} rows but the state "
-                    f"has {n} members; give one noise seed per member"
-                )
-        nv = self._allocation_t.shape[1]
-        thrust, wrench = np.empty((n, 3, self.n_rotors)), np.empty((n, 3, nv))
-        extra = np.empty((n, 3, 6))
-        kernels.prepare_batch(
-            thrust_cmd,
-            rho,
-            self._thrust_min,
-            self._thrust_max,
-            self._allocation_t,
-            additive,
-            self._pose_array(state),
-            self._com_array,
-            self._com_is_origin,
-            self._fold_mode,
-            self._mass,
-            self._inertia,
-            self._stage_torque(k),
-            thrust,
-            wrench,
-            extra,
-        )
-        keeps_extra = self._fold_mode == kernels.FOLD_EXTRA and self._additive is not None
-        arm = self._arm.stages(k)
-        return StepInputs(
-            k,
-            thrust.transpose(1, 0, 2),
-            rho,
-            arm,
-            wrench,
-            extra if keeps_extra else None,
-            self._servo_terms(k),
-        )
-
-    # -- dynamics ----------------------------------------------------------------------------
-
-    @abstractmethod
-    def _stage_accel(self, inputs: StepInputs, b: int, j: int, q: np.ndarray, v: np.ndarray):
-        """Acceleration (nv,) of member ``b`` at stage-table index ``j`` and state (q, v)."""
-
-    def _first_stage(self, state: RotorcraftState, k: int, u: np.ndarray):
-        """(inputs, a1): the period's inputs and first-stage accelerations (N, nv), cached."""
-        key = np.ascontiguousarray(u, dtype=float).tobytes()
-        cache = self._stage_cache
+        key = thrust_cmd.tobytes()
+        cache = self._period_cache
         if cache is not None and cache[0] is state and cache[1] == k and cache[2] == key:
-            return cache[3], cache[4]
-        inputs = self._prepare(state, k, u)
-        Q, V = state
-        a1 = np.array([self._stage_accel(inputs, b, 0, Q[b], V[b]) for b in range(Q.shape[0])])
-        self._stage_cache = (state, k, key, inputs, a1)
-        return inputs, a1
+            outcome = cache[3]
+            if outcome.next_state is not None or not integrate:
+                return outcome
+        runner = self._runners.get(n)
+        if runner is None:
+            log = np.empty((1, n, 36))
+            runner = PeriodRunner(self, n, LawBlock.given(n), ObserverBlock.none(n), log)
+            self._runners[n] = runner
+        last = self.timing.n_steps
+        outcome = runner.period(state, k, thrust_cmd, last + 1 if integrate else last)
+        self._period_cache = (state, k, key, outcome)
+        return outcome
+
+    @property
+    def runs_compiled(self) -> bool:
+        """True: the compiled loop runs this period (it is the generator), unless a subclass
+        replaces one of its public methods (then the Python loop calls them)."""
+        return not overrides(
+            self, RotorcraftPlant, ("step", "true_gamma", "log_extra", "period", "channels")
+        )
 
     def step(self, state: RotorcraftState, k: int, u: np.ndarray) -> RotorcraftState:
-        inputs, a1 = self._first_stage(state, k, u)
-        Q, V = state
-        q_next, v_next = np.empty_like(Q), np.empty_like(V)
-        cf4, accel = self._cf4.step, self._stage_accel
-        for b in range(Q.shape[0]):
-
-            def member_accel(j, q, v, b=b):
-                return accel(inputs, b, j, q, v)
-
-            q_next[b], v_next[b] = cf4(Q[b], V[b], member_accel, a1[b])
-        return q_next, v_next
+        next_state = self.period(state, k, u).next_state
+        assert next_state is not None  # integrate=True always integrates
+        return next_state
 
     def true_gamma(self, state: RotorcraftState, k: int, u: np.ndarray) -> np.ndarray:
         """``xdd - f(x2) - g * u_virtual``, (N, 6).
 
-        ``xdd``: the CoM's world acceleration and the Euler-angle accelerations at the first
-        RK stage of the coming period (applied thrust, faults, arm, held additive
+        ``xdd``: the channel point's world acceleration and the Euler-angle accelerations at
+        the first RK stage of the coming period (applied thrust, faults, arm, held additive
         accelerations). ``f``, ``g``: ``self.nominal``. ``u_virtual``: what the commanded
         thrusts ``u`` amount to in the nominal model, as :func:`virtual_input` computes it.
-        Scalar arithmetic per member (a test checks it against those functions).
         """
-        _, a1 = self._first_stage(state, k, u)
-        point_accel = self._position_point_accel(state, a1)
-        out = np.empty((a1.shape[0], 6))
-        kernels.true_gamma_batch(
-            self._pose_array(state),
-            state[1],
-            a1,
-            as_thrusts(u, self.n_rotors),
-            self._input_allocation,
-            self._gain,
-            self._gyro,
-            float(self.nominal.gravity_m_s2),
-            self._com_array,
-            self._com_is_origin,
-            self._no_point if point_accel is None else point_accel,
-            out,
-        )
-        return out
-
-    # -- logging -----------------------------------------------------------------------------
-
-    def _q_arm(self, state: RotorcraftState, inputs: StepInputs) -> np.ndarray:
-        """Arm joint angles to log (N, n_arm) [rad]: the scripted motion by default."""
-        return _rows(inputs.arm[0, : self.robot.n_arm], state[0].shape[0])
-
-    @abstractmethod
-    def _arm_wrench(self, state: RotorcraftState, inputs: StepInputs, a1: list[np.ndarray]):
-        """The arm's reaction on the airframe (N, 6) [N, N m], body frame, about its CoM."""
-
-    def _base_position(self, state: RotorcraftState) -> np.ndarray:
-        """Base-link origin in the world (N, 3) [m]."""
-        return state[0][:, :3]
+        return self.period(state, k, u, integrate=False).true_gamma
 
     def log_extra(self, state: RotorcraftState, k: int, u: np.ndarray) -> dict[str, np.ndarray]:
         """The plant's signals of :data:`aero_pin.plants.signals.ROTORCRAFT_SIGNALS` (all but
         the cascade's attitude reference) at sample ``k``."""
-        inputs, a1 = self._first_stage(state, k, u)
-        return {
-            "base_position_m": self._base_position(state),
-            "base_quaternion_xyzw": state[0][:, 3:7],
-            "q_arm_rad": self._q_arm(state, inputs),
-            "rotor_thrust_n": inputs.thrust[0],
-            "rotor_effectiveness": _rows(inputs.effectiveness[0], state[0].shape[0]),
-            "arm_wrench_body": self._arm_wrench(state, inputs, a1),
-        }
-
-
-def _rows(row: np.ndarray, n: int) -> np.ndarray:
-    """``row`` repeated as an (n, m) array."""
-    out = np.empty((n, row.shape[-1]))
-    out[:] = row
-    return out
+        return self.period(state, k, u, integrate=False).signals

@@ -17,16 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from aero_pin import interrupts
-from aero_pin.control.law import ChannelLaw
-from aero_pin.kernels import observers as observer_kernels
+from aero_pin.control.law import ChannelKernel
 from aero_pin.kernels.paper_loop import run_block, run_block_serial
-from aero_pin.observers import FiniteTimeObserver, LinearDOB, NoObserver, ReducedObserver
 from aero_pin.plants.paper import PaperPlant
 from aero_pin.sim.timing_check import check_timings
 from aero_pin.timing import Timing
-
-COMPILED_OBSERVERS = (FiniteTimeObserver, ReducedObserver, LinearDOB)
-"""The observer classes whose step is a kernel (exactly these: a subclass may override it)."""
 
 
 @dataclass(frozen=True)
@@ -51,38 +46,24 @@ def compiled_parts(
 ) -> CompiledParts | None:
     """The kernel's inputs if plant, law and observer all have compiled forms, else None.
 
-    Only the built-in classes themselves qualify (the paper plant, the channel law, the
-    observers): a subclass may override a method, and then runs in the Python loop, which
-    calls it.
+    Each part says itself whether it has one (``plant.runs_compiled``,
+    ``law.kernel_form``, ``observer.kernel_form``): a subclass that replaces a method its
+    compiled form implements says no, and runs in the Python loop, which calls it.
 
     Raises:
         ConfigError: a part was built for another timing than ``timing``, the run's
             (:func:`~aero_pin.sim.timing_check.check_timings`).
     """
     check_timings(timing, plant, law, observer)
-    if type(plant) is not PaperPlant or type(law) is not ChannelLaw:
-        return None  # a subclass may override step, true_gamma or __call__
-    form = law.kernel_form(law_state)
-    if form is None:
+    if not isinstance(plant, PaperPlant) or not plant.runs_compiled:
         return None
-    obs = observer_parts(observer, obs_state, timing, law_state[0].s0.shape[0])
+    form = law.kernel_form(law_state)
+    if not isinstance(form, ChannelKernel):
+        return None
+    obs = observer.kernel_form(obs_state, timing, form.params.shape[0])
     if obs is None:
         return None
-    return CompiledParts(form[0], np.ascontiguousarray(form[1]), *obs)
-
-
-def observer_parts(observer, obs_state, timing: Timing, n_batch: int):
-    """``(code, constants, packed state)`` of a built-in observer (exactly these classes) for
-    the compiled loops, the no-observer's stand-ins, or None for any other observer."""
-    if type(observer) in COMPILED_OBSERVERS:
-        return (
-            observer.kernel_code,
-            observer.kernel_constants(timing),
-            observer.pack_state(obs_state),
-        )
-    if type(observer) is NoObserver:
-        return observer_kernels.NONE, np.zeros(1), np.zeros((n_batch, 1, 6))
-    return None
+    return CompiledParts(form.law_code, np.ascontiguousarray(form.params), *obs)
 
 
 def block_ends(n_steps: int, check_every: int) -> list[tuple[int, int]]:

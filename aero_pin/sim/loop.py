@@ -28,12 +28,13 @@ import numpy as np
 from aero_pin import interrupts
 from aero_pin.control.law import ControlLaw
 from aero_pin.exceptions import ConfigError, RunTooLarge, SimulationDiverged
+from aero_pin.kernels.observers import NONE as NO_OBSERVER
 from aero_pin.kernels.observers import observer_batch
 from aero_pin.params import CHANNELS as CHANNEL_NAMES
 from aero_pin.plants import Plant
 from aero_pin.plants.signals import extra_floats
 from aero_pin.scenarios import Scenario
-from aero_pin.sim.compiled import COMPILED_OBSERVERS, compiled_parts, run_compiled
+from aero_pin.sim.compiled import compiled_parts, run_compiled
 from aero_pin.sim.result import SimResult
 from aero_pin.sim.spec import RunSpec
 from aero_pin.sim.timing_check import check_timings
@@ -241,12 +242,12 @@ class _Log:
         return {name: values[:count].copy() for name, values in self.extra.items()}
 
 
-def _observer_stepper(observer, obs_state, timing: Timing):
-    """``step(x2, u_prev, f, g) -> gamma_hat``: a built-in observer's kernel on its packed
-    state (no packing per sample), any other observer through its own ``step``."""
-    if type(observer) in COMPILED_OBSERVERS:
-        code, consts = observer.kernel_code, observer.kernel_constants(timing)
-        block = observer.pack_state(obs_state)
+def _observer_stepper(observer, obs_state, timing: Timing, n_batch: int):
+    """``step(x2, u_prev, f, g) -> gamma_hat``: an observer's kernel on its packed state (no
+    packing per sample) when it has one, any other observer through its own ``step``."""
+    form = observer.kernel_form(obs_state, timing, n_batch)
+    if form is not None and form[0] != NO_OBSERVER:
+        code, consts, block = form
         return lambda x2, u_prev, f, g: observer_batch(code, consts, block, x2, u_prev, f, g)
     holder = [obs_state]
 
@@ -263,7 +264,7 @@ def _python_loop(
     """The loop in Python, one call of each part per sample, from ``state`` with its drift
     ``f`` and initial height ``z0``; returns the status."""
     dt, n = timing.dt_s, timing.n_steps
-    step_observer = _observer_stepper(observer, obs_state, timing.timing)
+    step_observer = _observer_stepper(observer, obs_state, timing.timing, target.shape[0])
     g, drift = plant.nominal.input_gain, plant.nominal.drift
     x1, x2 = plant.channels(state)
     gamma_hat = np.zeros_like(x1)

@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from aero_pin.plants.multibody import MultibodyPlant
-from aero_pin.plants.rotorcraft import contiguous_index
+from oracles.rotorcraft_period import MultibodyPeriod, contiguous_index
 
 
 def solve_small(matrix: np.ndarray, rhs: list[float]) -> list[float]:
@@ -71,7 +71,7 @@ def reference_stage_accel(plant, inputs, b: int, j: int, q: np.ndarray, v: np.nd
     return a
 
 
-class ReferenceMultibodyPlant(MultibodyPlant):
+class ReferenceMultibodyPlant(MultibodyPeriod, MultibodyPlant):
     """:class:`MultibodyPlant` stepping with the old per-stage acceleration and CoM calls."""
 
     def _stage_accel(self, inputs, b, j, q, v):

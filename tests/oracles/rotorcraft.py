@@ -10,8 +10,15 @@ from aero_pin.dynamics.attitude import Pose, cross
 from aero_pin.exceptions import DimensionError
 from aero_pin.plants.multibody import MultibodyPlant
 from aero_pin.plants.rigid import TY, RigidExactPlant, RigidLumpedPlant
-from aero_pin.plants.rotorcraft import RotorcraftState, StepInputs, _rows
+from aero_pin.plants.rotorcraft import RotorcraftState
 from aero_pin.robot.virtual_input import as_thrusts
+from oracles.rotorcraft_period import (
+    ExactPeriod,
+    LumpedPeriod,
+    MultibodyPeriod,
+    StepInputs,
+    _rows,
+)
 
 _NO_WRENCH = (0.0,) * 6
 
@@ -219,15 +226,15 @@ class PythonLumpedFold(PythonRigidFold):
         return out
 
 
-class RigidLumpedOracle(PythonLumpedFold, PythonGlue, RigidLumpedPlant):
+class RigidLumpedOracle(PythonLumpedFold, PythonGlue, LumpedPeriod, RigidLumpedPlant):
     """``rigid-lumped`` with the previous glue."""
 
 
-class RigidExactOracle(PythonRigidFold, PythonGlue, RigidExactPlant):
+class RigidExactOracle(PythonRigidFold, PythonGlue, ExactPeriod, RigidExactPlant):
     """``rigid-exact`` with the previous glue."""
 
 
-class MultibodyOracle(PythonGlue, MultibodyPlant):
+class MultibodyOracle(PythonGlue, MultibodyPeriod, MultibodyPlant):
     """``multibody`` with the previous glue (its servo is the library's)."""
 
 
