@@ -10,6 +10,8 @@ from collections import Counter
 import numpy as np
 import pinocchio as pin
 import pytest
+from oracles import rotorcraft_period
+from oracles.rotorcraft_period import python_period
 
 import aero_pin.plants.multibody as multibody
 from aero_pin import load_borinot, load_robot
@@ -89,7 +91,7 @@ def _relative(a, b) -> float:
 @pytest.mark.parametrize("noise", [False, True])
 def test_stage_acceleration_equals_the_previous_implementation(any_robot, noise):
     """Both code paths (the two-joint closed form and the general one) against the oracle."""
-    plant = _plant(any_robot, noise=noise)
+    plant = python_period(_plant(any_robot, noise=noise))
     worst = {True: 0.0, False: 0.0}
     for inputs, q, v in _random_stages(plant, np.random.default_rng(7)):
         assert (inputs.extra is not None) == noise
@@ -107,9 +109,9 @@ def test_the_minv_used_is_the_inverse_of_the_mass_matrix(any_robot, monkeypatch)
     """computeMinverse(model, data) reuses the ABA just run on the same data; that is right
     only after a WORLD-convention ABA (after the default LOCAL one it is silently wrong). Each
     Minv the stages use is checked against inv(crba) at the stage's configuration."""
-    plant = _plant(any_robot, noise=False)
+    plant = python_period(_plant(any_robot, noise=False))
     counting = CountingPin()
-    monkeypatch.setattr(multibody, "pin", counting)
+    monkeypatch.setattr(rotorcraft_period, "pin", counting)
     for inputs, q, v in _random_stages(plant, np.random.default_rng(11)):
         for j in range(3):
             plant._stage_accel(inputs, 0, j, q, v)
@@ -170,7 +172,9 @@ def test_tumbling_run_follows_the_previous_implementation(which, steps):
 
 def test_two_pinocchio_calls_per_stage_and_one_centre_of_mass_per_state(robot, monkeypatch):
     """Per RK stage: one aba and one computeMinverse (the old servo made three calls: aba,
-    computeMinverse, aba). channels(): one centerOfMass per member; true_gamma(): one more."""
+    computeMinverse, aba). channels(): one centerOfMass per member; true_gamma(): one more.
+    The plant's calls are made at the generator's pauses (counted after the first step,
+    which builds the plant's period runner and its closures over ``pin``)."""
     n_steps, members = 5, 2
     plant = _plant(robot, noise=False)
     old = _plant(robot, ReferenceMultibodyPlant, noise=False)
@@ -180,13 +184,17 @@ def test_two_pinocchio_calls_per_stage_and_one_centre_of_mass_per_state(robot, m
     zeros = np.zeros((members, 6))
     thrust = np.tile(_hover_thrust(robot, plant.initial_state(zeros, zeros)[0][0]), (members, 1))
     states = {}
-    for name, p in (("new", plant), ("old", old)):
-        state = p.initial_state(zeros, zeros)
-        for k in range(n_steps):
+    for name, p, calls in (("new", plant, counting), ("old", old, counting_old)):
+        state = p.step(p.initial_state(zeros, zeros), 0, thrust)
+        calls.calls.clear()
+        calls.log.clear()
+        for k in range(1, n_steps + 1):
             state = p.step(state, k, thrust)
         states[name] = state
     stages = 4 * n_steps * members
-    assert counting.calls == {"aba": stages, "computeMinverse": stages}
+    # the stage configurations Q2, Q3, Q4 are made at the stage's pause too
+    moves = 3 * n_steps * members
+    assert counting.calls == {"aba": stages, "computeMinverse": stages, "integrate": moves}
     assert counting_old.calls == {"aba": 2 * stages, "computeMinverse": stages}
     conventions = {args[5] if len(args) > 5 else None for name, args, _ in counting.log}
     assert conventions == {pin.Convention.WORLD, None}  # every ABA WORLD; Minv takes no q
@@ -195,7 +203,7 @@ def test_two_pinocchio_calls_per_stage_and_one_centre_of_mass_per_state(robot, m
         state = states["new" if p is plant else "old"]
         p.channels(state)
         assert calls == {"centerOfMass": members}
-        p.true_gamma(state, n_steps, thrust)  # its first stage is cached for the next step
+        p.true_gamma(state, n_steps + 1, thrust)  # its first stage is cached for the next step
         assert calls["centerOfMass"] == 2 * members
     np.testing.assert_allclose(states["new"][0], states["old"][0], rtol=0, atol=1e-12)
     np.testing.assert_allclose(states["new"][1], states["old"][1], rtol=0, atol=1e-12)

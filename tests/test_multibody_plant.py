@@ -157,7 +157,7 @@ def test_logged_arm_wrench_is_the_reaction_at_the_true_state(robot):
         state = plant.step(state, k, thrust)
     logged = plant.log_extra(state, 200, thrust)
     q, v = state[0][0], state[1][0]
-    a = plant._first_stage(state, 200, thrust)[1][0]
+    a = plant.period(state, 200, thrust).first_stage_accel[0]
     np.testing.assert_allclose(
         logged["arm_wrench_body"][0], reaction_wrench(robot, q, v, a), atol=1e-12
     )

@@ -175,9 +175,9 @@ def test_same_per_rotor_fault_on_every_rotor_is_a_channel_fault(robot, cls):
     u = HOVER * np.array([[1.05, 0.97, 1.1, 0.92, 1.0, 1.01]])
     w_f = faulted.log_extra(s_f, 0, u)
     np.testing.assert_allclose(w_f["rotor_effectiveness"], rho)
-    inputs = faulted._first_stage(s_f, 0, u)[0]
+    applied_thrust = faulted.period(s_f, 0, u).thrust
     u_virtual = virtual_input(u, faulted.rotations(s_f), robot.allocation)
-    applied = virtual_input(inputs.thrust[0], faulted.rotations(s_f), robot.allocation)
+    applied = virtual_input(applied_thrust, faulted.rotations(s_f), robot.allocation)
     np.testing.assert_allclose(applied, rho * u_virtual, rtol=1e-13, atol=1e-13)
     for k in range(100):
         s_f, s_h = faulted.step(s_f, k, u), healthy.step(s_h, k, rho * u)
@@ -279,7 +279,9 @@ def test_rigid_exact_uses_the_arm_wrench_at_zero_airframe_acceleration(robot, rn
     model = rigid_body_model(robot.airframe_mass_kg, robot.airframe_inertia_kg_m2, G)
     wrench = robot.allocation @ HOVER[0] + expected
     a_body = pin.aba(model, model.createData(), q_body, v_body, wrench)
-    np.testing.assert_allclose(plant._first_stage(state, k, HOVER)[1][0], a_body, atol=1e-12)
+    np.testing.assert_allclose(
+        plant.period(state, k, HOVER).first_stage_accel[0], a_body, atol=1e-12
+    )
 
 
 @pytest.mark.parametrize("name", ["rigid-lumped", "rigid-exact", "multibody"])

@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 from oracles.rotorcraft import MultibodyOracle, RigidExactOracle, RigidLumpedOracle
+from oracles.rotorcraft_period import python_period
 
 import aero_pin.plants.factory as factory
 from aero_pin.scenarios import load_scenario
@@ -31,7 +32,7 @@ def _plants(name, seeds=(0, 1, 2)):
     finally:
         setattr(factory, attribute, original)
     assert type(old) is oracle and type(new) is original
-    return new, old
+    return python_period(new), old
 
 
 def _random_state(plant, rng, n):

@@ -492,3 +492,31 @@ def test_each_buffer_that_fails_its_check_is_copied_with_the_same_bits(
         compiled, _ = run(robot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "compiled")
         assert len(seen) == checks
         assert_same(compiled, python)
+
+
+@pytest.mark.parametrize(
+    "plant_name", ("rigid-lumped", "rigid-pitch-exact", "rigid-exact", "multibody")
+)
+def test_the_public_step_runs_the_compiled_period(robot, plant_name):
+    # the Python loop on a library plant calls its step / true_gamma / log_extra, which run
+    # the compiled loop's generator one period at a time: the same bits as whole chunks
+    scenario = early("paper-exp1", duration_s=0.6)
+    seeds = (0, 1)
+    a, _ = run(robot, scenario, plant_name, NFTSMC(), FiniteTimeObserver(), "compiled", seeds)
+    plant = (
+        make_study_plant(plant_name, scenario, seeds, robot)
+        if plant_name == ("rigid-pitch-exact")
+        else make_plant(plant_name, scenario, seeds, robot=robot)
+    )
+    law = make_law(plant, NFTSMC(), scenario.timing)
+    x0, v0 = scenario.initial_state(2)
+    timing = LoopTiming(scenario.duration_s, scenario.dt_s)
+    b = run_closed_loop(
+        plant, law, FiniteTimeObserver(), x0, v0, scenario.target(2), timing, engine="python"
+    )
+    assert_same(a, b)
+    state = plant.initial_state(x0, v0)
+    with pytest.raises(ConfigError, match=r"step k = 600: .* steps 0 \.\. 599"):
+        plant.step(state, 600, np.zeros((2, robot.n_rotors)))
+    outcome = plant.period(state, 600, np.zeros((2, robot.n_rotors)))
+    assert outcome.next_state is None and outcome.true_gamma.shape == (2, 6)

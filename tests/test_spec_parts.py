@@ -205,7 +205,8 @@ def test_parts_a_spec_cannot_rebuild_are_refused(exp1):
     [
         (
             lambda s: make_plant("lumpy", s, [0]),
-            "unknown plant 'lumpy'; valid plants: paper, rigid-lumped, rigid-exact, multibody",
+            "unknown plant 'lumpy'; valid plants: paper, rigid-lumped, rigid-pitch-exact, "
+            "rigid-exact, multibody",
         ),
         (
             lambda s: make_study_plant("pitchy", s, [0], None),

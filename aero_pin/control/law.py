@@ -70,7 +70,8 @@ class ControlLaw(ABC):
 def has_kernel_law(controller: Controller) -> TypeGuard[NFTSMC | SMC]:
     """Whether ``controller``'s law is a kernel the compiled loops run: it says so itself
     (``kernel_law_code()`` is not None; a subclass that replaces ``compute`` says None)."""
-    return controller.kernel_law_code() is not None
+    code = getattr(controller, "kernel_law_code", None)  # a duck-typed controller has none
+    return code is not None and code() is not None
 
 
 class ChannelKernel(NamedTuple):

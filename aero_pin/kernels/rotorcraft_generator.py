@@ -1,8 +1,10 @@
-"""The rotorcraft closed loop as a compiled generator that pauses for Pinocchio.
+"""The rotorcraft control period, written once: a compiled generator that pauses for Pinocchio.
 
-:mod:`aero_pin.sim.rotorcraft_driver` runs the sampled-data loop of
-:func:`aero_pin.sim.loop.run_closed_loop` on a rotorcraft plant with a built-in cascade and
-observer by iterating :func:`run_chunk`, one generator per chunk of samples. The generator
+Every rotorcraft period the library runs is this generator (:func:`run_chunk`), driven by a
+plant's :class:`aero_pin.plants.period.PeriodRunner`: the compiled closed loop
+(:mod:`aero_pin.sim.rotorcraft_driver`, a chunk of samples per generator, the cascade and
+the observer inside) and a plant's public ``step`` / ``true_gamma`` / ``log_extra`` (one
+period under a given command, law code :data:`GIVEN_COMMAND`). The generator
 does all the work of a sample but the Pinocchio calls and the feed-forward:
 :func:`sample_observe` (the measured channels and the drift f, the observer from the second
 sample on) and :func:`sample_command` (the cascade, the period's applied thrusts and stage
@@ -10,15 +12,17 @@ wrenches, the sample's log row up to the true uncertainty), the
 CF4 stage combinations and the multibody servo (:func:`_stage_accel`), the rigid-exact
 reaction's RNEA inputs and stage wrench (:func:`_arm_inputs`, :func:`_stage_wrench`), and
 :func:`sample_log` (the true lumped uncertainty and the arm wrench). It pauses, yielding an
-event code, wherever the plant needs Pinocchio; the driver makes the calls, writes their
-results into the arrays named below and resumes it.
+event code, wherever the plant needs Pinocchio; the plant's own pause calls
+(:meth:`aero_pin.plants.rotorcraft.RotorcraftPlant.pause_calls`) make them, write their
+results into the arrays named below and the runner resumes it.
 
-Each step calls the kernels the Python loop calls (:mod:`aero_pin.kernels.rotorcraft`,
-:mod:`aero_pin.kernels.cascade`, :mod:`aero_pin.kernels.observers`,
-:mod:`aero_pin.kernels.lie_group`), in the Python loop's order, so the two loops log the same
-bits (tested). One difference of order: the envelope check of sample k comes after its
-channels and observer (the Python loop checks first); a sample that fails the check is not
-logged, so the logs are the same.
+The tests keep a Python version of the period as the oracle (``tests/oracles/
+rotorcraft_period.py``: the same kernels of :mod:`aero_pin.kernels.rotorcraft`,
+:mod:`aero_pin.kernels.cascade`, :mod:`aero_pin.kernels.observers` and the same Pinocchio
+calls, in the same order, driven from Python), and the two log the same bits. One
+difference of order: the envelope check of sample k comes after its channels and observer
+(the Python loop checks first); a sample that fails the check is not logged, so the logs
+are the same.
 
 Arrays:
 

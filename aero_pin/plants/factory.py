@@ -113,6 +113,13 @@ scenario's own arm term is not used."""
 STUDY_PLANT_NAMES = tuple(STUDY_PLANTS)
 """The names of :data:`STUDY_PLANTS`."""
 
+RUN_PLANTS: dict[str, PlantConstructor] = {
+    name: {**PLANTS, **STUDY_PLANTS}[name]
+    for name in ("paper", "rigid-lumped", "rigid-pitch-exact", "rigid-exact", "multibody")
+}
+"""Every plant a run spec may name, in rising fidelity: :data:`PLANTS` (the fidelity ladder
+the command line offers) and the studies' :data:`STUDY_PLANTS`."""
+
 
 def make_plant(
     name: str,
@@ -124,7 +131,7 @@ def make_plant(
     """The plant called ``name`` for ``scenario``, one batch member per noise seed.
 
     Args:
-        name: one of :data:`PLANT_NAMES`.
+        name: one of :data:`PLANT_NAMES`, or of :data:`STUDY_PLANT_NAMES`.
         scenario: faults, noise, the arm's lumped term and scripted motion, dt, duration.
         seeds: noise seeds, one per batch member.
         params: the paper plant's vehicle (default Table 1), and the vehicle the robot is
@@ -137,7 +144,7 @@ def make_plant(
     Raises:
         UnknownNameError: ``name`` is not a plant; the message lists the valid ones.
     """
-    build = lookup(PLANTS, name, "plant")
+    build = lookup(RUN_PLANTS, name, "plant")
     return build(scenario, [int(s) for s in seeds], params or VehicleParams(), robot)
 
 

@@ -107,6 +107,8 @@ class MultibodyPlant(RotorcraftPlant):
 
     name = "multibody"
     position_point = "system CoM"
+    reaction: ArmReaction
+    """The arm's reaction wrench model (never None on this plant)."""
 
     def __init__(
         self,

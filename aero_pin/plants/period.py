@@ -87,17 +87,17 @@ class PeriodOutcome(NamedTuple):
         next_state: ``(Q, V)`` at the end of the period (None when it was not integrated:
             the run's last sample is only sampled).
         true_gamma: the true lumped uncertainty at the sample (N, 6) (the plant's
-            ``true_gamma``).
+            ``true_gamma``), or None when the period was not logged.
         signals: the plant's logged signals at the sample (:mod:`aero_pin.plants.signals`,
-            all but the cascade's).
+            all but the cascade's), or None when the period was not logged.
         first_stage_accel: the generalised acceleration at the period's first RK stage
             (N, nv) [m/s^2, rad/s^2].
         thrust: the applied rotor thrusts at the sample (N, n) [N].
     """
 
     next_state: tuple[np.ndarray, np.ndarray] | None
-    true_gamma: np.ndarray
-    signals: dict[str, np.ndarray]
+    true_gamma: np.ndarray | None
+    signals: dict[str, np.ndarray] | None
     first_stage_accel: np.ndarray
     thrust: np.ndarray
 
@@ -306,6 +306,9 @@ class PeriodRunner:
         W = self.data.W
         moves = [(Q[b], W[b, lie_group.MOVE], W[b, lie_group.MOVE + 1]) for b in range(n_batch)]
         after_move = self.calls.get(kernels.MOVE)
+        self.tracks_point = law.code != GIVEN_COMMAND
+        """The channels are read (a closed-loop run), so the plant's calls after each move
+        run; a period under a given command reads no channel and skips them."""
 
         def move() -> None:
             for q, first, then in moves:
@@ -313,8 +316,12 @@ class PeriodRunner:
             if after_move is not None:
                 after_move()
 
-        self.move = move
-        self.after_move = after_move
+        def bare_move() -> None:
+            for q, first, then in moves:
+                q[...] = integrate(pin_model, integrate(pin_model, q, first), then)
+
+        self.move = move if self.tracks_point else bare_move
+        self.after_move = after_move if self.tracks_point else None
         self.k = 0
 
     def start(self, Q: np.ndarray, V: np.ndarray, k: int) -> None:
@@ -368,24 +375,30 @@ class PeriodRunner:
         self.k = k
         return stopped
 
-    def period(self, state, k: int, command: np.ndarray, last: int) -> PeriodOutcome:
+    def period(
+        self, state, k: int, command: np.ndarray, integrate: bool, log: bool
+    ) -> PeriodOutcome:
         """One period from ``state`` at sample ``k`` under the commanded thrusts ``command``
-        (N, n) [N], logged; integrated unless ``k`` is the run's last sample ``last``."""
+        (N, n) [N]: logged when ``log``, integrated when ``integrate`` (else only sampled)."""
+        if self.tracks_point:
+            raise ValueError("a period under a given command needs LawBlock.given()")
         data = self.data
         self.start(state[0], state[1], k)
         data.command[...] = command
-        n = k if k >= last else k + 1
-        self.run(k + 1, n, 1, k, 1 << 62, self.chunks.one(k), _no_loop_event)
-        moved = self.k > k
-        extra, columns = data.log_extra[0], self.columns
-        plant_signals = {
-            name: extra[:, where].copy()
-            for name, where in columns.items()
-            if name not in LAW_SIGNALS
-        }
+        n = k + 1 if integrate else k
+        self.run(k + 1, n, 1 if log else 0, k, 1 << 62, self.chunks.one(k), _no_loop_event)
+        true_gamma = plant_signals = None
+        if log:
+            extra, columns = data.log_extra[0], self.columns
+            plant_signals = {
+                name: extra[:, where].copy()
+                for name, where in columns.items()
+                if name not in LAW_SIGNALS
+            }
+            true_gamma = data.log[0, :, 30:36].copy()
         return PeriodOutcome(
-            (data.Q.copy(), data.V.copy()) if moved else None,
-            data.log[0, :, 30:36].copy(),
+            (data.Q.copy(), data.V.copy()) if self.k > k else None,
+            true_gamma,
             plant_signals,
             data.W[:, lie_group.ACC].copy(),
             data.thrust[:, 0].copy(),

@@ -8,7 +8,8 @@ kinematics), :class:`aero_pin.dynamics.cf4.CommutatorFreeRK4` (the integrator) a
 - :class:`RotorcraftPlant`: the common machinery. Its state is ``(Q, V)``, one Pinocchio
   configuration and velocity per batch member (``(N, nq)``, ``(N, nv)``); members are
   integrated one at a time (Pinocchio works on one state), so a batch equals its members run
-  alone bit for bit, and costs N single runs.
+  alone bit for bit, and costs N single runs. Its period is the compiled generator of
+  :mod:`aero_pin.kernels.rotorcraft_generator`, run by :mod:`aero_pin.plants.period`.
 
 Rotor model (every rotorcraft plant): the input ``u`` is the (N, n) array of commanded
 thrusts [N] of the robot's n rotors, rotor k in column k - 1. The applied thrust is
@@ -51,7 +52,7 @@ from aero_pin.disturbances import (
 from aero_pin.disturbances.targets import effectiveness_for
 from aero_pin.dynamics.attitude import Pose, cross, quaternion_from_euler
 from aero_pin.dynamics.cf4 import CommutatorFreeRK4
-from aero_pin.exceptions import DimensionError
+from aero_pin.exceptions import ConfigError, DimensionError
 from aero_pin.kernels import rotorcraft as kernels
 from aero_pin.kernels.pose import POSE_SIZE, poses_of
 from aero_pin.kernels.rotorcraft import RIGID
@@ -90,9 +91,13 @@ class RotorcraftPlant(Plant[RotorcraftState]):
     """Common machinery of the plants driven by n rotor thrusts (see the module docstring).
 
     A subclass gives its Pinocchio model, the airframe CoM in the model's base frame, the
-    allocation about the base origin, and :meth:`_stage_accel`; a rigid body sets
-    :attr:`_fold_mode` (and :attr:`_torque_table` for a time-only body-y torque). The glue around
-    the Pinocchio calls is :mod:`aero_pin.kernels.rotorcraft`.
+    allocation about the base origin, its :class:`RotorcraftModel` fields
+    (:meth:`_model_fields`), the Pinocchio results its period reads
+    (:meth:`result_buffers`) and its calls at the generator's pauses (:meth:`pause_calls`);
+    a rigid body sets :attr:`_fold_mode` (and :attr:`_torque_table` for a time-only body-y
+    torque). The period itself is the compiled generator
+    (:mod:`aero_pin.kernels.rotorcraft_generator`), which :meth:`step`, :meth:`true_gamma`
+    and :meth:`log_extra` run one period at a time (:meth:`period`).
 
     Args:
         robot: the aerial robot (rotor layout, limits, arm).
@@ -309,12 +314,13 @@ class RotorcraftPlant(Plant[RotorcraftState]):
         ``pauses`` (:class:`aero_pin.plants.period.Pauses`)."""
 
     def period(
-        self, state: RotorcraftState, k: int, u: np.ndarray, integrate: bool = True
+        self, state: RotorcraftState, k: int, u: np.ndarray, log: bool = True
     ) -> PeriodOutcome:
         """Period ``k`` from ``state`` under the commanded thrusts ``u`` (N, n) [N]: the
-        generator of the compiled loop run for one period (:class:`PeriodOutcome`), cached
-        for the last (state, k, u). ``integrate``: also integrate it (when False and ``k``
-        is not the plant's last sample, the period is integrated anyway)."""
+        generator of the compiled loop run for one period
+        (:class:`~aero_pin.plants.period.PeriodOutcome`), cached for the last (state, k, u).
+        It is integrated unless ``k`` is the plant's last sample, and logged when ``log``
+        (the true gamma and the plant's signals)."""
         thrust_cmd = as_thrusts(u, self.n_rotors)
         n = state[0].shape[0]
         if thrust_cmd.shape[0] != n:
@@ -323,15 +329,14 @@ class RotorcraftPlant(Plant[RotorcraftState]):
         cache = self._period_cache
         if cache is not None and cache[0] is state and cache[1] == k and cache[2] == key:
             outcome = cache[3]
-            if outcome.next_state is not None or not integrate:
+            if outcome.true_gamma is not None or not log:
                 return outcome
         runner = self._runners.get(n)
         if runner is None:
-            log = np.empty((1, n, 36))
-            runner = PeriodRunner(self, n, LawBlock.given(n), ObserverBlock.none(n), log)
+            buffer = np.empty((1, n, 36))
+            runner = PeriodRunner(self, n, LawBlock.given(n), ObserverBlock.none(n), buffer)
             self._runners[n] = runner
-        last = self.timing.n_steps
-        outcome = runner.period(state, k, thrust_cmd, last + 1 if integrate else last)
+        outcome = runner.period(state, k, thrust_cmd, k < self.timing.n_steps, log)
         self._period_cache = (state, k, key, outcome)
         return outcome
 
@@ -344,8 +349,13 @@ class RotorcraftPlant(Plant[RotorcraftState]):
         )
 
     def step(self, state: RotorcraftState, k: int, u: np.ndarray) -> RotorcraftState:
-        next_state = self.period(state, k, u).next_state
-        assert next_state is not None  # integrate=True always integrates
+        if not 0 <= k < self.timing.n_steps:
+            raise ConfigError(
+                f"step k = {k}: the plant was built for steps 0 .. {self.timing.n_steps - 1} "
+                "(its last sample is only sampled, never integrated)"
+            )
+        next_state = self.period(state, k, u, log=False).next_state
+        assert next_state is not None  # k < n_steps: the period was integrated
         return next_state
 
     def true_gamma(self, state: RotorcraftState, k: int, u: np.ndarray) -> np.ndarray:
@@ -356,9 +366,13 @@ class RotorcraftPlant(Plant[RotorcraftState]):
         accelerations). ``f``, ``g``: ``self.nominal``. ``u_virtual``: what the commanded
         thrusts ``u`` amount to in the nominal model, as :func:`virtual_input` computes it.
         """
-        return self.period(state, k, u, integrate=False).true_gamma
+        gamma = self.period(state, k, u).true_gamma
+        assert gamma is not None  # a logged period
+        return gamma
 
     def log_extra(self, state: RotorcraftState, k: int, u: np.ndarray) -> dict[str, np.ndarray]:
         """The plant's signals of :data:`aero_pin.plants.signals.ROTORCRAFT_SIGNALS` (all but
         the cascade's attitude reference) at sample ``k``."""
-        return self.period(state, k, u, integrate=False).signals
+        signals = self.period(state, k, u).signals
+        assert signals is not None  # a logged period
+        return signals

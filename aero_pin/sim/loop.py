@@ -313,10 +313,12 @@ def run_closed_loop(
     """Simulate the loop and return the logged result.
 
     Two engines give the same numbers bit for bit: a compiled loop, used when plant, law and
-    observer all have compiled forms (the paper plant with a built-in channel law:
-    :mod:`aero_pin.sim.compiled`; a built-in rotorcraft plant with a built-in cascade:
-    :mod:`aero_pin.sim.rotorcraft_driver`; both with a built-in observer), and this module's
-    Python loop, which calls each part once per sample and runs any parts.
+    observer all say they have compiled forms (the paper plant with a channel law whose
+    controller has a kernel: :mod:`aero_pin.sim.compiled`; a rotorcraft plant with a cascade
+    around such a controller and any feed-forward: :mod:`aero_pin.sim.rotorcraft_driver`;
+    both with an observer that has a kernel), and this module's Python loop, which calls each
+    part once per sample and runs any parts (a rotorcraft plant's ``step`` is still the
+    compiled period, one period per call).
 
     Args:
         plant, law, observer: the three parts (law: ``aero_pin.control.law``, observer:

@@ -63,7 +63,11 @@ def rotorcraft_parts(plant, law, observer, law_state, obs_state, timing: Timing)
     obs = observer.kernel_form(obs_state, timing, form.reference.shape[1])
     if obs is None:
         return None
-    return RotorcraftParts(*form, *obs, law.feedforward)
+    obs_code, obs_constants, obs_packed = obs
+    return RotorcraftParts(
+        form.law_code, form.params, form.constants, form.reference, obs_code, obs_constants,
+        obs_packed, law.feedforward,
+    )  # fmt: skip
 
 
 def run_rotorcraft(

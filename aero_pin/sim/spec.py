@@ -57,7 +57,7 @@ from aero_pin.control.feedforward import FEEDFORWARDS
 from aero_pin.control.sizing import sized_controller
 from aero_pin.exceptions import ConfigError
 from aero_pin.observers import Observer
-from aero_pin.plants.factory import PLANTS
+from aero_pin.plants.factory import RUN_PLANTS
 from aero_pin.registry import lookup
 from aero_pin.robot.loader import AerialRobot
 from aero_pin.robot.source import RobotSource, robot_from_source
@@ -90,7 +90,8 @@ class RunSpec:
             arm term, arm motion); it must be one a scenario document writes exactly
             (:func:`~aero_pin.scenarios.document.scenario_document` refuses a part it cannot
             write as data, such as a user's subclass of a fault schedule).
-        plant: one of :data:`~aero_pin.plants.factory.PLANT_NAMES`.
+        plant: one of :data:`~aero_pin.plants.factory.RUN_PLANTS` (the command line's
+            :data:`~aero_pin.plants.factory.PLANT_NAMES` and the studies' plants).
         controller, observer: what runs, with every option.
         robot: the robot (rotorcraft plants fly it; the paper plant's replay draws it).
         seeds: noise seeds, one batch member each.
@@ -112,7 +113,7 @@ class RunSpec:
         if not isinstance(self.scenario, Scenario):
             raise ConfigError(f"RunSpec.scenario = {self.scenario!r} is not a Scenario")
         scenario_document(self.scenario)  # refuses a scenario part it cannot write as data
-        lookup(PLANTS, self.plant, "plant")
+        lookup(RUN_PLANTS, self.plant, "plant")
         if not isinstance(self.robot, RobotSource):
             raise ConfigError(f"RunSpec.robot = {self.robot!r} is not a RobotSource")
         # the spec records the arm motion that runs: the scenario's, resolved to this robot's

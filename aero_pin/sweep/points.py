@@ -57,7 +57,7 @@ from aero_pin.robot.source import robot_from_source
 from aero_pin.sim.spec import RunSpec
 from aero_pin.sweep.spec import Point, SweepSpec, build_point, digest, spec_identity
 
-POINT_VERSION = 1
+POINT_VERSION = 2
 """Bumped when what a point measures changes (it is hashed into every key)."""
 
 TRUTH = "multibody"
@@ -86,13 +86,11 @@ def pair_label(pair: str) -> str:
 
 @dataclass(frozen=True)
 class RunEntry:
-    """One run of a point: its pair, its label in the columns, its spec, and the study plant
-    that replaces the spec's plant (None: the spec's own)."""
+    """One run of a point: its pair, its label in the columns and its spec."""
 
     pair: str
     label: str
     spec_toml: str
-    variant: str | None = None
 
 
 @dataclass(frozen=True)
@@ -139,34 +137,34 @@ def plan_point(sweep: SweepSpec, point: Point) -> PointTask:
     options = study_options(sweep)
     plants = sweep.plants if sweep.kind == "runs" else (TRUTH,)
     built = build_point(sweep, point, plants)
-    entries: list[tuple[str, str, RunSpec, str | None]] = []
+    entries: list[tuple[str, str, RunSpec]] = []
     for (plant, pair), spec in built.specs.items():
         if sweep.kind == "runs":
-            entries.append((pair, plant, spec, None))
+            entries.append((pair, plant, spec))
         elif sweep.kind == "fault-envelope":
-            entries.append((pair, TRUTH, spec, None))
+            entries.append((pair, TRUTH, spec))
         else:
             ignored = spec.replace(
                 plant="rigid-lumped",
                 scenario=dataclasses.replace(spec.scenario, arm_term=None),
             )
             entries += [
-                (pair, TRUTH, spec, None),
-                (pair, "arm-ignored", ignored, None),
-                (pair, "pitch-exact", ignored, "rigid-pitch-exact"),
+                (pair, TRUTH, spec),
+                (pair, "arm-ignored", ignored),
+                (pair, "pitch-exact", ignored.replace(plant="rigid-pitch-exact")),
             ]
             if built.is_base and spec.scenario.arm_term is not None:
-                entries.append((pair, "paper-dtau", spec.replace(plant="rigid-lumped"), None))
+                entries.append((pair, "paper-dtau", spec.replace(plant="rigid-lumped")))
     key = digest(
         {
             "point_version": POINT_VERSION,
             "kind": sweep.kind,
             "study": options,
             "is_base": built.is_base,
-            "runs": [[p, label, spec_identity(s), v] for p, label, s, v in entries],
+            "runs": [[p, label, spec_identity(s)] for p, label, s in entries],
         }
     )[:32]
-    runs = tuple(RunEntry(p, label, s.to_toml(), v) for p, label, s, v in entries)
+    runs = tuple(RunEntry(p, label, s.to_toml()) for p, label, s in entries)
     onset = sweep.point_values(point).get("fault.onset_s")
     return PointTask(
         key,
@@ -197,38 +195,13 @@ def _robot(spec: RunSpec) -> AerialRobot:
     return _ROBOTS[sha]
 
 
-def run_entry(spec: RunSpec, variant: str | None, robot: AerialRobot):
-    """Run one entry; returns ``(result, status)``, the partial result if it diverged."""
-    from aero_pin.plants.factory import make_study_plant
-    from aero_pin.sim.loop import LoopTiming, run_closed_loop
-    from aero_pin.sim.runner import make_law, run
+def run_entry(spec: RunSpec, robot: AerialRobot):
+    """Run one entry (:func:`aero_pin.sim.runner.run`); returns ``(result, status)``, the
+    partial result if it diverged."""
+    from aero_pin.sim.runner import run
 
     try:
-        if variant is None:
-            return run(spec, robot).result, "ok"
-        scenario, seeds = spec.scenario, list(spec.seeds)
-        plant = make_study_plant(variant, scenario, seeds, robot)
-        controller, observer = spec.make_controller(), spec.make_observer()
-        law = make_law(plant, controller, scenario.timing)
-        x0, v0 = scenario.initial_state(len(seeds))
-        metadata = {
-            "scenario": scenario.name,
-            "plant": variant,
-            "label": spec.label,
-            "robot": robot.name,
-            "seeds": seeds,
-        }
-        result = run_closed_loop(
-            plant,
-            law,
-            observer,
-            x0,
-            v0,
-            scenario.target(len(seeds)),
-            LoopTiming.of(spec.timing, spec.log_every),
-            metadata,
-        )
-        return result, "ok"
+        return run(spec, robot).result, "ok"
     except SimulationDiverged as exc:
         return exc.partial, str(exc)
 
@@ -259,7 +232,7 @@ def _measure(task: PointTask) -> dict[str, Any]:
     failures = []
     for entry in task.runs:
         spec = RunSpec.from_toml(entry.spec_toml, f"point {task.key}")
-        result, status = run_entry(spec, entry.variant, _robot(spec))
+        result, status = run_entry(spec, _robot(spec))
         if result.spec is None:
             result = dataclasses.replace(result, spec=spec)
         results[(entry.pair, entry.label)] = (result, spec)
