@@ -29,6 +29,7 @@ from aero_pin.plants import PaperPlant
 from aero_pin.plants.factory import PLANT_NAMES, make_plant
 from aero_pin.plants.multibody import MultibodyPlant
 from aero_pin.plants.rigid import RigidExactPlant, RigidLumpedPlant, rigid_body_model
+from aero_pin.plants.vehicle import VehiclePlant
 from aero_pin.robot import load_borinot
 from aero_pin.robot.virtual_input import virtual_input
 from aero_pin.scenarios import load_scenario
@@ -314,8 +315,8 @@ def test_a_batch_equals_its_members_run_alone_bit_for_bit(robot, name):
 
 def test_factory_builds_each_plant_and_names_the_valid_ones(robot):
     scenario = load_scenario("paper-exp1")
-    assert PLANT_NAMES == ("paper", "rigid-lumped", "rigid-exact", "multibody")
-    types = [PaperPlant, RigidLumpedPlant, RigidExactPlant, MultibodyPlant]
+    assert PLANT_NAMES == ("paper", "rigid-lumped", "rigid-exact", "multibody", "vehicle")
+    types = [PaperPlant, RigidLumpedPlant, RigidExactPlant, MultibodyPlant, VehiclePlant]
     for name, cls in zip(PLANT_NAMES, types, strict=True):
         plant = make_plant(name, scenario, [0, 1], P, robot)
         assert type(plant) is cls and plant.name == name

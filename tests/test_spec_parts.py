@@ -206,7 +206,7 @@ def test_parts_a_spec_cannot_rebuild_are_refused(exp1):
         (
             lambda s: make_plant("lumpy", s, [0]),
             "unknown plant 'lumpy'; valid plants: paper, rigid-lumped, rigid-pitch-exact, "
-            "rigid-exact, multibody",
+            "rigid-exact, multibody, vehicle",
         ),
         (
             lambda s: make_study_plant("pitchy", s, [0], None),
@@ -236,7 +236,8 @@ def test_an_unknown_name_lists_the_allowed_ones(exp1, make, message):
 
 
 def test_the_registries_are_the_cli_choices():
-    assert PLANT_NAMES == tuple(PLANTS) == ("paper", "rigid-lumped", "rigid-exact", "multibody")
+    ladder = ("paper", "rigid-lumped", "rigid-exact", "multibody", "vehicle")
+    assert PLANT_NAMES == tuple(PLANTS) == ladder
     assert CONTROLLER_NAMES == ("nftsmc", "nftsmc-printed", "smc")
     assert observer_names() == tuple(OBSERVERS) == ("fto", "reduced", "dob", "none")
     assert FEEDFORWARD_NAMES == tuple(FEEDFORWARDS) == ("none", "lumped", "exact")

@@ -116,7 +116,9 @@ def prepare_batch(
     """The applied thrusts and stage wrenches of one control period, every member.
 
     Args:
-        command: commanded thrusts (N, n) [N]. rho: effectiveness per stage and rotor (3, n).
+        command: the thrusts the rotors make per stage before faults and limits (N, 3, n)
+            [N]: the held command itself on ideal rotors, the lagged rotors' thrust on the
+            vehicle plant. rho: effectiveness per stage and rotor (3, n).
         t_min, t_max: rotor limits (n,) [N]. allocation_t: thrusts -> generalised force on
             the model (n, nv) (zero on the arm joints).
         additive: channel accelerations per stage (3, M, 6) with M = 1 or N, or (0, 1, 6)
@@ -130,13 +132,13 @@ def prepare_batch(
     """
     nv = allocation_t.shape[1]
     n_rotors = allocation_t.shape[0]
-    if command.shape[1] != n_rotors or rho.shape[1] != n_rotors or thrust.shape[2] != n_rotors:
+    if command.shape[2] != n_rotors or rho.shape[1] != n_rotors or thrust.shape[2] != n_rotors:
         raise DimensionError("prepare_batch: command, rho and thrust need one column per rotor")
     accel = np.empty(6)
     for b in range(command.shape[0]):
         for s in range(3):
             for r in range(n_rotors):
-                value = maximum(rho[s, r] * command[b, r], t_min[r])
+                value = maximum(rho[s, r] * command[b, s, r], t_min[r])
                 thrust[b, s, r] = minimum(value, t_max[r])
             for c in range(nv):
                 total = 0.0

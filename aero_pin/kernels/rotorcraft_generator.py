@@ -31,6 +31,9 @@ Arrays:
   told next), :data:`S` (sliding variables), :data:`TARGET` (set-points), :data:`W_FF` (the
   feed-forward of this sample) and :data:`ARM_WRENCH` (the logged arm wrench);
 * ``command`` (N, n): the commanded thrusts of the n rotors [N];
+* ``stage_cmd`` (N, 3, n): what the rotors make at the period's stage times before faults and
+  limits [N] (the command, or the lagged rotors' thrust), and ``rotor_w`` (N, n) the lagged
+  rotors' speeds [rad/s] (the vehicle plant's rotor state; unused without the lag);
 * ``com``, ``vcom``, ``acom`` (N, 3), on the multibody plant (else no rows): the channel
   point's world position and velocity after each move, and its acceleration at the first
   stage of a logged sample, from the driver (for one member, Pinocchio's own ``com[0]``,
@@ -67,6 +70,7 @@ from aero_pin.kernels.cascade import cascade_into
 from aero_pin.kernels.lie_group import ACC, V_NEXT, VEL, stage
 from aero_pin.kernels.observers import observer_into
 from aero_pin.kernels.paper_loop import drift_batch
+from aero_pin.kernels.rotor_lag import rotor_stages_batch
 from aero_pin.kernels.rotorcraft import (
     MULTIBODY,
     RIGID,
@@ -86,7 +90,8 @@ SIGNALS = 9
 (OBS_CODE, LAW_CODE, FOLD, COM_IS_ORIGIN, BASE_OFFSET, ARM_FROM_STATE, N_ARM, KIND) = range(8)
 (HAS_EXTRA, CLOSED_FORM, COM_OFFSET, HAS_FF, FF_ON, N_ROTORS) = range(8, 14)
 (COL_BASE, COL_QUAT, COL_Q_ARM, COL_THRUST, COL_RHO, COL_WRENCH, COL_AREF) = range(14, 21)
-ARM_Q = 21
+(ROTOR_LAG, COL_THRUST_CMD) = range(21, 23)
+ARM_Q = 23
 """Integer constants: the observer's and the law's codes, the fold mode, whether the channel
 point is the base origin, whether the logged base position is ``Q - R c_airframe`` (rigid
 bodies with an offset CoM), whether the logged arm angles come from the state (else from the
@@ -96,8 +101,9 @@ CoM is off its base-link origin, whether the law has a feed-forward and (written
 driver at each :data:`FEEDFORWARD` pause) whether it returned one, the number of rotors, the
 first column in ``log_extra`` of each logged signal (the base position and attitude, the arm
 angles, the rotor thrusts and effectiveness, the arm wrench, the attitude reference: the
-schema :mod:`aero_pin.plants.signals`); from :data:`ARM_Q` the arm's q indices (n_arm), then
-its v indices (n_arm)."""
+schema :mod:`aero_pin.plants.signals`); whether the rotors lag their command (the vehicle
+plant's rotor dynamics) and the column of the commanded thrusts; from :data:`ARM_Q` the arm's
+q indices (n_arm), then its v indices (n_arm)."""
 
 GIVEN_COMMAND = -1
 """The law code of a period whose commanded thrusts are given in ``command`` (no cascade
@@ -117,15 +123,23 @@ FLOAT_LAYOUT = (
     ("cf4_constants", CF4_CONSTANTS),
     ("twist_to_base", 36),
     ("reaction_to_com", 36),
+    ("rotor_tau_up_s", 1),
+    ("rotor_tau_down_s", 1),
+    ("rotor_slew_rad_s2", 1),
     ("thrust_min_n", -1),
     ("thrust_max_n", -1),
+    ("rotor_thrust_coeff", -1),
+    ("rotor_speed_min_rad_s", -1),
+    ("rotor_speed_max_rad_s", -1),
 )
 """``pc``: the float fields of :class:`aero_pin.plants.loop_model.RotorcraftModel` the
 kernels read, in order, with their widths (-1: one per rotor, last; a field the plant does
 not have is zeros): gravity [m/s^2], the rigid body's mass [kg], the servo's k_p [1/s^2] and
 k_d [1/s], the nominal input gains and Euler coefficients, the channel point and the rigid
 body's base offset in the base frame [m], the CF4 constants, the rigid-exact twist map and
-the arm reaction's wrench map (6 x 6 each, row-major), and the rotor limits [N]."""
+the arm reaction's wrench map (6 x 6 each, row-major), the rotor lag's time constants up
+and down [s] and slew limit [rad/s^2] (0: none), the rotor limits [N], and the lagged rotors'
+thrust coefficients [N s^2/rad^2] and speed limits [rad/s]."""
 
 
 def _float_slices(n_rotors: int) -> dict[str, slice]:
@@ -145,8 +159,11 @@ GAIN, GYRO = _OFFSETS["input_gain"], _OFFSETS["gyro_coeff"]
 COM, AIRFRAME_COM = _OFFSETS["channel_point_m"], _OFFSETS["base_offset_m"]
 C4, TO_BASE = _OFFSETS["cf4_constants"], _OFFSETS["twist_to_base"]
 TO_COM = _OFFSETS["reaction_to_com"]
+TAU_UP, TAU_DOWN = _OFFSETS["rotor_tau_up_s"], _OFFSETS["rotor_tau_down_s"]
+SLEW = _OFFSETS["rotor_slew_rad_s2"]
 LIMITS = _OFFSETS["thrust_min_n"]
-"""Offsets into ``pc`` (:data:`FLOAT_LAYOUT`); the maximum thrusts start at LIMITS + n."""
+"""Offsets into ``pc`` (:data:`FLOAT_LAYOUT`); from LIMITS the per-rotor fields, n each: the
+minimum and maximum thrusts, the thrust coefficients, the minimum and maximum speeds."""
 
 
 def float_count(n_rotors: int) -> int:
@@ -188,6 +205,8 @@ def pack_model(
     ic[COL_RHO] = columns["rotor_effectiveness"].start
     ic[COL_WRENCH] = columns["arm_wrench_body"].start
     ic[COL_AREF] = columns["attitude_reference_rad"].start
+    ic[ROTOR_LAG] = model.rotor_lag
+    ic[COL_THRUST_CMD] = columns["rotor_thrust_cmd_n"].start
     ic[ARM_Q : ARM_Q + n_arm] = model.arm_q_idx
     ic[ARM_Q + n_arm :] = model.arm_v_idx
     pc = np.zeros(float_count(n_rotors))
@@ -240,7 +259,7 @@ def sample_observe(k, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_
 @njit(cache=True, inline="always")
 def sample_command(
     i, row, ic, pc, Q, sig, command, ref, poses, law_p, cascade_c, allocation_t, inertia, rho,
-    additive, torque, arm, has_w, thrust, wrench, extra, log, log_extra,
+    additive, torque, arm, has_w, stage_cmd, rotor_w, thrust, wrench, extra, log, log_extra,
 ):  # fmt: skip
     """The control law of a sample (after :func:`sample_observe`): the cascade (with the
     feed-forward in ``sig[W_FF]`` when ``has_w``), the period's applied thrusts and stage
@@ -252,6 +271,9 @@ def sample_command(
             or -1.
         law_p, cascade_c: the law's parameter block and the cascade's constants.
         command: out, the commanded thrusts (N, n) [N].
+        stage_cmd: out, what the rotors make per stage before faults and limits (N, 3, n)
+            [N]: the command, or with the rotor lag the lagged rotors' thrust.
+        rotor_w: the lagged rotors' speeds (N, n) [rad/s], advanced to the period's end.
         allocation_t, inertia: the plant's thrust-to-force map (n, nv) and rigid inertia.
         thrust, wrench, extra: out, as :func:`aero_pin.kernels.rotorcraft.prepare_batch`.
     """
@@ -262,8 +284,22 @@ def sample_command(
             sig[TARGET], ref[0], ref[1], ref[2], sig[F], pc[GAIN : GAIN + 6], sig[GAMMA_HAT],
             command, sig[U], sig[S],
         )  # fmt: skip
+    if ic[ROTOR_LAG] != 0:
+        n_r = ic[N_ROTORS]
+        per_rotor = LIMITS + 2 * n_r
+        rotor_stages_batch(
+            command, rotor_w, pc[per_rotor : per_rotor + n_r],
+            pc[per_rotor + n_r : per_rotor + 2 * n_r],
+            pc[per_rotor + 2 * n_r : per_rotor + 3 * n_r], pc[TAU_UP], pc[TAU_DOWN], pc[SLEW],
+            pc[C4], stage_cmd,
+        )  # fmt: skip
+    else:
+        for b in range(command.shape[0]):
+            for s in range(3):
+                for r in range(command.shape[1]):
+                    stage_cmd[b, s, r] = command[b, r]
     prepare_batch(
-        command,
+        stage_cmd,
         rho[i],
         pc[LIMITS : LIMITS + n_rotors],
         pc[LIMITS + n_rotors : LIMITS + 2 * n_rotors],
@@ -281,11 +317,11 @@ def sample_command(
         extra,
     )
     if row >= 0:
-        _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, thrust, log, log_extra)
+        _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, command, thrust, log, log_extra)
 
 
 @njit(cache=True, inline="always")
-def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, thrust, log, log_extra):
+def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, command, thrust, log, log_extra):
     """The log row of a sample but for the true uncertainty and the arm wrench."""
     n, n_arm = Q.shape[0], ic[N_ARM]
     for b in range(n):
@@ -300,7 +336,7 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, thrust, log, log_extra):
         base_position_batch(Q, poses, pc[AIRFRAME_COM : AIRFRAME_COM + 3], base)
     else:
         base[:] = Q[:, :3]
-    rotor, rho_at = ic[COL_THRUST], ic[COL_RHO]
+    rotor, rho_at, cmd_at = ic[COL_THRUST], ic[COL_RHO], ic[COL_THRUST_CMD]
     for b in range(n):
         for c in range(3):
             log_extra[row, b, ic[COL_BASE] + c] = base[b, c]
@@ -313,6 +349,7 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, thrust, log, log_extra):
                 log_extra[row, b, ic[COL_Q_ARM] + j] = arm[i, 0, j]
         for c in range(ic[N_ROTORS]):
             log_extra[row, b, rotor + c] = thrust[b, 0, c]
+            log_extra[row, b, cmd_at + c] = command[b, c]
             log_extra[row, b, rho_at + c] = rho[i, 0, c]
 
 
@@ -460,6 +497,8 @@ class LoopData(NamedTuple):
     poses: np.ndarray
     obs_state: np.ndarray
     law_p: np.ndarray
+    stage_cmd: np.ndarray
+    rotor_w: np.ndarray
     thrust: np.ndarray
     wrench: np.ndarray
     extra: np.ndarray
@@ -528,8 +567,8 @@ def run_chunk(k_first, k_stop, n, every, first_row, check_every, constants, data
     """
     ic, pc, obs_c, cascade_c, allocation_t, inertia, input_rows = borrowed(constants)
     (
-        Q, V, sig, command, ref, poses, obs_state, law_p, thrust, wrench, extra, W, raw, minv,
-        qs, vf, af, qf, rf, com, vcom, acom, log, log_extra,
+        Q, V, sig, command, ref, poses, obs_state, law_p, stage_cmd, rotor_w, thrust, wrench,
+        extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, log, log_extra,
     ) = borrowed(data)  # fmt: skip
     rho, additive, torque, arm, servo = borrowed(chunk)
     kind = ic[KIND]
@@ -545,8 +584,8 @@ def run_chunk(k_first, k_stop, n, every, first_row, check_every, constants, data
             yield FEEDFORWARD
         sample_command(
             i, row, ic, pc, Q, sig, command, ref, poses, law_p, cascade_c, allocation_t, inertia,
-            rho, additive, torque, arm, ic[HAS_FF] != 0 and ic[FF_ON] != 0, thrust, wrench,
-            extra, log, log_extra,
+            rho, additive, torque, arm, ic[HAS_FF] != 0 and ic[FF_ON] != 0, stage_cmd, rotor_w,
+            thrust, wrench, extra, log, log_extra,
         )  # fmt: skip
         if k == n and row < 0:
             return  # the last sample is only sampled, and this one is not logged

@@ -17,6 +17,7 @@ from aero_pin.plants.base import Plant
 from aero_pin.plants.multibody import MultibodyPlant
 from aero_pin.plants.paper import PaperPlant
 from aero_pin.plants.rigid import RigidExactPlant, RigidLumpedPlant, RigidPitchExactPlant
+from aero_pin.plants.vehicle import VehiclePlant
 from aero_pin.registry import lookup
 from aero_pin.robot import load_robot, write_robot_files
 from aero_pin.robot.loader import AerialRobot
@@ -86,6 +87,16 @@ def _multibody(scenario, seeds, params, robot) -> Plant:
     return _rotorcraft_plant(MultibodyPlant, scenario, seeds, params, robot)
 
 
+def _vehicle(scenario, seeds, params, robot) -> Plant:
+    robot = robot or robot_for_params(params)
+    return VehiclePlant(
+        robot,
+        sized_nominal_vehicle(robot),
+        rotor_dynamics=scenario.rotor_dynamics,
+        **_rotorcraft_options(scenario, seeds),
+    )
+
+
 def _rigid_pitch_exact(scenario, seeds, params, robot) -> Plant:
     return _rotorcraft_plant(RigidPitchExactPlant, scenario, seeds, params, robot)
 
@@ -95,6 +106,7 @@ PLANTS: dict[str, PlantConstructor] = {
     "rigid-lumped": _rigid_lumped,
     "rigid-exact": _rigid_exact,
     "multibody": _multibody,
+    "vehicle": _vehicle,
 }
 """The plants a run spec names (``aero-pin simulate --plant``), in rising fidelity."""
 
@@ -115,7 +127,14 @@ STUDY_PLANT_NAMES = tuple(STUDY_PLANTS)
 
 RUN_PLANTS: dict[str, PlantConstructor] = {
     name: {**PLANTS, **STUDY_PLANTS}[name]
-    for name in ("paper", "rigid-lumped", "rigid-pitch-exact", "rigid-exact", "multibody")
+    for name in (
+        "paper",
+        "rigid-lumped",
+        "rigid-pitch-exact",
+        "rigid-exact",
+        "multibody",
+        "vehicle",
+    )
 }
 """Every plant a run spec may name, in rising fidelity: :data:`PLANTS` (the fidelity ladder
 the command line offers) and the studies' :data:`STUDY_PLANTS`."""

@@ -59,6 +59,11 @@ class RotorcraftModel:
         twist_to_base: rigid-exact: the airframe twist at its CoM -> at the base-link
             origin (6, 6), else None.
         reaction: the arm's reaction wrench model (rigid-exact, multibody), else None.
+        rotor_lag: the rotors' speeds lag their command (the vehicle plant's rotor
+            dynamics, :mod:`aero_pin.vehicle.rotor_dynamics`); then
+            ``rotor_tau_up_s``, ``rotor_tau_down_s`` [s], ``rotor_slew_rad_s2`` [rad/s^2]
+            (0: none), and per rotor ``rotor_thrust_coeff`` [N s^2/rad^2],
+            ``rotor_speed_min_rad_s`` and ``rotor_speed_max_rad_s`` (n,) [rad/s].
     """
 
     kind: int
@@ -85,6 +90,13 @@ class RotorcraftModel:
     servo_closed_form: bool = True
     twist_to_base: np.ndarray | None = None
     reaction: ArmReaction | None = None
+    rotor_lag: bool = False
+    rotor_tau_up_s: float = 0.0
+    rotor_tau_down_s: float = 0.0
+    rotor_slew_rad_s2: float = 0.0
+    rotor_thrust_coeff: np.ndarray | None = None
+    rotor_speed_min_rad_s: np.ndarray | None = None
+    rotor_speed_max_rad_s: np.ndarray | None = None
 
     @property
     def n_arm(self) -> int:

@@ -154,7 +154,7 @@ class MultibodyPlant(RotorcraftPlant):
 
     def _position_point(self, state: RotorcraftState):
         """The whole system's CoM (airframe and arm) and its velocity, world frame."""
-        Q, V = state
+        Q, V = state[0], state[1]
         pos, vel = np.empty((len(Q), 3)), np.empty((len(Q), 3))
         for b in range(len(Q)):
             self._point_into(Q[b], V[b], pos[b], vel[b])

@@ -84,8 +84,8 @@ class PeriodOutcome(NamedTuple):
     """One control period of a rotorcraft plant under given commanded thrusts.
 
     Attributes:
-        next_state: ``(Q, V)`` at the end of the period (None when it was not integrated:
-            the run's last sample is only sampled).
+        next_state: ``(Q, V)`` (or ``(Q, V, W)``, as the state given) at the end of the
+            period (None when it was not integrated: the run's last sample is only sampled).
         true_gamma: the true lumped uncertainty at the sample (N, 6) (the plant's
             ``true_gamma``), or None when the period was not logged.
         signals: the plant's logged signals at the sample (:mod:`aero_pin.plants.signals`,
@@ -95,7 +95,7 @@ class PeriodOutcome(NamedTuple):
         thrust: the applied rotor thrusts at the sample (N, n) [N].
     """
 
-    next_state: tuple[np.ndarray, np.ndarray] | None
+    next_state: tuple[np.ndarray, ...] | None
     true_gamma: np.ndarray | None
     signals: dict[str, np.ndarray] | None
     first_stage_accel: np.ndarray
@@ -290,6 +290,7 @@ class PeriodRunner:
             Q, np.zeros((n_batch, nv)), np.zeros((kernels.SIGNALS, n_batch, 6)),
             np.zeros((n_batch, model.n_rotors)), np.array(law.reference, dtype=float),
             np.empty((n_batch, POSE_SIZE)), observer.state, law.params,
+            np.empty((n_batch, 3, model.n_rotors)), np.zeros((n_batch, model.n_rotors)),
             np.empty((n_batch, 3, model.n_rotors)), np.empty((n_batch, 3, nv)),
             np.zeros((n_batch, 3, 6)), np.zeros((n_batch, kernels.WORK_ROWS, nv)),
             results["ddq"], results["Minv"], Q.copy(), np.zeros((n_batch, n_full)),
@@ -324,10 +325,13 @@ class PeriodRunner:
         self.after_move = after_move if self.tracks_point else None
         self.k = 0
 
-    def start(self, Q: np.ndarray, V: np.ndarray, k: int) -> None:
-        """Set the state (N, nq), (N, nv) and the sample ``k`` the next run starts at."""
-        self.data.Q[...] = Q
-        self.data.V[...] = V
+    def start(self, state: tuple[np.ndarray, ...], k: int) -> None:
+        """Set the state ``(Q, V)`` (N, nq), (N, nv), or ``(Q, V, W)`` with the rotor speeds
+        W (N, n) [rad/s], and the sample ``k`` the next run starts at."""
+        self.data.Q[...] = state[0]
+        self.data.V[...] = state[1]
+        if len(state) > 2:
+            self.data.rotor_w[...] = state[2]
         self.k = k
         if self.after_move is not None:
             self.after_move()
@@ -383,7 +387,7 @@ class PeriodRunner:
         if self.tracks_point:
             raise ValueError("a period under a given command needs LawBlock.given()")
         data = self.data
-        self.start(state[0], state[1], k)
+        self.start(state, k)
         data.command[...] = command
         n = k + 1 if integrate else k
         self.run(k + 1, n, 1 if log else 0, k, 1 << 62, self.chunks.one(k), _no_loop_event)
@@ -396,8 +400,13 @@ class PeriodRunner:
                 if name not in LAW_SIGNALS
             }
             true_gamma = data.log[0, :, 30:36].copy()
+        next_state: tuple[np.ndarray, ...] | None = None
+        if self.k > k:
+            next_state = (data.Q.copy(), data.V.copy())
+            if len(state) > 2:
+                next_state += (data.rotor_w.copy(),)
         return PeriodOutcome(
-            (data.Q.copy(), data.V.copy()) if self.k > k else None,
+            next_state,
             true_gamma,
             plant_signals,
             data.W[:, lie_group.ACC].copy(),

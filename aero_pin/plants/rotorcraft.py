@@ -72,8 +72,9 @@ from aero_pin.robot.loader import AerialRobot
 from aero_pin.robot.virtual_input import as_thrusts
 from aero_pin.timing import Timing
 
-RotorcraftState = tuple[np.ndarray, np.ndarray]
-"""``(Q, V)``: Pinocchio configurations (N, nq) and velocities (N, nv), one row per member.
+RotorcraftState = tuple[np.ndarray, ...]
+"""``(Q, V)``: Pinocchio configurations (N, nq) and velocities (N, nv), one row per member;
+the vehicle plant adds its rotor speeds ``W`` (N, n) [rad/s] as ``(Q, V, W)``.
 
 Treat a state as immutable: ``step`` returns a new one, and the per-state caches (poses,
 channels, first RK stage) are keyed on the tuple's identity."""
@@ -224,7 +225,7 @@ class RotorcraftPlant(Plant[RotorcraftState]):
         cache = self._channel_cache
         if cache is not None and cache[0] is state:
             return cache[1]
-        Q, V = state
+        Q, V = state[0], state[1]
         n = Q.shape[0]
         poses, x1, x2 = np.empty((n, POSE_SIZE)), np.empty((n, 6)), np.empty((n, 6))
         kernels.channels_batch(Q, V, self._com_array, self._com_is_origin, poses, x1, x2)

@@ -47,7 +47,13 @@ ROTORCRAFT_SIGNALS = (
     Signal("base_position_m", 3, "m", "the base-link origin in the world"),
     Signal("base_quaternion_xyzw", 4, "1", "the airframe's attitude, body to world"),
     Signal("q_arm_rad", PER_ARM_JOINT, "rad", "the arm joint angles"),
-    Signal("rotor_thrust_n", PER_ROTOR, "N", "each rotor's applied thrust"),
+    Signal("rotor_thrust_n", PER_ROTOR, "N", "each rotor's applied thrust at the sample"),
+    Signal(
+        "rotor_thrust_cmd_n",
+        PER_ROTOR,
+        "N",
+        "each rotor's commanded thrust, held over the next period",
+    ),
     Signal("rotor_effectiveness", PER_ROTOR, "1", "each rotor's effectiveness rho (1: healthy)"),
     Signal(
         "arm_wrench_body",

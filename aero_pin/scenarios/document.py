@@ -95,7 +95,7 @@ def scenario_document(scenario: Scenario) -> dict[str, Any]:
         ConfigError: a part that cannot be written as data (a user's subclass of a fault
             schedule or of the arm motion), naming its class.
     """
-    return {
+    document = {
         "name": scenario.name,
         "description": scenario.description,
         "duration_s": float(scenario.duration_s),
@@ -120,6 +120,9 @@ def scenario_document(scenario: Scenario) -> dict[str, Any]:
         },
         "arm_motion": _arm_motion(scenario.arm_motion) | {"fit": scenario.arm_motion_fit},
     }
+    if scenario.rotor_dynamics is not None:  # absent: ideal rotors (the paper's scenarios)
+        document["rotor_dynamics"] = scenario.rotor_dynamics.to_table()
+    return document
 
 
 def scenario_toml(scenario: Scenario) -> str:

@@ -48,6 +48,7 @@ TOML layout (every key optional; defaults are the :class:`Scenario` field defaul
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import tomllib
@@ -79,6 +80,7 @@ from aero_pin.exceptions import (
 )
 from aero_pin.io import read_text
 from aero_pin.scenarios.schema import Scenario
+from aero_pin.vehicle.rotor_dynamics import RotorDynamics
 
 _TABLES: dict[str, tuple[str, ...]] = {
     "initial": ("position", "velocity"),
@@ -87,6 +89,7 @@ _TABLES: dict[str, tuple[str, ...]] = {
     "noise": ("bound", "rate_hz"),
     "arm_term": ("reading", "amplitude", "start_s", "end_s"),
     "arm_motion": ("q0_deg", "qf_deg", "q0_rad", "qf_rad", "start_s", "duration_s", "fit"),
+    "rotor_dynamics": tuple(f.name for f in dataclasses.fields(RotorDynamics)),
 }
 _TOP_KEYS = ("name", "description", "duration_s", "control_rate_hz", "seed", *_TABLES)
 
@@ -318,6 +321,13 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>", name: str =
         kwargs["arm_motion"] = CycloidMotion(**motion)
     except ConfigError as err:
         reader.fail(f"[arm_motion]: {err}")
+    if "rotor_dynamics" in data:
+        try:
+            kwargs["rotor_dynamics"] = RotorDynamics.from_table(
+                reader.table(data, "rotor_dynamics")
+            )
+        except (ConfigError, TypeError) as err:
+            reader.fail(str(err))
     try:
         return Scenario(**kwargs)
     except (ConfigError, UnknownNameError) as err:

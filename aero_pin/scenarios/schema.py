@@ -35,6 +35,7 @@ from aero_pin.disturbances.base import channel_vector
 from aero_pin.exceptions import ConfigError
 from aero_pin.params import ChannelVehicle, VehicleParams
 from aero_pin.timing import Timing
+from aero_pin.vehicle.rotor_dynamics import RotorDynamics
 
 _ZERO6 = (0.0,) * 6
 
@@ -66,6 +67,8 @@ class Scenario:
             first joints, the others are held at 0 rad, extra listed joints are dropped) or
             ``"exact"`` (refused). See :meth:`for_arm`.
         seed: default noise seed (batch member seeds are passed to :meth:`disturbance`).
+        rotor_dynamics: the vehicle plant's rotor speed lag (``[rotor_dynamics]``), or None
+            for ideal rotors (every other plant ignores it).
     """
 
     name: str
@@ -87,6 +90,7 @@ class Scenario:
     arm_motion: CycloidMotion = CycloidMotion()
     seed: int = 0
     arm_motion_fit: str = "first-joints"
+    rotor_dynamics: RotorDynamics | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.name, str) and self.name):
@@ -117,6 +121,10 @@ class Scenario:
                 + ", ".join(repr(f) for f in ARM_MOTION_FITS)
             )
         self.lumped_arm_term()  # validates the reading, amplitude and window
+        if self.rotor_dynamics is not None and not isinstance(self.rotor_dynamics, RotorDynamics):
+            raise ConfigError(
+                f"Scenario.rotor_dynamics = {self.rotor_dynamics!r} is not a RotorDynamics"
+            )
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"Scenario.seed = {self.seed!r} is not allowed: need an int >= 0")
 

@@ -112,7 +112,7 @@ def run_rotorcraft(
         status = check(sig[X1], sig[X2], k * timing.dt_s)
         return bool(status)
 
-    runner.start(np.asarray(state[0], dtype=float), np.asarray(state[1], dtype=float), 0)
+    runner.start(tuple(np.asarray(part, dtype=float) for part in state), 0)
     k0 = 0
     while k0 <= n and not status:
         chunk = runner.chunks.at(k0)

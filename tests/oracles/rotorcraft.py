@@ -177,6 +177,7 @@ class PythonGlue:
             "base_quaternion_xyzw": state[0][:, 3:7],
             "q_arm_rad": self._q_arm(state, inputs),
             "rotor_thrust_n": inputs.thrust[0],
+            "rotor_thrust_cmd_n": as_thrusts(u, self.n_rotors),
             "rotor_effectiveness": _rows(inputs.effectiveness[0], state[0].shape[0]),
             "arm_wrench_body": self._arm_wrench(state, inputs, a1),
         }

@@ -111,8 +111,9 @@ class PythonPeriod:
         nv = self._allocation_t.shape[1]
         thrust, wrench = np.empty((n, 3, self.n_rotors)), np.empty((n, 3, nv))
         extra = np.empty((n, 3, 6))
+        held = np.ascontiguousarray(np.broadcast_to(thrust_cmd[:, None, :], (n, 3, self.n_rotors)))
         kernels.prepare_batch(
-            thrust_cmd, rho, self._thrust_min, self._thrust_max, self._allocation_t, additive,
+            held, rho, self._thrust_min, self._thrust_max, self._allocation_t, additive,
             self._pose_array(state), self._com_array, self._com_is_origin, self._fold_mode,
             self._mass, self._inertia, self._stage_torque(k), thrust, wrench, extra,
         )  # fmt: skip
@@ -172,6 +173,7 @@ class PythonPeriod:
             "base_quaternion_xyzw": state[0][:, 3:7],
             "q_arm_rad": self._q_arm(state, inputs),
             "rotor_thrust_n": inputs.thrust[0],
+            "rotor_thrust_cmd_n": as_thrusts(u, self.n_rotors),
             "rotor_effectiveness": _rows(inputs.effectiveness[0], state[0].shape[0]),
             "arm_wrench_body": self._arm_wrench(state, inputs, a1),
         }
