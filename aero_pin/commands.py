@@ -30,6 +30,10 @@ BUILTIN_COMMANDS: dict[str, tuple[str, str]] = {
         "aero_pin.analysis.fidelity:COMMAND",
         "the controller on plants of rising fidelity: paper, rigid-lumped, rigid-exact, multibody",
     ),
+    "motor-lag": (
+        "aero_pin.analysis.motor_lag:COMMAND",
+        "the shipped controller on the vehicle plant with its rotors lagging: a table",
+    ),
     "paper": (
         "aero_pin.analysis.paper_report:COMMAND",
         "reproduce the paper's Figures 2-11 and audit its Section 5 claims",
