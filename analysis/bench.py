@@ -48,6 +48,7 @@ from aero_pin.plants.factory import PLANT_NAMES
 from aero_pin.plants.multibody import bare_loop_seconds
 from aero_pin.scenarios import load_scenario
 from aero_pin.sim.runner import run_scenario
+from aero_pin.vehicle.rotor_dynamics import RotorDynamics
 
 SCENARIO = "paper-exp1"
 BATCH_LOG_EVERY = 100
@@ -75,9 +76,22 @@ def _scenario(duration_s: float | None):
     return dataclasses.replace(scenario, duration_s=duration_s)
 
 
+VEHICLE_LAG = RotorDynamics(0.0125, 0.025)
+"""The vehicle plant is benched with its rotors lagging: the RotorS Firefly hexarotor's time
+constants, 12.5 ms up and 25 ms down (rotors_simulator, ``firefly.xacro``)."""
+
+
+def _plant_scenario(plant: str, duration_s: float | None):
+    """The bench scenario of ``plant``: the vehicle's with its effects on."""
+    scenario = _scenario(duration_s)
+    if plant == "vehicle":
+        return dataclasses.replace(scenario, rotor_dynamics=VEHICLE_LAG)
+    return scenario
+
+
 def _single_run(plant: str, repeat: int, duration_s: float | None) -> tuple[float, float, float]:
     """(median CPU [s], median wall [s], peak resident memory of this process [MB])."""
-    scenario = _scenario(duration_s)
+    scenario = _plant_scenario(plant, duration_s)
     times = [_timed(lambda: run_scenario(scenario, plant=plant)) for _ in range(repeat)]
     peak_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return (
@@ -102,8 +116,9 @@ def interleaved_ratio(repeat: int, duration_s: float | None) -> dict:
     the median of the per-pair CPU ratios, and the medians of each; and the bare loop with
     the servo's Minv per stage (the floor of an exact servo) over the bare loop."""
     scenario = _scenario(duration_s)
+    lagged = _plant_scenario("vehicle", duration_s)
     robot = load_robot()
-    closed, bare, floor = [], [], []
+    closed, bare, floor, vehicle = [], [], [], []
 
     def bare_loop(with_minverse: bool) -> tuple[float, float]:
         cpu = time.process_time()
@@ -117,7 +132,11 @@ def interleaved_ratio(repeat: int, duration_s: float | None) -> dict:
         closed.append(_timed(lambda: run_scenario(scenario, plant="multibody", robot=robot)))
         bare.append(bare_loop(False))
         floor.append(bare_loop(True))
+        vehicle.append(_timed(lambda: run_scenario(lagged, plant="vehicle", robot=robot)))
     return {
+        "vehicle_over_multibody": statistics.median(
+            v[0] / c[0] for v, c in zip(vehicle, closed, strict=True)
+        ),
         "minv_floor_over_bare": statistics.median(
             f[0] / b[0] for f, b in zip(floor, bare, strict=True)
         ),
@@ -286,6 +305,7 @@ def measure(
         "cpu_s": {plant: cpu for plant, (cpu, _, _) in runs.items()},
         "peak_memory_mb": {plant: mem for plant, (_, _, mem) in runs.items()},
         "multibody_over_bare": ratio["multibody_over_bare"],
+        "vehicle_over_multibody": ratio["vehicle_over_multibody"],
         "interleaved": ratio,
         "batch": batch,
         "batch_steps_per_s": max(v for k, v in batch.items() if k.startswith("steps_per_s")),
@@ -299,8 +319,10 @@ def measure(
                 "rigid-lumped": 60.0,
                 "rigid-exact": 60.0,
                 "multibody": 40.0,
+                "vehicle": 32.0,  # at most 1.25 x the multibody plant's cost per step
             },
             "multibody_over_bare": 1.5,
+            "vehicle_over_multibody": 1.25,
             "batch_steps_per_s": 2.5e6,
             "peak_memory_mb": 300.0,
             "help_s": 0.4,

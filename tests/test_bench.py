@@ -27,7 +27,7 @@ def test_bench_json_has_every_number_and_they_agree(tmp_path):
     )
     assert done.returncode == 0, done.stderr
     numbers = json.loads(done.stdout)
-    plants = {"paper", "rigid-lumped", "rigid-exact", "multibody"}
+    plants = {"paper", "rigid-lumped", "rigid-exact", "multibody", "vehicle"}
     assert set(numbers["realtime_factor"]) == set(numbers["wall"]["realtime_factor"]) == plants
     assert numbers["repeat"] >= 3  # medians of at least three runs
     for plant in plants:  # the real-time factor is the run's duration over its CPU time
@@ -37,6 +37,7 @@ def test_bench_json_has_every_number_and_they_agree(tmp_path):
     assert inter["closed_cpu_s"] > inter["bare_cpu_s"] > 0
     assert inter["minv_floor_over_bare"] > 0
     assert numbers["multibody_over_bare"] == inter["multibody_over_bare"] > 1
+    assert numbers["vehicle_over_multibody"] == inter["vehicle_over_multibody"] > 0
     assert len(numbers["loadavg"]["before"]) == len(numbers["loadavg"]["after"]) == 3
     assert numbers["batch_steps_per_s"] >= numbers["batch"]["steps_per_s_1_process"]
     assert "aero-pin bench:" in done.stderr  # progress goes to stderr, JSON alone on stdout

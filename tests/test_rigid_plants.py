@@ -325,6 +325,7 @@ def test_factory_builds_each_plant_and_names_the_valid_ones(robot):
     assert lumped.arm_term == LumpedArmTerm("paper", 0.29)
     with pytest.raises(
         UnknownNameError,
-        match=r"unknown plant 'rigid'; valid plants: paper, rigid-lumped, rigid-exact, multibody",
+        match=r"unknown plant 'rigid'; valid plants: paper, rigid-lumped, rigid-pitch-exact, "
+        r"rigid-exact, multibody, vehicle",
     ):
         make_plant("rigid", scenario, [0], P, robot)
