@@ -108,6 +108,16 @@ class NonPhysicalModelError(RobotModelError):
     without mass, an inertia not finite or not positive semidefinite."""
 
 
+class ImportRefused(ConfigError):
+    """A data file (run spec, result) names code to import from a module the user has not
+    allowed (``--allow-import MODULE``; ``allow_import=`` in Python). Nothing was imported."""
+
+
+class LimitExceeded(ConfigError):
+    """A size (points, batch, samples, frame rate, decompressed bytes, nesting depth) is over
+    its stated limit; the message gives the limit and how to raise it, where it can be."""
+
+
 class RunTooLarge(ConfigError):
     """A run whose logs would need more memory than the stated limit."""
 

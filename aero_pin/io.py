@@ -11,11 +11,22 @@ import json
 import math
 import os
 import tempfile
+import tomllib
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from aero_pin.exceptions import ConfigError, FileAccessError, ModelFileNotFoundError
+from aero_pin.exceptions import (
+    ConfigError,
+    FileAccessError,
+    LimitExceeded,
+    ModelFileNotFoundError,
+    NonFiniteError,
+)
+
+MAX_NESTING = 32
+"""Deepest nesting of tables and arrays a TOML or JSON input may have (the deepest a
+shipped document has is 6)."""
 
 
 def atomic_write(path: str | Path, write: Callable[[Path], object]) -> Path:
@@ -109,3 +120,78 @@ def finite_or_null(obj: Any) -> Any:
     if isinstance(obj, list | tuple):
         return [finite_or_null(value) for value in obj]
     return obj
+
+
+def nesting_depth(doc: Any) -> int:
+    """How deeply tables (dicts) and arrays (lists) nest in ``doc`` (a scalar is 0), found
+    without recursion."""
+    deepest, todo = 0, [(doc, 1)]
+    while todo:
+        value, depth = todo.pop()
+        children = value.values() if isinstance(value, dict) else value
+        if isinstance(value, dict | list):
+            deepest = max(deepest, depth)
+            todo.extend((child, depth + 1) for child in children)
+    return deepest
+
+
+def load_toml(
+    text: str,
+    source: str,
+    error: type[Exception] = ConfigError,
+    malformed: str = "malformed TOML",
+) -> dict[str, Any]:
+    """A TOML document, with one-line errors naming ``source``: malformed TOML
+    (``"{source}: {malformed}: {tomllib's message}"``), or tables and arrays nested deeper
+    than :data:`MAX_NESTING` (which would otherwise exhaust the parser's recursion).
+
+    Raises:
+        error: malformed TOML, or nested too deeply (:class:`LimitExceeded` when ``error`` is
+            :class:`ConfigError`).
+    """
+    limit: Any = LimitExceeded if error is ConfigError else error
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{source}: {malformed}: {exc}") from None
+    except RecursionError:
+        raise limit(
+            f"{source}: tables or arrays nested too deeply to read; the limit is "
+            f"{MAX_NESTING} levels"
+        ) from None
+    depth = nesting_depth(doc)
+    if depth > MAX_NESTING:
+        raise limit(
+            f"{source}: tables or arrays nested {depth} levels deep; the limit is {MAX_NESTING}"
+        )
+    return doc
+
+
+def _no_constant(name: str) -> float:
+    raise NonFiniteError(f"{name} is not a JSON number; give a finite number")
+
+
+def load_json(text: str, source: str, what: str) -> Any:
+    """A JSON document that holds finite numbers only (``NaN``, ``Infinity`` refused: the
+    standard has neither), nested at most :data:`MAX_NESTING` deep.
+
+    Raises:
+        ConfigError: malformed JSON; NonFiniteError: NaN or an infinity; LimitExceeded: nested
+            too deeply.
+    """
+    try:
+        doc = json.loads(text, parse_constant=_no_constant)
+    except NonFiniteError as exc:
+        raise NonFiniteError(f"{source}: the {what} holds {exc}") from None
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"{source}: malformed {what} JSON: {exc}") from None
+    except RecursionError:
+        raise LimitExceeded(
+            f"{source}: the {what} nests too deeply to read; the limit is {MAX_NESTING} levels"
+        ) from None
+    depth = nesting_depth(doc)
+    if depth > MAX_NESTING:
+        raise LimitExceeded(
+            f"{source}: the {what} nests {depth} levels deep; the limit is {MAX_NESTING}"
+        )
+    return doc

@@ -65,6 +65,15 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
         help="feed-forward of the arm's effect: none (default), lumped (the paper's d_tau) or "
         "exact (Pinocchio's prediction for the planned motion); the observer sees the residual",
     )
+    parser.add_argument(
+        "--allow-import",
+        action="append",
+        default=[],
+        metavar="MODULE",
+        help="let --spec's own controller or observer be imported from MODULE (or a module "
+        "inside it); repeatable. A spec is data: without this no code it names is imported "
+        "(docs/trust.md)",
+    )
     add_robot_arguments(parser)
     parser.add_argument("--out", required=True, type=Path, help="output folder")
 
@@ -81,7 +90,10 @@ def _spec_from_args(args: argparse.Namespace) -> RunSpec:
         named += ["--robot/--urdf/--rotors"] if robot_given(args) else []
         if named:
             raise ConfigError(f"--spec reruns a spec as it is; drop {', '.join(named)}")
-        return RunSpec.from_toml(read_text(args.spec, "run spec"), str(args.spec))
+        text = read_text(args.spec, "run spec")
+        return RunSpec.from_toml(text, str(args.spec), args.allow_import)
+    if args.allow_import:
+        raise ConfigError("--allow-import applies to --spec only (a spec's own parts)")
     if args.scenario is None:
         raise ConfigError("give a SCENARIO (a shipped name or a TOML path) or --spec PATH")
     scenario = load_scenario(args.scenario)

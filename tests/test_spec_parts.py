@@ -77,6 +77,10 @@ class Stateless(Controller):
         return (xdd_ref - f - gamma_hat + 4.0 * e + 4.0 * e_dot) / g
 
 
+MODULE = __name__.rpartition(".")[2]
+"""This module, as the specs of its parts name it."""
+
+
 @pytest.fixture(scope="module")
 def exp1():
     return dataclasses.replace(load_scenario("paper-exp1"), duration_s=0.3)
@@ -141,7 +145,7 @@ def test_a_user_observer_enters_a_spec_by_import_path_and_reruns_the_same(exp1, 
         "class": "test_spec_parts:ScaledDOB",
         "fields": {"bandwidth_rad_s": 12.0, "scale": 0.25},
     }
-    again = RunSpec.from_toml(spec.to_toml())
+    again = RunSpec.from_toml(spec.to_toml(), allow_import=[MODULE])
     assert again == spec and again.make_observer() == observer
     first = run(spec).result
     plain = run(run_spec(exp1, "paper", "smc", LinearDOB(bandwidth_rad_s=12.0))).result
@@ -151,7 +155,12 @@ def test_a_user_observer_enters_a_spec_by_import_path_and_reruns_the_same(exp1, 
     assert not np.array_equal(first.x, plain.x)  # the user's observer is what ran
     (tmp_path / "a").mkdir()
     (tmp_path / "a/spec.toml").write_text(spec.to_toml())
-    done = cli("simulate", "--spec", "a/spec.toml", "--out", "b", cwd=tmp_path)
+    refused = cli("simulate", "--spec", "a/spec.toml", "--out", "b", cwd=tmp_path)
+    assert refused.returncode == 2 and f"--allow-import {MODULE}" in refused.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a"]
+    done = cli(
+        "simulate", "--spec", "a/spec.toml", "--allow-import", MODULE, "--out", "b", cwd=tmp_path
+    )
     assert done.returncode == 0, done.stderr
     rerun = SimResult.load(tmp_path / "b/result.npz")
     assert rerun.spec == spec and rerun.equals(first)
@@ -161,7 +170,7 @@ def test_a_user_observer_of_one_period_is_recorded_as_the_runs_or_refused(exp1):
     spec = run_spec(exp1, "paper", "smc", PeriodDOB(timing=exp1.timing))
     assert spec.observer.options["timing_fields"] == ["timing"]
     assert "timing" not in spec.observer.options["fields"]
-    again = RunSpec.from_toml(spec.to_toml())
+    again = RunSpec.from_toml(spec.to_toml(), allow_import=[MODULE])
     assert again.make_observer() == PeriodDOB(timing=exp1.timing)
     with pytest.raises(
         ConfigError,
@@ -173,7 +182,8 @@ def test_a_user_observer_of_one_period_is_recorded_as_the_runs_or_refused(exp1):
 def test_a_subclass_under_a_built_in_name_is_a_user_part(exp1):
     spec = run_spec(exp1, "paper", Stateless(), "none")
     assert spec.controller.options == {"class": "test_spec_parts:Stateless", "fields": {}}
-    assert type(RunSpec.from_toml(spec.to_toml()).make_controller()) is Stateless
+    again = RunSpec.from_toml(spec.to_toml(), allow_import=[MODULE])
+    assert type(again.make_controller()) is Stateless
     with pytest.raises(ConfigError, match=r"keeps state a run spec cannot record \(_printed"):
         run_spec(exp1, "paper", HalvedNFTSMC(), "none")
 
@@ -188,9 +198,11 @@ def test_parts_a_spec_cannot_rebuild_are_refused(exp1):
     with pytest.raises(ConfigError, match="not an import path"):
         import_by_path("no_colon", LinearDOB, "observer 'x'")
     with pytest.raises(ConfigError, match="cannot be imported here"):
-        import_by_path("no_such_module_here:Thing", LinearDOB, "observer 'x'")
+        import_by_path(
+            "no_such_module_here:Thing", LinearDOB, "observer 'x'", ["no_such_module_here"]
+        )
     with pytest.raises(ConfigError, match="is not a subclass of Observer"):
-        import_by_path("test_spec_parts:Stateless", Observer, "observer 'x'")
+        import_by_path("test_spec_parts:Stateless", Observer, "observer 'x'", [MODULE])
     doc = run_spec(exp1).as_dict()
     doc["controller"] = {"name": "nftsmc", "options": {"gains": {}, "form": "printed"}}
     with pytest.raises(ConfigError, match=r"unknown option\(s\) \['form'\]; valid options: gains"):

@@ -27,13 +27,12 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from aero_pin.exceptions import ConfigError, InputTypeError, RobotModelError
-from aero_pin.io import read_text
+from aero_pin.io import load_toml, read_text
 
 SIDECAR_FORMAT = "aero_pin.rotors/1"
 
@@ -191,10 +190,7 @@ def parse_sidecar(text: str, path: str | Path) -> RotorSidecar:
     Raises:
         RobotModelError: malformed TOML, unknown or missing keys, bad values.
     """
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise RobotModelError(f"{path}: not valid TOML: {exc}") from None
+    doc = load_toml(text, str(path), RobotModelError, "not valid TOML")
     _check_keys(doc, _TOP_KEYS, "the top level", path)
     fmt = doc.get("format", SIDECAR_FORMAT)
     if fmt != SIDECAR_FORMAT:

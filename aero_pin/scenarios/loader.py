@@ -50,7 +50,6 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -77,7 +76,7 @@ from aero_pin.exceptions import (
     ScenarioError,
     UnknownNameError,
 )
-from aero_pin.io import read_text
+from aero_pin.io import load_toml, read_text
 from aero_pin.scenarios.schema import Scenario
 
 _TABLES: dict[str, tuple[str, ...]] = {
@@ -368,8 +367,5 @@ def load_scenario(name_or_path: str | os.PathLike[str]) -> Scenario:
             text = read_text(path, "scenario file")
         except ConfigError as err:  # not UTF-8
             raise ScenarioError(str(err)) from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise ScenarioError(f"{source}: malformed TOML: {err}") from None
+    data = load_toml(text, source, ScenarioError)
     return parse_scenario(data, source, stem)

@@ -17,20 +17,29 @@ code it names; reading a spec imports nothing, building its parts does). A part 
 when its spec cannot say exactly what it is: a class that cannot be imported back (defined
 inside a function), a class that keeps state outside dataclass fields, fields that do not
 rebuild to the same values, or a declared timing other than the run's.
+
+Trust (docs/trust.md): a spec read from a file is data, so the module its part names is
+imported only when the user allows that module by name (``--allow-import MODULE`` on the
+command line, ``allow_import=("MODULE",)`` in Python; a package allows its submodules). A
+part built from a Python object is allowed its own module (its code is already running).
+After the import, the class must implement the part protocol (:func:`check_part_protocol`)
+before it is called.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import importlib
-from collections.abc import Mapping
+import inspect
+import re
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from aero_pin.control import Controller, is_builtin_controller, make_controller
-from aero_pin.exceptions import ConfigError
+from aero_pin.exceptions import ConfigError, ImportRefused
 from aero_pin.observers import Observer, is_builtin_observer, make_observer
 from aero_pin.timing import Timing
 
@@ -61,14 +70,24 @@ class ComponentSpec:
         options: keyword options (controllers: ``{"gains": {...}}``; observers: their
             fields; a user's part: ``class``, ``fields``, ``timing_fields``), plain TOML
             values.
+        allow_import: the modules the user allows this part to import (module docstring);
+            not part of the spec's text or equality: a file cannot grant it to itself.
     """
 
     name: str
     options: Mapping[str, Any] = field(default_factory=dict)
+    allow_import: frozenset[str] = field(default=frozenset(), compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "allow_import", allowed_modules(self.allow_import))
 
     def as_dict(self) -> dict:
         """``{"name": ..., "options": {...}}``."""
         return {"name": self.name, "options": dict(self.options)}
+
+    def allowing(self, modules: Iterable[str]) -> ComponentSpec:
+        """This spec with ``modules`` also allowed to be imported."""
+        return dataclasses.replace(self, allow_import=self.allow_import | allowed_modules(modules))
 
     @property
     def is_user_part(self) -> bool:
@@ -76,19 +95,97 @@ class ComponentSpec:
         return "class" in self.options
 
 
-def import_by_path(path: object, base: type, what: str) -> type:
+_MODULE_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*")
+
+
+def allowed_modules(modules: Iterable[str]) -> frozenset[str]:
+    """``modules`` as a set of module names, each checked (``pkg`` or ``pkg.sub``).
+
+    Raises:
+        ConfigError: a name that is not a dotted Python module name (a path, ``mod:Class``).
+    """
+    if isinstance(modules, str):
+        modules = (modules,)
+    out = set()
+    for name in modules:
+        if not (isinstance(name, str) and _MODULE_NAME.fullmatch(name)):
+            raise ConfigError(
+                f"allow-import {name!r} is not a module name; give a dotted Python module "
+                "name such as my_package.controllers"
+            )
+        out.add(name)
+    return frozenset(out)
+
+
+def module_allowed(module: str, allowed: Iterable[str]) -> bool:
+    """Whether ``module`` is one of ``allowed`` or inside one of them (a package allows its
+    submodules)."""
+    return any(module == name or module.startswith(name + ".") for name in allowed)
+
+
+def check_part_protocol(obj: object, base: type, what: str, path: str, fields: Iterable[str]):
+    """Refuse ``obj`` unless it is a class implementing ``base``'s part protocol, before it
+    is called: a concrete subclass of ``base`` (every abstract method implemented) with a
+    string ``name``, which takes ``fields`` as its dataclass fields.
+
+    Raises:
+        ConfigError: naming what is missing.
+    """
+    if not (isinstance(obj, type) and issubclass(obj, base)):
+        raise ConfigError(f"{what}: {path!r} is not a subclass of {base.__name__}")
+    if inspect.isabstract(obj):
+        missing = ", ".join(sorted(getattr(obj, "__abstractmethods__", ())))
+        raise ConfigError(f"{what}: {path!r} does not implement {missing}")
+    name = getattr(obj, "name", None)
+    if not (isinstance(name, str) and name):
+        raise ConfigError(f"{what}: {path!r} has no string 'name'")
+    given = sorted(fields)
+    if given:
+        if not dataclasses.is_dataclass(obj):
+            raise ConfigError(f"{what}: {path!r} is not a dataclass, so it takes no fields {given}")
+        known = {f.name for f in dataclasses.fields(obj) if f.init}
+        unknown = [f for f in given if f not in known]
+        if unknown:
+            raise ConfigError(
+                f"{what}: {path!r} has no field(s) {unknown}; its fields: {sorted(known)}"
+            )
+
+
+def import_by_path(
+    path: object,
+    base: type,
+    what: str,
+    allow_import: Iterable[str] = (),
+    fields: Iterable[str] = (),
+) -> type:
     """The class at ``path`` (``"module:QualName"``), a subclass of ``base``.
 
     This is the one place a run spec's text makes Python import a module: building a user's
-    part imports the module its spec names (which must be importable where the spec is run).
+    part imports the module its spec names (which must be importable where the spec is run),
+    and only when that module is allowed (module docstring). The class is checked against the
+    part protocol (:func:`check_part_protocol`) before anyone calls it.
+
+    Args:
+        path: ``"module:QualName"``.
+        base: the part's base class (``Controller``, ``Observer``).
+        what: the part, for messages.
+        allow_import: the modules the user allows.
+        fields: the dataclass fields the spec will build it with.
 
     Raises:
+        ImportRefused: the module is not allowed (nothing is imported).
         ConfigError: a malformed path, a module or name that cannot be imported, or an
-            object that is not a subclass of ``base``.
+            object that does not implement the part protocol.
     """
     module_name, _, qualname = str(path).partition(":")
-    if not (isinstance(path, str) and module_name and qualname):
+    if not (isinstance(path, str) and _MODULE_NAME.fullmatch(module_name) and qualname):
         raise ConfigError(f"{what}: class = {path!r} is not an import path 'module:QualName'")
+    if not module_allowed(module_name, allowed_modules(allow_import)):
+        raise ImportRefused(
+            f"{what}: class {path!r} needs module {module_name!r} imported, and a spec is data "
+            f"that runs no code unless you trust it; if you do, pass --allow-import "
+            f"{module_name} (Python: allow_import=({module_name!r},))"
+        )
     try:
         obj: Any = importlib.import_module(module_name)
         for part in qualname.split("."):
@@ -98,8 +195,7 @@ def import_by_path(path: object, base: type, what: str) -> type:
             f"{what}: class {path!r} cannot be imported here ({exc}); a user's part is rebuilt "
             "from its module, which must be importable"
         ) from None
-    if not (isinstance(obj, type) and issubclass(obj, base)):
-        raise ConfigError(f"{what}: {path!r} is not a subclass of {base.__name__}")
+    check_part_protocol(obj, base, what, str(path), fields)
     return obj
 
 
@@ -138,7 +234,8 @@ def _user_part_spec(built: Any, base: type, what: str, timing: Timing | None) ->
     options: dict[str, Any] = {"class": path, "fields": fields}
     if timing_fields:
         options["timing_fields"] = timing_fields
-    spec = ComponentSpec(str(built.name), options)
+    # the object is the user's own, its module already running: it is allowed its module
+    spec = ComponentSpec(str(built.name), options, frozenset({cls.__module__}))
     rebuilt = _build_user_part(spec, base, what, timing)
     if type(rebuilt) is not cls or _recorded_fields(rebuilt) != fields:
         raise ConfigError(
@@ -159,9 +256,21 @@ def _recorded_fields(part: Any) -> dict[str, Any]:
 
 
 def _build_user_part(spec: ComponentSpec, base: type, what: str, timing: Timing | None) -> Any:
-    cls = import_by_path(spec.options["class"], base, what)
-    kwargs = dict(spec.options.get("fields", {}))
-    timing_fields = list(spec.options.get("timing_fields", []))
+    fields = spec.options.get("fields", {})
+    timing_fields = spec.options.get("timing_fields", [])
+    if not isinstance(fields, Mapping):
+        raise ConfigError(f"{what}: fields = {fields!r} must be a table")
+    if not (isinstance(timing_fields, list) and all(isinstance(f, str) for f in timing_fields)):
+        raise ConfigError(f"{what}: timing_fields = {timing_fields!r} must be a list of names")
+    unknown = sorted(set(spec.options) - {"class", "fields", "timing_fields"})
+    if unknown:
+        raise ConfigError(
+            f"{what}: unknown option(s) {unknown}; a user's part takes class, fields, timing_fields"
+        )
+    cls = import_by_path(
+        spec.options["class"], base, what, spec.allow_import, [*fields, *timing_fields]
+    )
+    kwargs = dict(fields)
     if timing_fields and timing is None:
         raise ConfigError(f"{what}: fields {timing_fields} hold the run's timing; none was given")
     kwargs |= {name: timing for name in timing_fields}

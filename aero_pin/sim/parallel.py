@@ -35,9 +35,10 @@ def run_one(spec: RunSpec, robot: AerialRobot | None = None) -> tuple[SimResult,
     return result, time.perf_counter() - started
 
 
-def run_spec_text(text: str) -> tuple[SimResult, float]:
-    """A worker's task: :func:`run_one` of the run spec in ``text`` (TOML)."""
-    spec = RunSpec.from_toml(text)
+def run_spec_text(text: str, allow_import: tuple[str, ...] = ()) -> tuple[SimResult, float]:
+    """A worker's task: :func:`run_one` of the run spec in ``text`` (TOML), its parts allowed
+    to import what the client's spec allowed (``allow_import``, docs/trust.md)."""
+    spec = RunSpec.from_toml(text, allow_import=allow_import)
     robot = _ROBOTS.get(spec.robot.sha256)
     if robot is None:
         robot = _ROBOTS[spec.robot.sha256] = spec.make_robot()
@@ -90,4 +91,6 @@ def submit_specs(specs: Sequence[RunSpec], client) -> list:
     rather than starting them again; a spec given twice runs once (and :func:`run_specs`
     returns that one result, the same object, at both places).
     """
-    return client.map(run_spec_text, [spec.to_toml() for spec in specs], pure=True)
+    texts = [spec.to_toml() for spec in specs]
+    allowed = [tuple(sorted(spec.allowed_imports)) for spec in specs]
+    return client.map(run_spec_text, texts, allowed, pure=True)

@@ -44,8 +44,7 @@ TOML layout (``spec.toml`` beside a result, or ``RunSpec.to_toml()``)::
 from __future__ import annotations
 
 import dataclasses
-import tomllib
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
@@ -56,6 +55,7 @@ from aero_pin.control import Controller
 from aero_pin.control.feedforward import FEEDFORWARDS
 from aero_pin.control.sizing import sized_controller
 from aero_pin.exceptions import ConfigError
+from aero_pin.io import load_toml
 from aero_pin.observers import Observer
 from aero_pin.plants.factory import PLANTS
 from aero_pin.registry import lookup
@@ -65,6 +65,7 @@ from aero_pin.scenarios import Scenario, parse_scenario
 from aero_pin.scenarios.document import scenario_document
 from aero_pin.sim.components import (
     ComponentSpec,
+    allowed_modules,
     build_controller,
     build_observer,
     controller_spec,
@@ -73,6 +74,19 @@ from aero_pin.sim.components import (
 from aero_pin.timing import Timing
 
 SPEC_FORMAT = "aero_pin.run-spec/1"
+SPEC_KEYS = (
+    "format",
+    "plant",
+    "seeds",
+    "log_every",
+    "feedforward",
+    "timing",
+    "controller",
+    "observer",
+    "scenario",
+    "robot",
+)
+"""The top-level keys of a run spec document (any other is refused)."""
 
 PAPER_MODEL_NOTE = (
     "the paper plant is the paper's six-channel model with its Table 1 vehicle (m_T, Ixx, "
@@ -167,6 +181,20 @@ class RunSpec:
         """A fresh observer as specified (a user's own imported from its module)."""
         return build_observer(self.observer, self.timing)
 
+    @property
+    def allowed_imports(self) -> frozenset[str]:
+        """The modules the user allows this spec's parts to import (docs/trust.md)."""
+        return self.controller.allow_import | self.observer.allow_import
+
+    def allowing_import(self, modules: Iterable[str]) -> RunSpec:
+        """This spec with ``modules`` allowed to be imported by its parts (a user's own
+        controller or observer, by import path; docs/trust.md)."""
+        return dataclasses.replace(
+            self,
+            controller=self.controller.allowing(modules),
+            observer=self.observer.allowing(modules),
+        )
+
     def make_robot(self) -> AerialRobot:
         """The robot, rebuilt from its stored URDF and sidecar text."""
         return robot_from_source(self.robot)
@@ -201,12 +229,18 @@ class RunSpec:
         return tomli_w.dumps(self.as_dict(), multiline_strings=True)
 
     @classmethod
-    def from_dict(cls, doc: Mapping[str, Any], source: str = "<run spec>") -> RunSpec:
-        """Inverse of :meth:`as_dict`.
+    def from_dict(
+        cls,
+        doc: Mapping[str, Any],
+        source: str = "<run spec>",
+        allow_import: Iterable[str] = (),
+    ) -> RunSpec:
+        """Inverse of :meth:`as_dict`. Reading imports nothing; a user's part named by
+        import path is imported when built, only from a module in ``allow_import``.
 
         Raises:
-            ConfigError: a wrong format, a missing or malformed table, or timing that does
-                not match the scenario's (all naming ``source``).
+            ConfigError: a wrong format, an unknown key, a missing or malformed table, or
+                timing that does not match the scenario's (all naming ``source``).
         """
         if not isinstance(doc, Mapping):
             raise ConfigError(f"{source}: a run spec must be a table, not {type(doc).__name__}")
@@ -215,15 +249,28 @@ class RunSpec:
                 f"{source}: run-spec format {doc.get('format')!r}; this version reads "
                 f"{SPEC_FORMAT!r}"
             )
+        unknown = [key for key in doc if key not in SPEC_KEYS]
+        if unknown:
+            raise ConfigError(
+                f"{source}: unknown run-spec key {unknown[0]!r}; allowed keys: "
+                f"{', '.join(SPEC_KEYS)}"
+            )
         for key in ("plant", "seeds", "controller", "observer", "scenario", "robot"):
             if key not in doc:
                 raise ConfigError(f"{source}: the run spec lacks {key!r}")
+        allowed = allowed_modules(allow_import)
         components = []
         for key in ("controller", "observer"):
             table = doc[key]
             if not (isinstance(table, Mapping) and isinstance(table.get("name"), str)):
                 raise ConfigError(f"{source}: [{key}] needs a string 'name'")
-            components.append(ComponentSpec(table["name"], dict(table.get("options", {}))))
+            extra = sorted(set(table) - {"name", "options"})
+            options = table.get("options", {})
+            if extra or not isinstance(options, Mapping):
+                raise ConfigError(
+                    f"{source}: [{key}] takes a string 'name' and an 'options' table only"
+                )
+            components.append(ComponentSpec(table["name"], dict(options), allowed))
         if not isinstance(doc["scenario"], Mapping) or not isinstance(doc["robot"], Mapping):
             raise ConfigError(f"{source}: [scenario] and [robot] must be tables")
         scenario = parse_scenario(dict(doc["scenario"]), f"{source} [scenario]")
@@ -253,13 +300,12 @@ class RunSpec:
         return spec
 
     @classmethod
-    def from_toml(cls, text: str, source: str = "<run spec>") -> RunSpec:
-        """Read a spec written by :meth:`to_toml`."""
-        try:
-            doc = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"{source}: malformed run spec TOML: {exc}") from None
-        return cls.from_dict(doc, source)
+    def from_toml(
+        cls, text: str, source: str = "<run spec>", allow_import: Iterable[str] = ()
+    ) -> RunSpec:
+        """Read a spec written by :meth:`to_toml` (``allow_import``: :meth:`from_dict`)."""
+        doc = load_toml(text, source, malformed="malformed run spec TOML")
+        return cls.from_dict(doc, source, allow_import)
 
 
 def run_label(controller: str, observer: str, feedforward: str = "none") -> str:

@@ -63,6 +63,7 @@ import numpy as np
 
 from aero_pin.control.sizing import sized_controller
 from aero_pin.exceptions import ConfigError
+from aero_pin.io import load_toml, read_text
 from aero_pin.params import ArmParams, VehicleParams
 from aero_pin.robot.loader import AerialRobot, load_robot_from_text
 from aero_pin.robot.source import SHIPPED_ROBOTS, RobotSource, resolve_robot, robot_from_source
@@ -554,6 +555,14 @@ def check_names(values: Mapping[str, Any], where: str) -> None:
     """Refuse a dotted name that is none of :data:`NAME_HELP`'s."""
     known = ("scenario.", "controller.options.", "observer.options.")
     for name in values:
+        if name.split(".")[:3] in (
+            ["controller", "options", "class"],
+            ["observer", "options", "class"],
+        ):
+            raise ConfigError(
+                f"{where}: {name!r} would name code to import; a sweep runs the built-in "
+                "controllers and observers only (docs/trust.md)"
+            )
         if name.startswith("robot.") and name not in ROBOT_NAMES:
             raise ConfigError(
                 f"{where}: unknown name {name!r}; robot names: {', '.join(ROBOT_NAMES)}"
@@ -781,9 +790,5 @@ def load_sweep(name_or_path: str | os.PathLike[str]) -> SweepSpec:
                 )
             raise ModelFileNotFoundError(f"sweep spec not found: {path}")
         source, folder = str(path), path.resolve().parent
-    text = path.read_text(encoding="utf-8")
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: malformed TOML: {exc}") from None
-    return parse_sweep(doc, source, folder, text)
+    text = read_text(path, "sweep spec")
+    return parse_sweep(load_toml(text, source), source, folder, text)
