@@ -59,6 +59,18 @@ EXIT_SIGNAL_BASE = 128
 TRACEBACK_ENV = "AERO_PIN_TRACEBACK"
 OUT_DEST = "_aero_pin_out_dest"
 """Attribute of the parsed arguments naming the dest of a command's ``--out`` option."""
+FORCE_DEST = "_aero_pin_force"
+"""Attribute of the parsed arguments holding ``--force`` (replace any existing ``--out``)."""
+EXIT_STATUS_HELP = (
+    "exit status: 0 done; 1 a bug in aero-pin (one line; AERO_PIN_TRACEBACK=1 shows the "
+    "traceback); 2 bad input, a refused file or limit, or an output folder that cannot be "
+    "used (one line: aero-pin CMD: error: ...); 3 simulate diverged (partial result kept, "
+    "complete: false); 4 validate: a check fails; 130 / 143 interrupted by SIGINT / SIGTERM. "
+    "Data files (scenarios, run and sweep specs, results) run no code: a spec's own part is "
+    "imported only with --allow-import MODULE. --out replaces only an unchanged aero-pin "
+    "output (--force: any folder)."
+)
+"""The epilog of ``aero-pin --help`` and of every command's help."""
 
 
 @dataclass(frozen=True)
@@ -207,6 +219,13 @@ def _declare_output(command: Command, parser: argparse.ArgumentParser) -> None:
         if "--out" in action.option_strings:
             action.type = _out_type(action.type if callable(action.type) else None)
             parser.set_defaults(**{OUT_DEST: action.dest})
+            parser.add_argument(
+                "--force",
+                action="store_true",
+                dest=FORCE_DEST,
+                help="replace --out even when it is not an unchanged aero-pin output (an empty "
+                "folder, a symbolic link (the link only), a folder with other or edited files)",
+            )
             return
 
 
@@ -242,13 +261,19 @@ def build_parser(
         prog="aero-pin",
         description="Analyse an aerial manipulator: exact coupling, the paper's controller, "
         "fidelity studies.",
+        epilog=EXIT_STATUS_HELP,
     )
     parser.add_argument("--version", action="version", version=f"aero-pin {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in sorted({*commands, *listed}):
         command = commands.get(name)
         if command is not None:
-            p = sub.add_parser(command.name, help=command.help, description=command.help)
+            p = sub.add_parser(
+                command.name,
+                help=command.help,
+                description=command.help,
+                epilog=EXIT_STATUS_HELP,
+            )
             command.add_arguments(p)
             _declare_output(command, p)
             continue
@@ -387,7 +412,8 @@ def run_command(command: Command, args: argparse.Namespace, argv: Sequence[str])
             try:
                 dest = getattr(args, OUT_DEST, None)
                 if dest is not None and getattr(args, dest, None) is not None:
-                    folder = OutputFolder.open(getattr(args, dest))
+                    force = bool(getattr(args, FORCE_DEST, False))
+                    folder = OutputFolder.open(getattr(args, dest), force=force)
                     stack.callback(folder.abort)
                     stack.enter_context(folder.streams_name_the_target())
                     setattr(args, dest, folder.work_for_command())

@@ -1,26 +1,33 @@
 """Output folders written as a unit: check, lock, write aside, swap in, manifest last.
 
-Every command that writes a folder (``--out DIR``) goes through :class:`OutputFolder`:
+Every command that writes a folder (``--out DIR``) goes through :class:`OutputFolder`, which
+owns only what aero-pin made:
 
 1. **check** the path before any computation: not empty, not a file, not the current folder
-   (or one that holds it), a name the file system allows, a parent that exists or can be
-   made; an existing folder must be empty or an earlier aero-pin output (it has a
-   ``manifest.json`` and only the files that manifest lists), so nothing a user put there is
-   ever deleted;
+   (or one that holds it), a name the file system allows. An existing ``DIR`` is replaced
+   only when it is a complete aero-pin output that still matches its ``manifest.json``
+   (every file it lists there with its size and SHA-256, and no other file); an empty
+   folder, a symbolic link, a folder without a manifest or one whose files were edited,
+   added or removed is refused, naming it, unless ``force`` (``--force``: the name given is
+   replaced; a symbolic link is replaced as a link, what it points to is left alone);
 2. **lock** it: an exclusive ``fcntl.flock`` on ``.DIR.lock`` beside it; a second command on
    the same folder is refused at once, naming the process that holds it;
-3. the command writes into a fresh **temporary sibling** ``.DIR.tmp-<run id>``;
+3. the command writes into a fresh **temporary sibling** ``.DIR.tmp-<12 hex digits>`` that
+   holds a marker file (:data:`WORK_MARKER`, naming ``DIR`` and the run id);
 4. on success the **manifest** (every file with its size and SHA-256, the run's id, the
-   command line, ``complete``) is written last, then the old folder is renamed aside, the new
-   one renamed into place and the old one deleted. A run the command keeps although it is
-   incomplete (a diverged simulation) is swapped in the same way with ``complete: false``.
-   On failure or interrupt the temporary folder is deleted and the previous output stays as
-   it was (or there is none).
+   command line, ``complete``) is written last, the marker removed, the old folder renamed
+   aside to ``.DIR.old-<run id>`` (given a marker), the new one renamed into place and the
+   old one deleted. A run the command keeps although it is incomplete (a diverged
+   simulation) is swapped in the same way with ``complete: false``. On failure or interrupt
+   the temporary folder is deleted and the previous output stays as it was (or there is
+   none): a refused run changes nothing on disk (parent folders it made are removed again).
 
 Leftovers of a process killed outright (SIGKILL) are hidden siblings ``.DIR.lock`` and
-``.DIR.tmp-*`` (or, killed between the two renames, ``.DIR.old-*``); the next command on the
-same folder deletes them under the lock (an ``.old-*`` folder with no ``DIR`` beside it is
-renamed back first: it is the previous output).
+``.DIR.tmp-*`` (or, killed between the two renames, ``.DIR.old-*``). Only a sibling whose
+name is exactly ``.DIR.tmp-`` / ``.DIR.old-`` and 12 hex digits and that holds a marker
+naming ``DIR`` and that id is aero-pin's: the next successful command on the same folder
+deletes those, under the lock (an ``.old-*`` folder with no ``DIR`` beside it is renamed back
+first, when the folder is opened: it is the previous output). Nothing else is deleted.
 """
 
 from __future__ import annotations
@@ -31,6 +38,7 @@ import fcntl
 import hashlib
 import json
 import os
+import re
 import shutil
 import sys
 import uuid
@@ -44,6 +52,11 @@ from aero_pin.exceptions import FileAccessError, OutputFolderBusy, OutputFolderE
 
 MANIFEST = "manifest.json"
 MANIFEST_FORMAT = "aero_pin.output/1"
+WORK_MARKER = ".aero-pin-work.json"
+"""The marker file in a temporary or old folder: what makes it aero-pin's to delete."""
+WORK_FORMAT = "aero_pin.work/1"
+RUN_ID_HEX = 12
+"""Hex digits of a run id (the random suffix of the hidden folders)."""
 TAG_MAX = 120
 """Longest folder name used as is in the names of the lock and the temporary folder; a longer
 one is shortened and hashed so that the hidden names still fit the file system."""
@@ -125,9 +138,44 @@ def read_manifest(folder: str | Path) -> dict | None:
     return doc
 
 
+def _entry_path(entry: object) -> str | None:
+    """The path of a manifest entry ``{path, bytes, sha256}`` whose path stays inside the
+    folder, else None."""
+    if not isinstance(entry, dict):
+        return None
+    name = entry.get("path")
+    if not (
+        isinstance(name, str)
+        and isinstance(entry.get("bytes"), int)
+        and isinstance(entry.get("sha256"), str)
+        and name not in ("", MANIFEST)
+        and not Path(name).is_absolute()
+        and ".." not in Path(name).parts
+    ):
+        return None
+    return name
+
+
+def _manifest_entries(folder: Path, manifest: dict) -> dict[str, dict]:
+    """The manifest's files by path, each checked to be a plain entry inside the folder.
+
+    Raises:
+        OutputFolderError: an entry that is not ``{path, bytes, sha256}`` or whose path
+            leaves the folder.
+    """
+    listed: dict[str, dict] = {}
+    for entry in manifest["files"]:
+        name = _entry_path(entry)
+        if name is None:
+            raise OutputFolderError(f"{folder}: its {MANIFEST} has a malformed entry {entry!r}")
+        listed[name] = entry
+    return listed
+
+
 def verify_folder(folder: str | Path) -> dict:
     """The manifest of an aero-pin output folder, checked against the folder: every file it
-    lists is there with its size and SHA-256, and no other file is.
+    lists is there (a regular file, not a link) with its size and SHA-256, and no other file
+    is.
 
     Raises:
         OutputFolderError: no manifest, or the folder does not match it (naming the file).
@@ -136,13 +184,13 @@ def verify_folder(folder: str | Path) -> dict:
     manifest = read_manifest(folder)
     if manifest is None:
         raise OutputFolderError(f"{folder} has no aero-pin {MANIFEST}")
-    listed = {entry["path"]: entry for entry in manifest["files"]}
+    listed = _manifest_entries(folder, manifest)
     unlisted = sorted(set(_listed_files(folder)) - {MANIFEST} - set(listed))
     if unlisted:
         raise OutputFolderError(f"{folder}: {unlisted[0]} is not in its {MANIFEST}")
     for name, entry in listed.items():
         path = folder / name
-        if not path.is_file():
+        if path.is_symlink() or not path.is_file():
             raise OutputFolderError(f"{folder}: {name} is in its {MANIFEST} but missing")
         if path.stat().st_size != entry["bytes"] or _sha256(path) != entry["sha256"]:
             raise OutputFolderError(f"{folder}: {name} differs from its {MANIFEST} entry")
@@ -150,27 +198,44 @@ def verify_folder(folder: str | Path) -> dict:
 
 
 def _listed_files(folder: Path) -> list[str]:
-    """Every file under ``folder`` as a POSIX path relative to it (folders are not listed)."""
+    """Every file under ``folder`` as a POSIX path relative to it (folders are not listed;
+    a symbolic link is, as a file, wherever it points)."""
     out = []
     for root, dirs, files in os.walk(folder):
-        dirs.sort()
-        for name in sorted(files):
+        links = [name for name in dirs if os.path.islink(os.path.join(root, name))]
+        dirs[:] = sorted(name for name in dirs if name not in links)
+        for name in sorted([*files, *links]):
             out.append((Path(root) / name).relative_to(folder).as_posix())
     return out
 
 
-def _foreign_files(folder: Path) -> list[str]:
-    """Files of an existing folder that no aero-pin manifest there lists (all of them when
-    it has no manifest)."""
+def refusal(folder: Path, display: str) -> str | None:
+    """Why ``folder`` (an existing folder or link) may not be replaced without ``--force``,
+    or None when it is a complete aero-pin output that matches its manifest."""
+    if folder.is_symlink():
+        return (
+            f"is a symbolic link (to {os.readlink(folder)}); aero-pin replaces the folder it is "
+            "given, so give a real folder"
+        )
     present = _listed_files(folder)
-    if not present:
-        return []
-    manifest = read_manifest(folder)
-    if manifest is None:
-        return present
-    listed = {entry.get("path") for entry in manifest["files"] if isinstance(entry, dict)}
-    listed.add(MANIFEST)
-    return [name for name in present if name not in listed]
+    if not present and not any(folder.iterdir()):
+        return "is an empty folder aero-pin did not write; give a new folder or remove it"
+    if read_manifest(folder) is None:
+        shown = ", ".join(present[:3]) + (", ..." if len(present) > 3 else "")
+        holds = f"it holds {shown} and " if present else "it holds only folders and "
+        return (
+            f"is not an aero-pin output folder ({holds}no {MANIFEST}); aero-pin replaces the "
+            "whole folder, so give a new folder or move those files away"
+        )
+    try:
+        verify_folder(folder)
+    except OutputFolderError as exc:
+        what = str(exc).removeprefix(f"{folder}: ").removeprefix(str(folder))
+        return (
+            f"no longer matches its {MANIFEST} ({what.strip()}); aero-pin replaces only "
+            "its own unchanged output, so give a new folder or move your files away"
+        )
+    return None
 
 
 class OutputFolder:
@@ -180,20 +245,35 @@ class OutputFolder:
     :meth:`abort`. ``display`` is the path as the user gave it (for messages).
     """
 
-    def __init__(self, display: str, target: Path, work: Path, lock_fd: int, lock_path: Path):
+    def __init__(
+        self,
+        display: str,
+        target: Path,
+        work: Path,
+        lock_fd: int,
+        lock_path: Path,
+        made_parents: Sequence[Path] = (),
+    ):
         self.display = display
         self.target = target
         self.work = work
         self.run_id = work.name.rsplit("-", 1)[-1]
         self._lock_fd: int | None = lock_fd
         self._lock_path = lock_path
-        self.existed = target.exists()
+        self._made_parents = tuple(made_parents)
+        self.existed = os.path.lexists(target)
 
     # --- opening -----------------------------------------------------------------------
 
     @classmethod
-    def open(cls, out: str | os.PathLike[str]) -> OutputFolder:
-        """Check ``out``, lock it, clear stale leftovers and make the temporary folder.
+    def open(cls, out: str | os.PathLike[str], force: bool = False) -> OutputFolder:
+        """Check ``out``, lock it, put back a previous output a killed run left aside, and
+        make the temporary folder.
+
+        Args:
+            out: the folder, as the user gave it.
+            force: replace an existing folder (or link) that is not an unchanged aero-pin
+                output (``--force``).
 
         Raises:
             OutputFolderError: the path cannot be an output folder (why, in one line).
@@ -206,7 +286,10 @@ class OutputFolder:
                 "--out '' is an empty path; give the folder to write, e.g. --out runs/exp1"
             )
         given = Path(display)
-        target = Path(os.path.realpath(given))
+        if given.name in ("", ".", ".."):
+            target = Path(os.path.realpath(given))
+        else:  # the last name as given: a symbolic link is not followed
+            target = Path(os.path.realpath(given.parent)) / given.name
         name = target.name
         if name in ("", ".", ".."):
             raise OutputFolderError(f"--out {display}: the root folder cannot be an output folder")
@@ -239,51 +322,51 @@ class OutputFolder:
                 f"--out {display} is the current folder or holds it; give a folder of its own "
                 "(e.g. --out out)"
             )
-        if target.exists() and not target.is_dir():
+        if target.exists() and not target.is_dir() and not target.is_symlink():
             raise OutputFolderError(
-                f"--out {display} exists and is not a folder; give a folder path (a new or an "
-                "empty folder, or an earlier aero-pin output)"
+                f"--out {display} exists and is not a folder; give a folder path (a new folder, "
+                "or an earlier aero-pin output)"
             )
+        made = _missing_folders(parent)
         try:
             parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
+            _remove_made(made)
             raise _access_error(exc, display, f"create its parent folder {parent}") from None
         tag = name
         if len(os.fsencode(tag)) > TAG_MAX:
             tag = name[: TAG_MAX // 4] + "-" + hashlib.sha256(os.fsencode(name)).hexdigest()[:16]
         lock_path = parent / f".{tag}.lock"
-        lock_fd = _lock(lock_path, display)
         try:
-            for stale in parent.glob(f".{_glob_escape(tag)}.tmp-*"):
-                shutil.rmtree(stale, ignore_errors=True)
-            for stale in sorted(parent.glob(f".{_glob_escape(tag)}.old-*")):
-                if not target.exists():  # killed between the two renames: put it back
+            lock_fd = _lock(lock_path, display)
+        except BaseException:
+            _remove_made(made)
+            raise
+        try:
+            if not os.path.lexists(target):  # killed between the two renames: put it back
+                for stale in _leftovers(parent, tag, name, "old"):
+                    (stale / WORK_MARKER).unlink(missing_ok=True)
                     os.rename(stale, target)
-                else:
-                    shutil.rmtree(stale, ignore_errors=True)
-            if target.is_dir():
-                foreign = _foreign_files(target)
-                if foreign:
-                    shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
-                    if read_manifest(target) is None:
-                        why = (
-                            f"is not an aero-pin output folder (it holds {shown} and no {MANIFEST})"
-                        )
-                    else:
-                        why = f"holds files its {MANIFEST} does not list ({shown})"
+                    break
+            if os.path.lexists(target) and not force:
+                why = refusal(target, display)
+                if why is not None:
                     raise OutputFolderError(
-                        f"--out {display} {why}; aero-pin replaces the whole folder, so give "
-                        "a new or empty folder, or move those files away"
+                        f"--out {display} {why} (or pass --force to replace it)"
                     )
+            if target.is_dir() and not target.is_symlink():
                 _probe_writable(target, display)
-            work = parent / f".{tag}.tmp-{uuid.uuid4().hex[:12]}"
+            work = parent / f".{tag}.tmp-{uuid.uuid4().hex[:RUN_ID_HEX]}"
             try:
                 os.mkdir(work, 0o777)
+                _write_marker(work, name)
             except OSError as exc:
+                shutil.rmtree(work, ignore_errors=True)
                 raise _access_error(exc, display, "create a folder beside it") from None
-            return cls(display, target, work, lock_fd, lock_path)
+            return cls(display, target, work, lock_fd, lock_path, made)
         except BaseException:
             _unlock(lock_fd, lock_path)
+            _remove_made(made)
             raise
 
     # --- writing -----------------------------------------------------------------------
@@ -301,7 +384,7 @@ class OutputFolder:
         return self.work
 
     def manifest(self, complete: bool, exit_code: int, command_line: Sequence[str]) -> dict:
-        """The manifest of what :attr:`work` holds now."""
+        """The manifest of what :attr:`work` holds now (its marker aside)."""
         files = [
             {
                 "path": name,
@@ -309,7 +392,7 @@ class OutputFolder:
                 "sha256": _sha256(self.work / name),
             }
             for name in _listed_files(self.work)
-            if name != MANIFEST
+            if name not in (MANIFEST, WORK_MARKER)
         ]
         return {
             "format": MANIFEST_FORMAT,
@@ -323,7 +406,8 @@ class OutputFolder:
         }
 
     def commit(self, complete: bool, exit_code: int, command_line: Sequence[str]) -> None:
-        """Write the manifest last, then swap the folder into place and release the lock.
+        """Write the manifest last, then swap the folder into place, delete the leftovers of
+        killed runs on this folder (only aero-pin's: module docstring) and release the lock.
 
         Raises:
             FileAccessError: the manifest cannot be written or the folder not moved (the
@@ -338,36 +422,46 @@ class OutputFolder:
                 fh.flush()
                 os.fsync(fh.fileno())
             os.replace(tmp, self.work / MANIFEST)
+            (self.work / WORK_MARKER).unlink(missing_ok=True)
             _fsync_dir(self.work)
             old = None
-            if self.target.exists():
+            if os.path.lexists(self.target):
                 old = self.work.with_name(self.work.name.replace(".tmp-", ".old-"))
                 os.rename(self.target, old)
+                if not old.is_symlink():
+                    _write_marker(old, self.target.name)
             try:
                 os.rename(self.work, self.target)
             except OSError:
                 if old is not None:
+                    (old / WORK_MARKER).unlink(missing_ok=True)
                     os.rename(old, self.target)
                 raise
             _fsync_dir(self.target.parent)
             if old is not None:
-                shutil.rmtree(old, ignore_errors=True)
+                _delete_leftover(old)
+            tag = self.work.name[1:].rsplit(".tmp-", 1)[0]
+            for kind in ("tmp", "old"):
+                for stale in _leftovers(self.target.parent, tag, self.target.name, kind):
+                    _delete_leftover(stale)
         except OSError as exc:
             self.abort()
             raise _access_error(exc, self.display, "write the output folder") from None
         self._release()
 
     def abort(self) -> None:
-        """Delete the temporary folder and release the lock (the previous output stays)."""
+        """Delete the temporary folder, the parent folders this run made (when empty) and
+        release the lock (the previous output stays)."""
         if self.closed:
             return
         shutil.rmtree(self.work, ignore_errors=True)
         self._release()
+        _remove_made(self._made_parents)
 
     def abort_state(self) -> str:
         """Abort, and say what the failed or interrupted run leaves, in words."""
         self.abort()
-        if self.existed and self.target.is_dir() and any(self.target.iterdir()):
+        if self.existed and os.path.lexists(self.target):
             return f"{self.display} left as it was"
         return f"nothing written to {self.display}"
 
@@ -410,8 +504,75 @@ class _Renaming:
         return getattr(self._stream, name)
 
 
-def _glob_escape(text: str) -> str:
-    return "".join(f"[{c}]" if c in "*?[" else c for c in text)
+def _write_marker(folder: Path, output_name: str) -> None:
+    """Mark ``folder`` (a temporary or old folder) as aero-pin's, for ``output_name``."""
+    run_id = folder.name.rsplit("-", 1)[-1]
+    doc = {"format": WORK_FORMAT, "output": output_name, "run_id": run_id, "pid": os.getpid()}
+    (folder / WORK_MARKER).write_text(json.dumps(doc) + "\n", encoding="utf-8")
+
+
+def _leftovers(parent: Path, tag: str, output_name: str, kind: str) -> list[Path]:
+    """The ``.TAG.KIND-<id>`` siblings that are aero-pin's: the exact name, and a marker
+    naming ``output_name`` and that id (an old folder that is a link is recognised by its
+    name: deleting it deletes the link only)."""
+    pattern = re.compile(re.escape(f".{tag}.{kind}-") + f"([0-9a-f]{{{RUN_ID_HEX}}})")
+    found = []
+    try:
+        names = sorted(os.listdir(parent))
+    except OSError:
+        return []
+    for entry in names:
+        match = pattern.fullmatch(entry)
+        if match is None:
+            continue
+        path = parent / entry
+        if kind == "old" and path.is_symlink():
+            found.append(path)
+            continue
+        if path.is_symlink() or not path.is_dir():
+            continue
+        try:
+            doc = json.loads((path / WORK_MARKER).read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if (
+            isinstance(doc, dict)
+            and doc.get("format") == WORK_FORMAT
+            and doc.get("output") == output_name
+            and doc.get("run_id") == match.group(1)
+        ):
+            found.append(path)
+    return found
+
+
+def _delete_leftover(path: Path) -> None:
+    """Delete a temporary or old folder of ours (a link: the link, never what it names)."""
+    if path.is_symlink():
+        path.unlink(missing_ok=True)
+    else:
+        shutil.rmtree(path, ignore_errors=True)
+
+
+def _missing_folders(folder: Path) -> list[Path]:
+    """``folder`` and its ancestors that do not exist yet, deepest first."""
+    missing = []
+    for candidate in (folder, *folder.parents):
+        try:
+            if candidate.exists():
+                break
+        except OSError:
+            pass
+        missing.append(candidate)
+    return missing
+
+
+def _remove_made(folders: Sequence[Path]) -> None:
+    """Remove the folders a run made (deepest first), each only while it is empty."""
+    for folder in folders:
+        try:
+            folder.rmdir()
+        except OSError:
+            return
 
 
 def _probe_writable(folder: Path, display: str) -> None:
@@ -470,6 +631,22 @@ def _lock(lock_path: Path, display: str) -> int:
         except OSError:
             pass  # the pid is only for the message of a refused second command
         return fd
+
+
+@contextmanager
+def folder_lock(lock_path: Path, display: str) -> Iterator[None]:
+    """Hold the exclusive lock ``lock_path`` (made, and removed when released) while the
+    block runs; a second holder is refused at once, naming the first one's pid.
+
+    Raises:
+        OutputFolderBusy: another process holds it.
+        FileAccessError: the lock file cannot be made.
+    """
+    fd = _lock(lock_path, display)
+    try:
+        yield
+    finally:
+        _unlock(fd, lock_path)
 
 
 def _unlock(fd: int, lock_path: Path) -> None:

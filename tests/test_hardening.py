@@ -15,6 +15,7 @@ with the reason where mounting is not allowed).
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import os
 import re
@@ -133,7 +134,9 @@ def _previous_output(d: Path, name: str = "run") -> None:
         "command": ["aero-pin"],
         "aero_pin_version": __version__,
         "written_utc": "",
-        "files": [{"path": "metrics.json", "bytes": 3, "sha256": ""}],
+        "files": [
+            {"path": "metrics.json", "bytes": 3, "sha256": hashlib.sha256(b"{}\n").hexdigest()}
+        ],
     }
     (folder / MANIFEST).write_text(json.dumps(manifest))
 
@@ -221,7 +224,7 @@ RESULTS: list[Path] = []  # filled by the cli_results fixture
 
 
 def _not_file(name: str) -> str:
-    return rf"--out {name} exists and is not a folder; give a folder path \(a new or an empty folder, or an earlier aero-pin output\)"  # noqa: E501
+    return rf"--out {name} exists and is not a folder; give a folder path \(a new folder, or an earlier aero-pin output\)"  # noqa: E501
 
 
 def _refused(command: str, message: str, folder: str = "out") -> str:
@@ -281,8 +284,8 @@ CASES = [
         ("simulate", "s.toml", "--out", "mine"),
         2,
         SIM + r"--out mine is not an aero-pin output folder \(it holds notes\.txt and no "
-        r"manifest\.json\); aero-pin replaces the whole folder, so give a new or empty folder, "
-        r"or move those files away",
+        r"manifest\.json\); aero-pin replaces the whole folder, so give a new folder or move "
+        r"those files away \(or pass --force to replace it\)",
         lambda d: (only("mine", "s.toml")(d), only("notes.txt")(d / "mine")),
     ),
     Case(
@@ -290,9 +293,9 @@ CASES = [
         _with(_short, _previous_output, _file("run/extra.txt")),
         ("simulate", "s.toml", "--out", "run"),
         2,
-        SIM + r"--out run holds files its manifest\.json does not list \(extra\.txt\); "
-        r"aero-pin replaces the whole folder, so give a new or empty folder, or move those "
-        r"files away",
+        SIM + r"--out run no longer matches its manifest\.json \(extra\.txt is not in its "
+        r"manifest\.json\); aero-pin replaces only its own unchanged output, so give a new "
+        r"folder or move your files away \(or pass --force to replace it\)",
         lambda d: only("extra.txt", "manifest.json", "metrics.json")(d / "run"),
     ),
     Case(

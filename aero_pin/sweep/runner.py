@@ -199,6 +199,23 @@ def run_sweep(
     study_options(sweep)
     planned = plan_points(sweep, points)
     store = PointStore(out_dir)
+    with store.locked():
+        return _run_locked(sweep, store, points, planned, workers, scheduler, client, progress, say)
+
+
+def _run_locked(
+    sweep: SweepSpec,
+    store: PointStore,
+    points: list,
+    planned: list,
+    workers: int | None,
+    scheduler: str | None,
+    client: Any,
+    progress: bool,
+    say: Callable[[str], None],
+) -> SweepOutcome:
+    """:func:`run_sweep` once the folder is locked."""
+    out_dir = store.folder
     store.claim(
         sweep.name, sweep_digest(sweep, planned), len(points), sweep.text, sweep.robot_files()
     )

@@ -6,24 +6,30 @@ of the rest) intact. Anything else (a truncated or edited file, a file of anothe
 another point) is never merged: the point is computed again and the file replaced.
 
 The folder's ``sweep-spec.json`` names the sweep it holds (its digest: the kind, its options and
-every point's key, in order); a different sweep in a used folder is refused.
+every point's key, in order); a different sweep in a used folder is refused. A sweep holds
+the folder's lock (``DIR/.sweep.lock``, :meth:`PointStore.locked`) while it runs, so a second
+sweep on the same folder is refused at once, naming the first one's process.
 """
 
 from __future__ import annotations
 
 import json
 from collections.abc import Mapping, Sequence
+from contextlib import AbstractContextManager
 from pathlib import Path
 from typing import Any
 
-from aero_pin.exceptions import ConfigError
-from aero_pin.io import atomic_write_text
+from aero_pin.exceptions import AeroPinError, ConfigError
+from aero_pin.io import atomic_write_text, load_json, read_text
+from aero_pin.outdir import folder_lock
 from aero_pin.sweep.spec import canonical_json, digest
 
 POINT_FORMAT = "aero_pin.sweep-point/1"
 FOLDER_FORMAT = "aero_pin.sweep-folder/1"
 MARKER = "sweep-spec.json"
 """The file that names the sweep a folder holds."""
+LOCK = ".sweep.lock"
+"""The lock file a running sweep holds inside its folder."""
 _CHECKED = ("format", "key", "values", "status", "reason", "metrics")
 
 
@@ -42,6 +48,15 @@ class PointStore:
     def __init__(self, folder: str | Path) -> None:
         self.folder = Path(folder)
         self.points_dir = self.folder / "points"
+
+    def locked(self) -> AbstractContextManager[None]:
+        """The folder's lock, held while the block runs (the folder is made if need be).
+
+        Raises:
+            OutputFolderBusy: another sweep holds it (its pid named).
+        """
+        self.folder.mkdir(parents=True, exist_ok=True)
+        return folder_lock(self.folder / LOCK, str(self.folder))
 
     def claim(
         self,
@@ -64,6 +79,8 @@ class PointStore:
             try:
                 held = json.loads(marker.read_text(encoding="utf-8"))
             except (OSError, ValueError):
+                held = {}
+            if not isinstance(held, dict):
                 held = {}
             if held.get("digest") != sweep_digest:
                 raise ConfigError(
@@ -105,11 +122,14 @@ class PointStore:
         """``(record, None)`` for a trusted record of point ``key`` with ``values``;
         ``(None, None)`` if there is none; ``(None, why)`` if the file is not to be trusted."""
         path = self.path(key)
+        if path.is_symlink():
+            path.unlink()  # never followed: the point is computed and written here
+            return None, f"{path.name}: a symbolic link, not a point record"
         if not path.is_file():
             return None, None
         try:
-            record = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, UnicodeError, ValueError) as exc:
+            record = load_json(read_text(path, "point record"), path.name, "point record")
+        except (AeroPinError, OSError, UnicodeError, ValueError) as exc:
             return None, f"{path.name}: unreadable ({type(exc).__name__})"
         if not isinstance(record, dict) or record.get("format") != POINT_FORMAT:
             return None, f"{path.name}: not a point record"
