@@ -200,7 +200,9 @@ def test_triangle_inequality_violation_names_the_link(tmp_path):
     result = failed["link_inertias"]
     assert result.culprits == ("base_link",)
     assert result.residual == pytest.approx((0.9 - 0.58) / 1.48, abs=1e-12)
-    robot = load_robot(*broken_files(tmp_path, "triangle"))  # the loader accepts it
+    with pytest.raises(NonPhysicalModelError, match=r"'base_link' .*triangle inequality"):
+        load_robot(*broken_files(tmp_path, "triangle"))  # the loader refuses it
+    robot = load_robot(*broken_files(tmp_path, "triangle"), check_physical=False)
     with pytest.raises(AssertionError, match=r"'base_link' .*0\.9 > 0\.29 \+ 0\.29"):
         assert_link_inertias(robot)
 
@@ -301,9 +303,9 @@ def test_cli_bad_input_is_a_one_line_error_with_status_2(tmp_path, capsys):
 
 
 def test_installed_command_runs_on_the_default_robot(tmp_path):
-    result = run_cli("validate", "--out", tmp_path, timeout=120)
+    result = run_cli("validate", "--out", tmp_path / "out", timeout=120)
     assert result.returncode == 0, result.stderr
-    doc = json.loads((tmp_path / "validation.json").read_text())
+    doc = json.loads((tmp_path / "out/validation.json").read_text())
     assert doc["robot"] == "aero_pin_hexarotor" and doc["passed"]
     residuals = {c["name"]: c["residual"] for c in doc["checks"]}
     assert residuals["centroidal_balance"] < 1e-12

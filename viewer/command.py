@@ -3,7 +3,9 @@
 Without ``--html``: starts a meshcat server on the first free web port at or after ``--port``
 (default 7000), draws the replay, prints the URL and serves until Ctrl-C, then stops the
 server process. With ``--html``: writes a self-contained page (no server, no network).
-Unreadable results, a result from another robot, an ``--html`` path that cannot be written
+A mesh that would read a file outside the result's folder and the robot's package folders
+is drawn as a sphere, with a warning (:mod:`aero_pin.viewer.mesh_access`). Unreadable
+results, a result from another robot, an ``--html`` path that cannot be written
 (a folder, a missing or read-only folder): one line on stderr, exit 2, checked before the page
 is drawn. The page is written atomically (a temporary file beside it, renamed over it).
 """
@@ -21,9 +23,10 @@ from aero_pin import AerialRobot, interrupts
 from aero_pin.cli import Command, build_parser, run_command
 from aero_pin.exceptions import FileAccessError
 from aero_pin.io import atomic_write_text
-from aero_pin.robot.options import add_robot_arguments
+from aero_pin.robot.options import add_robot_arguments, robot_given
 from aero_pin.robot.source import resolve_robot
 from aero_pin.sim.result import SimResult
+from aero_pin.viewer.mesh_access import allowed_roots, confined_robot
 from aero_pin.viewer.overlays import ViewStyle
 from aero_pin.viewer.page import page_title, replay_page_html
 from aero_pin.viewer.scene import draw_replay
@@ -150,6 +153,9 @@ def _run(args: argparse.Namespace) -> int:
         check_html_path(args.html)
     result = read_result(args.result)
     robot = choose_robot(result, args.robot, args.urdf, args.rotors)
+    given = robot_given(args)
+    roots = allowed_roots((args.result, args.compare), robot if given else None)
+    robot = confined_robot(robot, roots)  # a result's names never read a file (mesh_access)
     style = ViewStyle(fps=args.fps)
     primary = trajectory_from_result(result, robot, args.member, where=str(args.result))
     ghost = None

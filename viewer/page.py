@@ -13,6 +13,7 @@ from pathlib import Path
 from aero_pin.io import atomic_write_text
 from aero_pin.robot import AerialRobot
 from aero_pin.sim.result import SimResult
+from aero_pin.viewer.mesh_access import allowed_roots, confined_robot
 from aero_pin.viewer.overlays import (
     ARM_FORCE_RGB,
     ARM_MOMENT_RGB,
@@ -105,15 +106,21 @@ def write_page(
 ) -> Path:
     """Write the replay page of ``result`` (with ``compare`` as a ghost) to ``out_html``.
 
-    The file is written atomically; it needs no server and no network.
+    The file is written atomically; it needs no server and no network. A mesh that would read
+    a file outside the results' folders and the robot's package folders (those of ``robot``
+    when given, never those a result records) is drawn as a sphere, with a warning
+    (:mod:`aero_pin.viewer.mesh_access`).
 
     Raises:
         ModelFileNotFoundError: a result file does not exist.
         ResultFileError: a corrupt result, or one made for another robot.
     """
+    paths = [p for p in (result, compare) if isinstance(p, str | Path)]
     result = result if isinstance(result, SimResult) else read_result(result)
     compare = compare if compare is None or isinstance(compare, SimResult) else read_result(compare)
+    given = robot
     robot = robot or result.require_spec().make_robot()
+    robot = confined_robot(robot, allowed_roots(paths, given))  # see mesh_access
     primary = load_trajectory(result, robot, member)
     ghost = None if compare is None else load_trajectory(compare, robot, member)
     title = title or page_title(result, compare)

@@ -7,12 +7,21 @@ reads the text of every ``<inertial>`` itself, before Pinocchio sees it, and ref
 * a mass or inertia entry that is not a finite number (``nan``, ``inf``, ``abc``);
 * a negative mass;
 * an inertia that is not positive semidefinite (a principal moment below
-  ``-PSD_TOLERANCE`` times the sum of |moments|);
+  ``-PSD_TOLERANCE`` times the sum of |moments|), or whose principal moments break the
+  triangle inequality (the largest above the sum of the other two by more than
+  ``PSD_TOLERANCE`` times the sum: no distribution of mass has it);
 
 and, once Pinocchio has merged the links joined by fixed joints, an airframe whose mass is not
-finite and positive. ``aero-pin validate`` loads a model without this check
-(``load_robot(..., check_physical=False)``) so that it can report every such fault, with the
-triangle inequality of the inertias, as a failed check instead.
+finite and positive or whose inertia is not positive definite (a point or a rod cannot be
+flown in attitude). ``aero-pin validate`` loads a model without this check
+(``load_robot(..., check_physical=False)``) so that it can report every such fault as a failed
+check instead.
+
+:func:`require_well_formed` refuses what urdfdom would read silently in one of several ways,
+always (validate too): a link with two ``<inertial>``, an ``<inertial>`` with two ``<mass>``,
+``<inertia>`` or ``<origin>``, or missing its ``<mass>`` or ``<inertia>``, a ``<mass>``
+without ``value`` and an ``<inertia>`` missing any of its six attributes (urdfdom reads a
+missing one as 0).
 """
 
 from __future__ import annotations
@@ -23,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aero_pin.exceptions import NonPhysicalModelError
+from aero_pin.exceptions import NonPhysicalModelError, RobotModelError
 
 PSD_TOLERANCE = 1e-12
 """Relative tolerance on the smallest principal moment of an inertia (over the sum of
@@ -77,6 +86,47 @@ def urdf_inertials(urdf_xml: str) -> list[LinkInertial]:
     return out
 
 
+def require_well_formed(urdf_xml: str, where: str) -> None:
+    """Refuse an ``<inertial>`` urdfdom would read silently (see the module docstring).
+
+    Raises:
+        RobotModelError: naming the link and the element.
+    """
+    root = ET.fromstring(urdf_xml)
+    for link in root.iter("link"):
+        name = f"link {link.get('name')!r}"
+        inertials = link.findall("inertial")
+        if len(inertials) > 1:
+            raise RobotModelError(
+                f"{where}: {name} has {len(inertials)} <inertial> elements; give one (urdfdom "
+                "would read the first and ignore the others)"
+            )
+        if not inertials:
+            continue
+        for tag in ("mass", "inertia", "origin"):
+            count = len(inertials[0].findall(tag))
+            if count > 1:
+                raise RobotModelError(
+                    f"{where}: {name} has {count} <{tag}> elements in its <inertial>; give one "
+                    "(urdfdom would read the first and ignore the others)"
+                )
+        mass, inertia = inertials[0].find("mass"), inertials[0].find("inertia")
+        if mass is None or inertia is None:
+            lacking = "<mass>" if mass is None else "<inertia>"
+            raise RobotModelError(
+                f"{where}: {name} has an <inertial> without {lacking}; give <mass value=.../> "
+                "and <inertia ixx=... ixy=... ixz=... iyy=... iyz=... izz=.../>"
+            )
+        if mass.get("value") is None:
+            raise RobotModelError(f"{where}: {name} has a <mass> without its value attribute")
+        missing = [key for key in INERTIA_KEYS if inertia.get(key) is None]
+        if missing:
+            raise RobotModelError(
+                f"{where}: {name} has an <inertia> without {', '.join(missing)}; give all six "
+                f"of {', '.join(INERTIA_KEYS)} (urdfdom would read a missing one as 0)"
+            )
+
+
 def _not_finite(text: str) -> str:
     try:
         float(text)
@@ -115,12 +165,35 @@ def require_physical(urdf_xml: str, where: str) -> None:
                 )
         moments = np.linalg.eigvalsh(item.inertia_kg_m2)
         scale = float(np.sum(np.abs(moments)))
+        pretty = ", ".join(f"{m:.4g}" for m in moments)
         if scale > 0 and moments[0] < -PSD_TOLERANCE * scale:
-            pretty = ", ".join(f"{m:.4g}" for m in moments)
             raise NonPhysicalModelError(
                 f"{where}: {item.where} has an inertia with principal moments {pretty} kg m^2; "
                 "an inertia must be positive semidefinite (no negative moment)"
             )
+        if scale > 0 and moments[2] - moments[0] - moments[1] > PSD_TOLERANCE * scale:
+            raise NonPhysicalModelError(
+                f"{where}: {item.where} has an inertia with principal moments {pretty} kg m^2, "
+                f"which break the triangle inequality ({moments[2]:.4g} > {moments[0]:.4g} + "
+                f"{moments[1]:.4g}); no rigid body has this inertia"
+            )
+
+
+def require_airframe_inertia(inertia_kg_m2: np.ndarray, base_link: str, where: str) -> None:
+    """The airframe's inertia about its CoM (its link with those fixed to it) must be
+    positive definite: every principal moment above ``PSD_TOLERANCE`` times their sum.
+
+    Raises:
+        NonPhysicalModelError: it is not (a zero inertia, a rod).
+    """
+    moments = np.linalg.eigvalsh(np.asarray(inertia_kg_m2, dtype=float))
+    scale = float(np.sum(np.abs(moments)))
+    if not (np.all(np.isfinite(moments)) and moments[0] > PSD_TOLERANCE * scale):
+        pretty = ", ".join(f"{m:.4g}" for m in moments)
+        raise NonPhysicalModelError(
+            f"{where}: the airframe {base_link!r} (with the links fixed to it) has principal "
+            f"moments of inertia {pretty} kg m^2; each must be > 0"
+        )
 
 
 def require_airframe_mass(mass_kg: float, base_link: str, where: str) -> None:

@@ -29,7 +29,12 @@ from aero_pin.exceptions import (
 from aero_pin.io import read_text
 from aero_pin.params import NominalVehicle
 from aero_pin.robot.allocation import allocation_matrix
-from aero_pin.robot.inertials import require_airframe_mass, require_physical
+from aero_pin.robot.inertials import (
+    require_airframe_inertia,
+    require_airframe_mass,
+    require_physical,
+    require_well_formed,
+)
 from aero_pin.robot.sidecar import RotorSidecar, parse_sidecar, read_sidecar
 from aero_pin.robot.urdf_generator import default_sidecar, generate_urdf
 
@@ -310,10 +315,29 @@ def _joint_indices(model: pin.Model, sidecar: RotorSidecar, where: str):
                 f"{where}: arm joint {model.names[j]!r} has nq={model.joints[j].nq}; aero_pin "
                 "needs 1-DOF arm joints (use type 'revolute', not 'continuous')"
             )
+        if not is_revolute(model.joints[j]):
+            raise RobotModelError(
+                f"{where}: arm joint {model.names[j]!r} is a {joint_kind(model.joints[j])} "
+                "joint; aero_pin's arm joints are revolute (their motion is given in radians)"
+            )
     q_idx = np.array([model.joints[j].idx_q for j in ids], dtype=int)
     v_idx = np.array([model.joints[j].idx_v for j in ids], dtype=int)
     roots = tuple(j for j in ids if model.parents[j] == BASE_JOINT_ID)
     return tuple(names), q_idx, v_idx, roots
+
+
+def is_revolute(joint: pin.JointModel) -> bool:
+    """Whether a Pinocchio joint is a 1-DOF revolute joint (about an axis, bounded)."""
+    return joint.nq == 1 and joint.shortname().startswith(("JointModelR", "JointModelRevolute"))
+
+
+def joint_kind(joint: pin.JointModel) -> str:
+    """A joint's kind in words (``prismatic``, ``helical``, ...), for messages."""
+    name = joint.shortname()
+    for prefix, kind in (("JointModelP", "prismatic"), ("JointModelH", "helical")):
+        if name.startswith(prefix):
+            return kind
+    return name.removeprefix("JointModel")
 
 
 def _rotor_layout(model: pin.Model, sidecar: RotorSidecar, where: str):
@@ -410,9 +434,15 @@ def assemble_robot(
     """Build the Pinocchio models of ``urdf_xml`` and check them against ``sidecar`` (and,
     with ``check_physical``, its inertials before Pinocchio reads them and the allocation's
     rank on thrust and the three torques; ``aero-pin validate`` reports both as checks)."""
+    require_well_formed(urdf_xml, where)
     if check_physical:
         require_physical(urdf_xml, where)
     model, arm_model, visual = _build_models(urdf_xml, package_dirs, where)
+    if sidecar.robot != model.name:
+        raise RobotModelError(
+            f"{where}: the sidecar was written for robot {sidecar.robot!r}, but the URDF is "
+            f"robot {model.name!r}; give the sidecar of this URDF"
+        )
     root_link = model.frames[model.getFrameId(model.names[BASE_JOINT_ID])]
     if not model.existFrame(sidecar.base_link) or (
         model.frames[model.getFrameId(sidecar.base_link)].parentJoint != BASE_JOINT_ID
@@ -430,6 +460,7 @@ def assemble_robot(
     body = model.inertias[BASE_JOINT_ID]
     if check_physical:
         require_airframe_mass(float(body.mass), sidecar.base_link, where)
+        require_airframe_inertia(body.inertia, sidecar.base_link, where)
     com = body.lever.copy()
     alloc = allocation_matrix(
         positions,

@@ -10,6 +10,7 @@ on the machine, in the installed example-robot-data for Borinot or in the record
 from __future__ import annotations
 
 import hashlib
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -138,6 +139,12 @@ class RobotSource:
         for key in keys:
             if not isinstance(data.get(key), str):
                 raise ConfigError(f"robot record: {key!r} is missing or not a string")
+        if not re.fullmatch(r"[0-9a-f]{64}", data["sha256"]):
+            raise ConfigError(
+                f"robot record: 'sha256' = {data['sha256']!r} is not a SHA-256 (64 hex "
+                "digits); a stored robot carries the hash of its URDF and sidecar text, checked "
+                "on load"
+            )
         dirs = data.get("package_dirs", [])
         if not (isinstance(dirs, list) and all(isinstance(d, str) for d in dirs)):
             raise ConfigError("robot record: 'package_dirs' must be a list of strings")

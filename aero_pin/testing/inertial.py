@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from aero_pin.robot.inertials import LinkInertial, urdf_inertials
-from aero_pin.robot.loader import AerialRobot
+from aero_pin.robot.loader import BASE_JOINT_ID, AerialRobot
 from aero_pin.testing.result import CheckResult, asserting, fmt
 
 INERTIA_TOLERANCE = 1e-12
@@ -129,8 +129,25 @@ def _inertia_violation(matrix: np.ndarray) -> tuple[float, str]:
     return worst, why
 
 
+def _airframe_degeneracy(robot: AerialRobot, tol: float) -> tuple[float, str]:
+    """(1 - smallest principal moment / mean moment, what is wrong) of the airframe's merged
+    inertia: a zero or rod-like airframe inertia cannot be flown in attitude."""
+    moments = np.linalg.eigvalsh(np.asarray(robot.model.inertias[BASE_JOINT_ID].inertia))
+    scale = float(np.sum(np.abs(moments)))
+    if scale > 0 and moments[0] > tol * scale:
+        return 0.0, ""
+    residual = 1.0 if scale == 0 else 1.0 - 3.0 * float(moments[0]) / scale
+    pretty = ", ".join(fmt(x, 4) for x in moments)
+    base = robot.sidecar.base_link
+    return residual, (
+        f"the airframe {base!r} (with the links fixed to it) has principal moments {pretty} "
+        "kg m^2; each must be > 0 to be flown in attitude"
+    )
+
+
 def check_link_inertias(robot: AerialRobot) -> CheckResult:
-    """Every inertia is symmetric, positive semidefinite and obeys the triangle inequality.
+    """Every inertia is symmetric, positive semidefinite and obeys the triangle inequality,
+    and the airframe's (merged) inertia is positive definite.
 
     The residual is the largest violation relative to the sum of that inertia's |principal
     moments| (0 for a physical inertia; point masses with zero inertia pass).
@@ -151,6 +168,11 @@ def check_link_inertias(robot: AerialRobot) -> CheckResult:
             worst = max(worst, violation)
             if violation > tol:
                 bad.append((item.where, f"{item.where} {why}"))
+    if not bad:
+        violation, why = _airframe_degeneracy(robot, tol)
+        worst = max(worst, violation)
+        if why:
+            bad.append((f"link {robot.sidecar.base_link!r}", why))
     if bad:
         culprits = tuple(dict.fromkeys(_culprit(w) for w, _ in bad))
         message = "; ".join(s for _, s in bad)

@@ -19,6 +19,8 @@ from aero_pin.robot.loader import (
     BASE_JOINT_ID,
     AerialRobot,
     default_sidecar_path,
+    is_revolute,
+    joint_kind,
     quiet_urdfdom,
 )
 from aero_pin.robot.sidecar import RotorSidecar, read_sidecar
@@ -99,6 +101,14 @@ def check_sidecar_matches_urdf(
     except (RuntimeError, ValueError) as exc:
         raise RobotModelError(f"Pinocchio could not build the URDF: {exc}") from None
     problems: list[tuple[str, str]] = []  # (culprit, sentence)
+    if sidecar.robot != model.name:
+        problems.append(
+            (
+                sidecar.robot,
+                f"the sidecar was written for robot {sidecar.robot!r}, but the URDF is robot "
+                f"{model.name!r}",
+            )
+        )
     root = _root_link(urdf_xml)
     if sidecar.base_link != root:
         problems.append(
@@ -129,7 +139,15 @@ def check_sidecar_matches_urdf(
                 (
                     name,
                     f"arm joint {name!r} has nq={model.joints[j].nq}, nv={model.joints[j].nv}; "
-                    "arm joints must be 1-DOF (revolute or prismatic)",
+                    "arm joints must be 1-DOF revolute joints",
+                )
+            )
+        elif not is_revolute(model.joints[j]):
+            problems.append(
+                (
+                    name,
+                    f"arm joint {name!r} is a {joint_kind(model.joints[j])} joint; arm joints "
+                    "must be revolute (their motion is given in radians)",
                 )
             )
     frame_names = [f.name for f in model.frames]
