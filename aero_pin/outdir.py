@@ -49,6 +49,7 @@ from typing import TextIO
 
 from aero_pin import __version__
 from aero_pin.exceptions import FileAccessError, OutputFolderBusy, OutputFolderError
+from aero_pin.io import load_json
 
 MANIFEST = "manifest.json"
 MANIFEST_FORMAT = "aero_pin.output/1"
@@ -127,9 +128,11 @@ def read_manifest(folder: str | Path) -> dict | None:
     """The manifest of an aero-pin output folder, or None when it has none (or not one of
     ours)."""
     path = Path(folder) / MANIFEST
+    if path.is_symlink():
+        return None
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        doc = load_json(path.read_text(encoding="utf-8"), str(path), MANIFEST)
+    except (OSError, ValueError):  # unreadable, not UTF-8, malformed, NaN, nested too deep
         return None
     if not (isinstance(doc, dict) and doc.get("format") == MANIFEST_FORMAT):
         return None

@@ -25,6 +25,7 @@ from pathlib import Path
 from aero_pin.analysis.sweep_report import write_study_outputs
 from aero_pin.cli import Command
 from aero_pin.exceptions import ConfigError
+from aero_pin.limits import MAX_SWEEP_POINTS
 from aero_pin.sweep import load_sweep, run_sweep
 from aero_pin.sweep.runner import EXIT_MISSING
 
@@ -51,10 +52,17 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
         help="run on an existing Dask scheduler",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--max-points",
+        type=int,
+        default=MAX_SWEEP_POINTS,
+        metavar="N",
+        help=f"refuse a sweep of more points (default {MAX_SWEEP_POINTS})",
+    )
 
 
 def _run(args: argparse.Namespace) -> int:
-    sweep = load_sweep(args.spec)
+    sweep = load_sweep(args.spec, max_points=args.max_points)
     if args.workers is not None and args.workers < 0:
         raise ConfigError(f"--workers {args.workers}: need 0 or more")
     outcome = run_sweep(

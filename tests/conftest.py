@@ -191,7 +191,7 @@ def cli(capfd):
 def reproduced_borinot(tmp_path_factory):
     """``aero-pin reproduce --robot borinot`` with the fidelity runs shortened to 2 s (the paper
     reproduction runs in full): the main job on a robot other than the default, end to end."""
-    out = tmp_path_factory.mktemp("reproduce_borinot")
+    out = tmp_path_factory.mktemp("reproduce_borinot") / "out"  # new: an empty one is refused
     done = cli_main(  # in this process: what is tested is what it writes
         "reproduce",
         "--robot",

@@ -74,9 +74,10 @@ rho = 0.0
 """Every rotor lost from t = 0: the vehicle falls freely and leaves the envelope at 1.5 s."""
 HUGE = """duration_s = 0.2
 [initial]
-position = [1e200, 0, 0, 0, 0, 0]
+velocity = [1e200, 0, 0, 0, 0, 0]
 """
-"""Finite but absurd: the first envelope check stops it; its metrics are not finite."""
+"""Finite but absurd: the first envelope check stops it; its metrics are not finite (a start
+that far from its target is refused before the run: a velocity is not)."""
 TOO_LONG = "x" * 300
 
 
@@ -542,7 +543,7 @@ CASES = [
         _with(_file("huge.toml", HUGE), _previous_output),
         ("simulate", "huge.toml", "--out", "run"),
         3,
-        SIM + r"simulation diverged: channel x position = 1e\+200 by t = 0\.001 s \(\|value\| "
+        SIM + r"simulation diverged: channel x position = 1e\+197 by t = 0\.001 s \(\|value\| "
         r"above 1e\+06\); kept 1 samples \(partial result written\)",
         kept("run", False, SIM_FILES),
     ),
@@ -656,7 +657,9 @@ def test_diverged_metrics_are_null_where_not_finite(tmp_path, monkeypatch, capsy
     assert out.endswith("; wrote run/result.npz, spec.toml and metrics.json\n")
     assert ".tmp" not in out
     metrics = json.loads((tmp_path / "run/metrics.json").read_text())
-    assert metrics["channels"]["x"]["final_error"] == pytest.approx(1e200)
+    # the one sample kept is the start, on target; the envelope stopped the run before the
+    # 1e200 m/s had moved it (the next state, 1e197 m, is what the message names)
+    assert metrics["channels"]["x"]["final_error"] == 0.0
     assert metrics["channels"]["x"]["chattering_hf_rms"] is None  # NaN, written as null
     assert SimResult.load(tmp_path / "run/result.npz").complete is False
 

@@ -23,6 +23,7 @@ from aero_pin import AerialRobot, interrupts
 from aero_pin.cli import Command, build_parser, run_command
 from aero_pin.exceptions import FileAccessError
 from aero_pin.io import atomic_write_text
+from aero_pin.limits import MAX_REPLAY_FRAMES, require_at_most
 from aero_pin.robot.options import add_robot_arguments, robot_given
 from aero_pin.robot.source import resolve_robot
 from aero_pin.sim.result import SimResult
@@ -161,6 +162,14 @@ def _run(args: argparse.Namespace) -> int:
     ghost = None
     if args.compare is not None:
         ghost = load_trajectory(args.compare, robot, args.member)
+    runs = [t for t in (primary, ghost) if t is not None]
+    span_s = max(t.end_s for t in runs) - min(t.t_s[0] for t in runs)
+    require_at_most(
+        span_s * style.fps + 1,
+        MAX_REPLAY_FRAMES,
+        f"--fps {args.fps:g} over {span_s:g} s: the replay's keyframes",
+        raise_with="lower --fps",
+    )
     if args.html is None:
         return _serve(robot, primary, ghost, style, args.port)
     title = page_title(result, None if args.compare is None else read_result(args.compare))

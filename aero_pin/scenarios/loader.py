@@ -88,6 +88,10 @@ _TABLES: dict[str, tuple[str, ...]] = {
     "arm_motion": ("q0_deg", "qf_deg", "q0_rad", "qf_rad", "start_s", "duration_s", "fit"),
 }
 _TOP_KEYS = ("name", "description", "duration_s", "control_rate_hz", "seed", *_TABLES)
+TABLE_KEYS: dict[str, tuple[str, ...]] = dict(_TABLES)
+"""A scenario document's tables and the keys each allows."""
+TOP_KEYS: tuple[str, ...] = _TOP_KEYS
+"""A scenario document's top-level keys (values and tables)."""
 
 
 def _is_number(value: Any) -> bool:

@@ -33,6 +33,7 @@ from aero_pin.disturbances import (
 )
 from aero_pin.disturbances.base import channel_vector
 from aero_pin.exceptions import ConfigError
+from aero_pin.limits import MAX_DISTANCE_M
 from aero_pin.params import ChannelVehicle, VehicleParams
 from aero_pin.timing import Timing
 
@@ -101,6 +102,12 @@ class Scenario:
             )
         for key in ("x0", "v0", "xd"):
             object.__setattr__(self, key, channel_vector(getattr(self, key), f"Scenario.{key}"))
+        distance_m = float(np.linalg.norm(np.subtract(self.xd[:3], self.x0[:3])))
+        if distance_m > MAX_DISTANCE_M:
+            raise ConfigError(
+                f"Scenario target is {distance_m:.6g} m from the initial position; the limit is "
+                f"{MAX_DISTANCE_M:g} m (a set-point, not a journey)"
+            )
         bound = channel_vector(self.noise_bound, "Scenario.noise_bound", low=0.0)
         object.__setattr__(self, "noise_bound", bound)
         object.__setattr__(self, "fault_reading", FaultReading.parse(self.fault_reading))

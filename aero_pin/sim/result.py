@@ -22,10 +22,12 @@ from aero_pin.exceptions import (
     AeroPinWarning,
     ConfigError,
     DimensionError,
+    LimitExceeded,
     ModelFileNotFoundError,
     ResultFileError,
 )
-from aero_pin.io import atomic_write
+from aero_pin.io import atomic_write, load_json
+from aero_pin.limits import require_npz_size
 from aero_pin.sim.spec import RunSpec
 
 RESULT_FORMAT = "aero_pin.result/2"
@@ -180,7 +182,8 @@ class SimResult:
             raise ModelFileNotFoundError(f"result file not found: {path}")
         try:
             with np.load(path, allow_pickle=False) as npz:
-                header = json.loads(str(npz["header_json"]))
+                require_npz_size(npz, path)  # before any array is read
+                header = load_json(str(npz["header_json"]), str(path), "result header")
                 if not isinstance(header, dict):
                     raise ValueError("its header is not a table")
                 fmt = header.get("format")
@@ -201,7 +204,7 @@ class SimResult:
                 if not isinstance(metadata, dict):
                     raise ValueError("its metadata is not a table")
         except (OSError, KeyError, ValueError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
-            if isinstance(exc, ResultFileError):
+            if isinstance(exc, ResultFileError | LimitExceeded):
                 raise
             raise ResultFileError(f"{path} is not a readable aero_pin result: {exc}") from None
         _warn_other_version(path, metadata)

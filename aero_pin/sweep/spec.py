@@ -64,12 +64,15 @@ import numpy as np
 from aero_pin.control.sizing import sized_controller
 from aero_pin.exceptions import ConfigError
 from aero_pin.io import load_toml, read_text
+from aero_pin.limits import MAX_SWEEP_POINTS, require_at_most
 from aero_pin.params import ArmParams, VehicleParams
 from aero_pin.robot.loader import AerialRobot, load_robot_from_text
 from aero_pin.robot.source import SHIPPED_ROBOTS, RobotSource, resolve_robot, robot_from_source
 from aero_pin.robot.urdf_generator import generate_sidecar, generate_urdf
 from aero_pin.scenarios import Scenario, load_scenario, parse_scenario
 from aero_pin.scenarios.document import scenario_document
+from aero_pin.scenarios.loader import TABLE_KEYS as SCENARIO_TABLE_KEYS
+from aero_pin.scenarios.loader import TOP_KEYS as SCENARIO_TOP_KEYS
 from aero_pin.sim.spec import ComponentSpec, RunSpec, controller_spec, observer_spec
 
 SWEEP_FORMAT = "aero_pin.sweep/1"
@@ -192,11 +195,37 @@ class SweepSpec:
     n_random: int = 0
     source: str = "<sweep spec>"
     text: str = ""
+    max_points: int = MAX_SWEEP_POINTS
 
     # -- expansion ---------------------------------------------------------------------------
 
+    @property
+    def n_points(self) -> int:
+        """How many points :meth:`points` expands to (counted, not expanded)."""
+        if self.sampling == "grid":
+            return math.prod(len(self.axis_values(a)) for a in self.axes)
+        return self.n_random
+
+    def require_size(self) -> None:
+        """Refuse a sweep of more than :attr:`max_points` points (counted, not expanded).
+
+        Raises:
+            LimitExceeded: naming the count and the limit.
+        """
+        require_at_most(
+            self.n_points,
+            self.max_points,
+            f"{self.source}: the sweep's points",
+            raise_with="--max-points N raises it",
+        )
+
     def points(self) -> list[Point]:
-        """Every point, in a fixed order (grid: first axis slowest; random: draw order)."""
+        """Every point, in a fixed order (grid: first axis slowest; random: draw order).
+
+        Raises:
+            LimitExceeded: more than :attr:`max_points` points (checked before expanding).
+        """
+        self.require_size()
         names = [a.name for a in self.axes]
         values_of = {a.name: self.axis_values(a) for a in self.axes}
         if self.sampling == "grid":
@@ -678,14 +707,24 @@ def _axis(source: str, i: int, table: Any, sampling: str) -> Axis:
 
 
 def parse_sweep(
-    doc: Mapping[str, Any], source: str = "<sweep spec>", folder: Path | None = None, text: str = ""
+    doc: Mapping[str, Any],
+    source: str = "<sweep spec>",
+    folder: Path | None = None,
+    text: str = "",
+    max_points: int = MAX_SWEEP_POINTS,
 ) -> SweepSpec:
     """A :class:`SweepSpec` from a parsed document (paths relative to ``folder``).
 
+    Args:
+        max_points: the most points it may expand to (:data:`MAX_SWEEP_POINTS`).
+
     Raises:
-        ConfigError: an unknown key, a wrong type or value, naming ``source``.
+        ConfigError: an unknown key, a wrong type or value, a value that is not finite
+            (``nan``, ``inf``), naming ``source``; LimitExceeded: more than ``max_points``
+            points.
     """
     _check_keys(source, doc, _TOP_KEYS, "the top-level table")
+    _require_finite(doc, source)
     if doc.get("format", SWEEP_FORMAT) != SWEEP_FORMAT:
         _fail(source, f"format {doc.get('format')!r}; this version reads {SWEEP_FORMAT!r}")
     name = doc.get("name", Path(source).stem)
@@ -756,8 +795,77 @@ def parse_sweep(
         n_random=int(n_random),
         source=source,
         text=text,
+        max_points=max_points,
     )
+    _require_known_names(spec)
+    spec.require_size()  # before any work
     return spec
+
+
+def _require_known_names(sweep: SweepSpec) -> None:
+    """Refuse, before any point is planned, a dotted name that names no value: a scenario
+    key its format does not have, an option no pair's controller or observer has (each
+    would make every point fail)."""
+    names = [*sweep.fixed, *(a.name for a in sweep.axes)]
+    where = f"{sweep.source}: pair"
+    pairs = set(sweep.pairs)
+    if "pair" in sweep.fixed:
+        pairs.add(parse_pair(sweep.fixed["pair"], where))
+    for axis in sweep.axes:
+        if axis.name == "pair":
+            pairs |= {parse_pair(v, where) for v in axis.values}
+    for name in names:
+        parts = name.split(".")
+        if parts[0] == "scenario" and len(parts) > 1:
+            top = parts[1]
+            if top not in SCENARIO_TOP_KEYS:
+                _fail(
+                    sweep.source,
+                    f"{name!r}: a scenario has no key {top!r}; its keys: "
+                    f"{', '.join(SCENARIO_TOP_KEYS)}",
+                )
+            allowed = SCENARIO_TABLE_KEYS.get(top)
+            if allowed is not None and len(parts) > 2 and parts[2] not in allowed:
+                _fail(
+                    sweep.source,
+                    f"{name!r}: a scenario's [{top}] has no key {parts[2]!r}; its keys: "
+                    f"{', '.join(allowed)}",
+                )
+        for prefix, make in (
+            ("controller.options.", controller_spec),
+            ("observer.options.", observer_spec),
+        ):
+            if not name.startswith(prefix):
+                continue
+            path = name[len(prefix) :].split(".")
+            for pair in sorted(pairs):
+                part = pair[0] if prefix.startswith("controller") else pair[1]
+                options: Any = dict(make(part).options)
+                for key in path:
+                    if isinstance(options, list) and key.isdigit() and int(key) < len(options):
+                        options = options[int(key)]
+                    elif isinstance(options, Mapping) and key in options:
+                        options = options[key]
+                    else:
+                        _fail(
+                            sweep.source,
+                            f"{name!r}: {prefix.split('.')[0]} {part!r} has no option "
+                            f"{'.'.join(path)!r}",
+                        )
+
+
+def _require_finite(doc: Any, source: str) -> None:
+    """Refuse a float that is not finite anywhere in the document (TOML has ``nan`` and
+    ``inf``; no sweep value means either, and a digest of one cannot be written)."""
+    todo: list[tuple[Any, str]] = [(doc, "")]
+    while todo:
+        value, where = todo.pop()
+        if isinstance(value, float) and not math.isfinite(value):
+            _fail(source, f"{where or 'a value'} = {value!r}: need a finite number")
+        if isinstance(value, Mapping):
+            todo += [(v, f"{where}.{k}" if where else str(k)) for k, v in value.items()]
+        elif isinstance(value, list):
+            todo += [(v, f"{where}[{i}]") for i, v in enumerate(value)]
 
 
 def shipped_studies() -> list[str]:
@@ -766,8 +874,11 @@ def shipped_studies() -> list[str]:
     return sorted(p.stem for p in folder.glob("*.toml"))
 
 
-def load_sweep(name_or_path: str | os.PathLike[str]) -> SweepSpec:
-    """A shipped study by name (:func:`shipped_studies`) or a sweep spec file.
+def load_sweep(
+    name_or_path: str | os.PathLike[str], max_points: int = MAX_SWEEP_POINTS
+) -> SweepSpec:
+    """A shipped study by name (:func:`shipped_studies`) or a sweep spec file, refused when
+    it expands to more than ``max_points`` points.
 
     Raises:
         ConfigError: malformed TOML, an unknown key or value; ModelFileNotFoundError: no such
@@ -791,4 +902,4 @@ def load_sweep(name_or_path: str | os.PathLike[str]) -> SweepSpec:
             raise ModelFileNotFoundError(f"sweep spec not found: {path}")
         source, folder = str(path), path.resolve().parent
     text = read_text(path, "sweep spec")
-    return parse_sweep(load_toml(text, source), source, folder, text)
+    return parse_sweep(load_toml(text, source), source, folder, text, max_points)

@@ -77,7 +77,7 @@ class PointStore:
         marker = self.folder / MARKER
         if marker.is_file():
             try:
-                held = json.loads(marker.read_text(encoding="utf-8"))
+                held = load_json(marker.read_text(encoding="utf-8"), str(marker), MARKER)
             except (OSError, ValueError):
                 held = {}
             if not isinstance(held, dict):

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from aero_pin import __version__
-from aero_pin.exceptions import AeroPinError, NonFiniteError
+from aero_pin.exceptions import AeroPinError, ConfigError, NonFiniteError
 from aero_pin.robot.allocation import allocation_matrix
 from aero_pin.robot.loader import AerialRobot, load_robot
 from aero_pin.robot.sidecar import read_sidecar
@@ -447,6 +447,25 @@ def _with_sensitivity(robot, estimates, results, seed, settings) -> tuple[Estima
     )
 
 
+def _require_settings(seed: object, hover_margin: object, losses: object) -> None:
+    """Refuse settings a report cannot mean (before any check runs)."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError(f"seed = {seed!r}: need an integer >= 0")
+    if not (
+        isinstance(hover_margin, int | float)
+        and not isinstance(hover_margin, bool)
+        and math.isfinite(hover_margin)
+        and 0.0 <= hover_margin < 1.0
+    ):
+        raise ConfigError(
+            f"hover margin = {hover_margin!r}: need a fraction of the thrust range in [0, 1)"
+        )
+    if losses is not None and (
+        isinstance(losses, bool) or not isinstance(losses, int) or losses < 0
+    ):
+        raise ConfigError(f"max_fatal_rotor_losses = {losses!r}: need None or an integer >= 0")
+
+
 def validate(
     urdf: str | Path | None = None,
     rotors: str | Path | None = None,
@@ -460,7 +479,10 @@ def validate(
 
     Raises:
         ModelFileNotFoundError, RobotModelError: a file is missing or malformed.
+        ConfigError: a seed that is not an integer >= 0, a hover margin outside [0, 1), a
+            negative rotor-loss count.
     """
+    _require_settings(seed, hover_margin, max_fatal_rotor_losses)
     settings = {"hover_margin": hover_margin, "max_fatal_rotor_losses": max_fatal_rotor_losses}
     if robot is not None:
         sidecar_path = Path(rotors) if rotors is not None else None
