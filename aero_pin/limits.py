@@ -15,6 +15,8 @@ from aero_pin.exceptions import InputTypeError, LimitExceeded, NonFiniteError
 
 MAX_SWEEP_POINTS = 100_000
 """Points a sweep may expand to (``aero-pin sweep --max-points N`` raises it)."""
+MAX_BATCH = 100_000
+"""Batch members of one benchmark run (``aero-pin bench --batch``)."""
 MAX_REPLAY_FRAMES = 200_000
 """Keyframes of one replay: duration [s] x ``--fps`` [1/s]."""
 MAX_RESULT_BYTES = 4 * 2**30

@@ -44,6 +44,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 from aero_pin import load_robot
 from aero_pin.cli import Command
+from aero_pin.limits import MAX_BATCH, require_at_most, require_count
 from aero_pin.plants.factory import PLANT_NAMES
 from aero_pin.plants.multibody import bare_loop_seconds
 from aero_pin.scenarios import load_scenario
@@ -314,7 +315,7 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--repeat", type=int, default=3, help=f"runs per timing (median; at least {MIN_REPEAT})"
     )
-    parser.add_argument("--batch", type=int, default=1000, help="batch size")
+    parser.add_argument("--batch", type=int, default=1000, help=f"batch size (1 to {MAX_BATCH})")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes")
     parser.add_argument(
         "--duration", type=float, default=None, help="shorten the runs [s] (quick check only)"
@@ -333,10 +334,15 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    require_count(args.repeat, "--repeat", MIN_REPEAT)
+    require_count(args.workers, "--workers", 1)
+    require_count(args.batch, "--batch", 1)
+    require_at_most(args.batch, MAX_BATCH, "--batch", raise_with="measure in several runs")
+    require_count(args.sweep_points, "--sweep-points", 0)
     numbers = measure(
-        max(1, args.repeat),
+        args.repeat,
         args.batch,
-        max(1, args.workers),
+        args.workers,
         args.duration,
         args.sweep_points,
         not args.no_compile_probe,

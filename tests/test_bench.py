@@ -16,7 +16,7 @@ def test_bench_json_has_every_number_and_they_agree(tmp_path):
         "--batch",
         "4",
         "--repeat",
-        "1",
+        "3",  # the least it takes (below is refused, not raised)
         "--workers",
         "2",
         "--sweep-points",
