@@ -493,8 +493,18 @@ def main(argv: list[str] | None = None) -> int:
 
     Parses twice: first with every command only listed, which prints ``--help``, the version
     or a usage error without importing any command, and otherwise names the command; then
-    with that command imported and parsed in full.
+    with that command imported and parsed in full. A Ctrl-C before the command's own
+    handling is installed (while its module imports) is one line and exit 130, like one
+    during the run.
     """
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("aero-pin: interrupted", file=sys.stderr)
+        return EXIT_SIGNAL_BASE + signal.SIGINT
+
+
+def _main(argv: list[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         registered = command_entry_points()
