@@ -28,13 +28,15 @@ name is exactly ``.DIR.tmp-`` / ``.DIR.old-`` and 12 hex digits and that holds a
 naming ``DIR`` and that id is aero-pin's: the next successful command on the same folder
 deletes those, under the lock (an ``.old-*`` folder with no ``DIR`` beside it is renamed back
 first, when the folder is opened: it is the previous output). Nothing else is deleted.
+
+The manifest and the check of a folder against it are :mod:`aero_pin.manifest`; the lock is
+:mod:`aero_pin.folder_lock`.
 """
 
 from __future__ import annotations
 
 import datetime
 import errno
-import fcntl
 import hashlib
 import json
 import os
@@ -43,16 +45,23 @@ import shutil
 import sys
 import uuid
 from collections.abc import Iterator, Sequence
-from contextlib import contextmanager, suppress
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TextIO
 
 from aero_pin import __version__
-from aero_pin.exceptions import FileAccessError, OutputFolderBusy, OutputFolderError
-from aero_pin.io import load_json
+from aero_pin.exceptions import FileAccessError, OutputFolderError
+from aero_pin.folder_lock import access_error, folder_lock, lock_file, unlock_file
+from aero_pin.manifest import (
+    MANIFEST,
+    MANIFEST_FORMAT,
+    listed_files,
+    read_manifest,
+    refusal,
+    sha256_file,
+    verify_folder,
+)
 
-MANIFEST = "manifest.json"
-MANIFEST_FORMAT = "aero_pin.output/1"
 WORK_MARKER = ".aero-pin-work.json"
 """The marker file in a temporary or old folder: what makes it aero-pin's to delete."""
 WORK_FORMAT = "aero_pin.work/1"
@@ -85,13 +94,6 @@ def os_error_message(exc: OSError, action: str = "") -> str:
     return f"{where}{what}{reason}"
 
 
-def _access_error(exc: OSError, display: str, action: str) -> FileAccessError:
-    reason = exc.strerror or str(exc)
-    return FileAccessError(
-        f"--out {display}: cannot {action}: {reason}", exc.errno, str(exc.filename or display)
-    )
-
-
 def _existing_ancestor(path: Path) -> Path:
     for candidate in (path, *path.parents):
         try:
@@ -100,15 +102,6 @@ def _existing_ancestor(path: Path) -> Path:
         except OSError:  # a component too long: look further up
             continue
     return Path("/")
-
-
-def _sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with path.open("rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            digest.update(block)
-        os.fsync(fh.fileno())
-    return digest.hexdigest()
 
 
 def _fsync_dir(path: Path) -> None:
@@ -122,123 +115,6 @@ def _fsync_dir(path: Path) -> None:
         pass
     finally:
         os.close(fd)
-
-
-def read_manifest(folder: str | Path) -> dict | None:
-    """The manifest of an aero-pin output folder, or None when it has none (or not one of
-    ours)."""
-    path = Path(folder) / MANIFEST
-    if path.is_symlink():
-        return None
-    try:
-        doc = load_json(path.read_text(encoding="utf-8"), str(path), MANIFEST)
-    except (OSError, ValueError):  # unreadable, not UTF-8, malformed, NaN, nested too deep
-        return None
-    if not (isinstance(doc, dict) and doc.get("format") == MANIFEST_FORMAT):
-        return None
-    if not isinstance(doc.get("files"), list):
-        return None
-    return doc
-
-
-def _entry_path(entry: object) -> str | None:
-    """The path of a manifest entry ``{path, bytes, sha256}`` whose path stays inside the
-    folder, else None."""
-    if not isinstance(entry, dict):
-        return None
-    name = entry.get("path")
-    if not (
-        isinstance(name, str)
-        and isinstance(entry.get("bytes"), int)
-        and isinstance(entry.get("sha256"), str)
-        and name not in ("", MANIFEST)
-        and not Path(name).is_absolute()
-        and ".." not in Path(name).parts
-    ):
-        return None
-    return name
-
-
-def _manifest_entries(folder: Path, manifest: dict) -> dict[str, dict]:
-    """The manifest's files by path, each checked to be a plain entry inside the folder.
-
-    Raises:
-        OutputFolderError: an entry that is not ``{path, bytes, sha256}`` or whose path
-            leaves the folder.
-    """
-    listed: dict[str, dict] = {}
-    for entry in manifest["files"]:
-        name = _entry_path(entry)
-        if name is None:
-            raise OutputFolderError(f"{folder}: its {MANIFEST} has a malformed entry {entry!r}")
-        listed[name] = entry
-    return listed
-
-
-def verify_folder(folder: str | Path) -> dict:
-    """The manifest of an aero-pin output folder, checked against the folder: every file it
-    lists is there (a regular file, not a link) with its size and SHA-256, and no other file
-    is.
-
-    Raises:
-        OutputFolderError: no manifest, or the folder does not match it (naming the file).
-    """
-    folder = Path(folder)
-    manifest = read_manifest(folder)
-    if manifest is None:
-        raise OutputFolderError(f"{folder} has no aero-pin {MANIFEST}")
-    listed = _manifest_entries(folder, manifest)
-    unlisted = sorted(set(_listed_files(folder)) - {MANIFEST} - set(listed))
-    if unlisted:
-        raise OutputFolderError(f"{folder}: {unlisted[0]} is not in its {MANIFEST}")
-    for name, entry in listed.items():
-        path = folder / name
-        if path.is_symlink() or not path.is_file():
-            raise OutputFolderError(f"{folder}: {name} is in its {MANIFEST} but missing")
-        if path.stat().st_size != entry["bytes"] or _sha256(path) != entry["sha256"]:
-            raise OutputFolderError(f"{folder}: {name} differs from its {MANIFEST} entry")
-    return manifest
-
-
-def _listed_files(folder: Path) -> list[str]:
-    """Every file under ``folder`` as a POSIX path relative to it (folders are not listed;
-    a symbolic link is, as a file, wherever it points)."""
-    out = []
-    for root, dirs, files in os.walk(folder):
-        links = [name for name in dirs if os.path.islink(os.path.join(root, name))]
-        dirs[:] = sorted(name for name in dirs if name not in links)
-        for name in sorted([*files, *links]):
-            out.append((Path(root) / name).relative_to(folder).as_posix())
-    return out
-
-
-def refusal(folder: Path, display: str) -> str | None:
-    """Why ``folder`` (an existing folder or link) may not be replaced without ``--force``,
-    or None when it is a complete aero-pin output that matches its manifest."""
-    if folder.is_symlink():
-        return (
-            f"is a symbolic link (to {os.readlink(folder)}); aero-pin replaces the folder it is "
-            "given, so give a real folder"
-        )
-    present = _listed_files(folder)
-    if not present and not any(folder.iterdir()):
-        return "is an empty folder aero-pin did not write; give a new folder or remove it"
-    if read_manifest(folder) is None:
-        shown = ", ".join(present[:3]) + (", ..." if len(present) > 3 else "")
-        holds = f"it holds {shown} and " if present else "it holds only folders and "
-        return (
-            f"is not an aero-pin output folder ({holds}no {MANIFEST}); aero-pin replaces the "
-            "whole folder, so give a new folder or move those files away"
-        )
-    try:
-        verify_folder(folder)
-    except OutputFolderError as exc:
-        what = str(exc).removeprefix(f"{folder}: ").removeprefix(str(folder))
-        return (
-            f"no longer matches its {MANIFEST} ({what.strip()}); aero-pin replaces only "
-            "its own unchanged output, so give a new folder or move your files away"
-        )
-    return None
 
 
 class OutputFolder:
@@ -335,13 +211,13 @@ class OutputFolder:
             parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             _remove_made(made)
-            raise _access_error(exc, display, f"create its parent folder {parent}") from None
+            raise access_error(exc, display, f"create its parent folder {parent}") from None
         tag = name
         if len(os.fsencode(tag)) > TAG_MAX:
             tag = name[: TAG_MAX // 4] + "-" + hashlib.sha256(os.fsencode(name)).hexdigest()[:16]
         lock_path = parent / f".{tag}.lock"
         try:
-            lock_fd = _lock(lock_path, display)
+            lock_fd = lock_file(lock_path, display)
         except BaseException:
             _remove_made(made)
             raise
@@ -365,10 +241,10 @@ class OutputFolder:
                 _write_marker(work, name)
             except OSError as exc:
                 shutil.rmtree(work, ignore_errors=True)
-                raise _access_error(exc, display, "create a folder beside it") from None
+                raise access_error(exc, display, "create a folder beside it") from None
             return cls(display, target, work, lock_fd, lock_path, made)
         except BaseException:
-            _unlock(lock_fd, lock_path)
+            unlock_file(lock_fd, lock_path)
             _remove_made(made)
             raise
 
@@ -392,9 +268,9 @@ class OutputFolder:
             {
                 "path": name,
                 "bytes": (self.work / name).stat().st_size,
-                "sha256": _sha256(self.work / name),
+                "sha256": sha256_file(self.work / name),
             }
-            for name in _listed_files(self.work)
+            for name in listed_files(self.work)
             if name not in (MANIFEST, WORK_MARKER)
         ]
         return {
@@ -449,7 +325,7 @@ class OutputFolder:
                     _delete_leftover(stale)
         except OSError as exc:
             self.abort()
-            raise _access_error(exc, self.display, "write the output folder") from None
+            raise access_error(exc, self.display, "write the output folder") from None
         self._release()
 
     def abort(self) -> None:
@@ -470,7 +346,7 @@ class OutputFolder:
 
     def _release(self) -> None:
         if self._lock_fd is not None:
-            _unlock(self._lock_fd, self._lock_path)
+            unlock_file(self._lock_fd, self._lock_path)
             self._lock_fd = None
 
     # --- messages ----------------------------------------------------------------------
@@ -596,63 +472,12 @@ def _read_only(folder: Path) -> bool:
         return False
 
 
-def _lock(lock_path: Path, display: str) -> int:
-    """An exclusive lock on ``lock_path`` (created), refused at once if another holds it."""
-    while True:
-        try:
-            fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o666)
-        except OSError as exc:
-            raise _access_error(exc, display, "create its lock file beside it") from None
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            try:
-                holder = os.pread(fd, 64, 0).decode("ascii", "replace").strip()
-            except OSError:
-                holder = ""
-            os.close(fd)
-            who = f" (pid {holder})" if holder.isdigit() else ""
-            raise OutputFolderBusy(
-                f"--out {display} is being written by another aero-pin command{who}; wait for "
-                "it to finish or choose another folder",
-                errno.EBUSY,
-                str(lock_path),
-            ) from None
-        except OSError as exc:
-            os.close(fd)
-            raise _access_error(exc, display, "lock it") from None
-        try:
-            same = os.fstat(fd).st_ino == os.stat(lock_path).st_ino
-        except FileNotFoundError:
-            same = False
-        if not same:  # the holder removed the file as we opened it: try again
-            os.close(fd)
-            continue
-        try:
-            os.ftruncate(fd, 0)
-            os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
-        except OSError:
-            pass  # the pid is only for the message of a refused second command
-        return fd
-
-
-@contextmanager
-def folder_lock(lock_path: Path, display: str) -> Iterator[None]:
-    """Hold the exclusive lock ``lock_path`` (made, and removed when released) while the
-    block runs; a second holder is refused at once, naming the first one's pid.
-
-    Raises:
-        OutputFolderBusy: another process holds it.
-        FileAccessError: the lock file cannot be made.
-    """
-    fd = _lock(lock_path, display)
-    try:
-        yield
-    finally:
-        _unlock(fd, lock_path)
-
-
-def _unlock(fd: int, lock_path: Path) -> None:
-    with suppress(OSError):
-        lock_path.unlink(missing_ok=True)
-    os.close(fd)
+__all__ = [
+    "MANIFEST",
+    "MANIFEST_FORMAT",
+    "OutputFolder",
+    "folder_lock",
+    "os_error_message",
+    "read_manifest",
+    "verify_folder",
+]

@@ -20,8 +20,8 @@ from pathlib import Path
 from typing import Any
 
 from aero_pin.exceptions import AeroPinError, ConfigError
+from aero_pin.folder_lock import folder_lock
 from aero_pin.io import atomic_write_text, load_json, read_text
-from aero_pin.outdir import folder_lock
 from aero_pin.sweep.spec import canonical_json, digest
 
 POINT_FORMAT = "aero_pin.sweep-point/1"
