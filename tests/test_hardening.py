@@ -15,6 +15,7 @@ with the reason where mounting is not allowed).
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import os
 import re
@@ -73,9 +74,10 @@ rho = 0.0
 """Every rotor lost from t = 0: the vehicle falls freely and leaves the envelope at 1.5 s."""
 HUGE = """duration_s = 0.2
 [initial]
-position = [1e200, 0, 0, 0, 0, 0]
+velocity = [1e200, 0, 0, 0, 0, 0]
 """
-"""Finite but absurd: the first envelope check stops it; its metrics are not finite."""
+"""Finite but absurd: the first envelope check stops it; its metrics are not finite (a start
+that far from its target is refused before the run: a velocity is not)."""
 TOO_LONG = "x" * 300
 
 
@@ -133,7 +135,9 @@ def _previous_output(d: Path, name: str = "run") -> None:
         "command": ["aero-pin"],
         "aero_pin_version": __version__,
         "written_utc": "",
-        "files": [{"path": "metrics.json", "bytes": 3, "sha256": ""}],
+        "files": [
+            {"path": "metrics.json", "bytes": 3, "sha256": hashlib.sha256(b"{}\n").hexdigest()}
+        ],
     }
     (folder / MANIFEST).write_text(json.dumps(manifest))
 
@@ -221,7 +225,7 @@ RESULTS: list[Path] = []  # filled by the cli_results fixture
 
 
 def _not_file(name: str) -> str:
-    return rf"--out {name} exists and is not a folder; give a folder path \(a new or an empty folder, or an earlier aero-pin output\)"  # noqa: E501
+    return rf"--out {name} exists and is not a folder; give a folder path \(a new folder, or an earlier aero-pin output\)"  # noqa: E501
 
 
 def _refused(command: str, message: str, folder: str = "out") -> str:
@@ -281,8 +285,8 @@ CASES = [
         ("simulate", "s.toml", "--out", "mine"),
         2,
         SIM + r"--out mine is not an aero-pin output folder \(it holds notes\.txt and no "
-        r"manifest\.json\); aero-pin replaces the whole folder, so give a new or empty folder, "
-        r"or move those files away",
+        r"manifest\.json\); aero-pin replaces the whole folder, so give a new folder or move "
+        r"those files away \(or pass --force to replace it\)",
         lambda d: (only("mine", "s.toml")(d), only("notes.txt")(d / "mine")),
     ),
     Case(
@@ -290,9 +294,9 @@ CASES = [
         _with(_short, _previous_output, _file("run/extra.txt")),
         ("simulate", "s.toml", "--out", "run"),
         2,
-        SIM + r"--out run holds files its manifest\.json does not list \(extra\.txt\); "
-        r"aero-pin replaces the whole folder, so give a new or empty folder, or move those "
-        r"files away",
+        SIM + r"--out run no longer matches its manifest\.json \(extra\.txt is not in its "
+        r"manifest\.json\); aero-pin replaces only its own unchanged output, so give a new "
+        r"folder or move your files away \(or pass --force to replace it\)",
         lambda d: only("extra.txt", "manifest.json", "metrics.json")(d / "run"),
     ),
     Case(
@@ -539,7 +543,7 @@ CASES = [
         _with(_file("huge.toml", HUGE), _previous_output),
         ("simulate", "huge.toml", "--out", "run"),
         3,
-        SIM + r"simulation diverged: channel x position = 1e\+200 by t = 0\.001 s \(\|value\| "
+        SIM + r"simulation diverged: channel x position = 1e\+197 by t = 0\.001 s \(\|value\| "
         r"above 1e\+06\); kept 1 samples \(partial result written\)",
         kept("run", False, SIM_FILES),
     ),
@@ -653,7 +657,9 @@ def test_diverged_metrics_are_null_where_not_finite(tmp_path, monkeypatch, capsy
     assert out.endswith("; wrote run/result.npz, spec.toml and metrics.json\n")
     assert ".tmp" not in out
     metrics = json.loads((tmp_path / "run/metrics.json").read_text())
-    assert metrics["channels"]["x"]["final_error"] == pytest.approx(1e200)
+    # the one sample kept is the start, on target; the envelope stopped the run before the
+    # 1e200 m/s had moved it (the next state, 1e197 m, is what the message names)
+    assert metrics["channels"]["x"]["final_error"] == 0.0
     assert metrics["channels"]["x"]["chattering_hf_rms"] is None  # NaN, written as null
     assert SimResult.load(tmp_path / "run/result.npz").complete is False
 

@@ -51,7 +51,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import tomllib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -78,7 +77,7 @@ from aero_pin.exceptions import (
     ScenarioError,
     UnknownNameError,
 )
-from aero_pin.io import read_text
+from aero_pin.io import load_toml, read_text
 from aero_pin.scenarios.schema import Scenario
 from aero_pin.vehicle.rotor_dynamics import RotorDynamics
 
@@ -92,6 +91,10 @@ _TABLES: dict[str, tuple[str, ...]] = {
     "rotor_dynamics": tuple(f.name for f in dataclasses.fields(RotorDynamics)),
 }
 _TOP_KEYS = ("name", "description", "duration_s", "control_rate_hz", "seed", *_TABLES)
+TABLE_KEYS: dict[str, tuple[str, ...]] = dict(_TABLES)
+"""A scenario document's tables and the keys each allows."""
+TOP_KEYS: tuple[str, ...] = _TOP_KEYS
+"""A scenario document's top-level keys (values and tables)."""
 
 
 def _is_number(value: Any) -> bool:
@@ -378,8 +381,5 @@ def load_scenario(name_or_path: str | os.PathLike[str]) -> Scenario:
             text = read_text(path, "scenario file")
         except ConfigError as err:  # not UTF-8
             raise ScenarioError(str(err)) from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise ScenarioError(f"{source}: malformed TOML: {err}") from None
+    data = load_toml(text, source, ScenarioError)
     return parse_scenario(data, source, stem)
