@@ -106,7 +106,10 @@ def test_a_corrupt_or_linked_point_file_is_recomputed_and_reported(tmp_path, cap
 # --- signals --------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("delay_s", [0.3, 0.8, 1.5])
+# not earlier: a signal inside the interpreter's own start-up (before aero_pin.cli has
+# installed its handler) still gets Python's traceback, and on a loaded machine start-up
+# can take a few tenths of a second
+@pytest.mark.parametrize("delay_s", [0.8, 1.5])
 def test_ctrl_c_while_a_command_imports_is_one_line_and_130(tmp_path, delay_s):
     """Whether it lands while the command's modules import (Python's default handler) or once
     the command runs (aero-pin's), Ctrl-C is one line and exit status 130."""
