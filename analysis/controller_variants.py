@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aero_pin.analysis.lost import is_lost, lost_text, stop_time
 from aero_pin.analysis.plotting import plt, save_figure
 from aero_pin.disturbances import NoFault
 from aero_pin.io import atomic_write_json
@@ -72,6 +73,7 @@ def _variant_metrics(result, limits, start_s: float) -> dict:
     return {
         "complete": result.complete,
         "status": result.status,
+        "stopped_at_s": stop_time(result),
         "position_error_peak_m": float(position.max()),
         "position_error_rms_m": float(np.sqrt(np.mean(position**2))),
         "attitude_error_peak_rad": float(attitude.max()),
@@ -119,8 +121,23 @@ def plot_variants(variants: dict, path: Path, title: str) -> Path:
     ):
         ax = axes[j]
         for i, (controller, by_variant) in enumerate(variants.items()):
-            values = [max(by_variant[n][key] * scale, 1e-4) for n in names]
-            ax.bar(np.arange(len(names)) + i * width, values, width, label=controller)
+            flew = [not is_lost(by_variant[n]) for n in names]
+            values = [
+                max(by_variant[n][key] * scale, 1e-4) if ok else np.nan
+                for n, ok in zip(names, flew, strict=True)
+            ]
+            bars = ax.bar(np.arange(len(names)) + i * width, values, width, label=controller)
+            for k, ok in enumerate(flew):  # a lost run has no bar: it says so instead
+                if not ok:
+                    at = by_variant[names[k]].get("stopped_at_s")
+                    ax.annotate(
+                        "lost" if at is None else f"lost\n{at:.3g} s",
+                        (k + i * width, 0.02),
+                        xycoords=("data", "axes fraction"),
+                        ha="center",
+                        fontsize=7,
+                        color=bars.patches[k].get_facecolor(),
+                    )
         ax.set_yscale("log")
         ax.set_xticks(np.arange(len(names)) + width * (len(variants) - 1) / 2)
         short = [n.replace("feed-forward", "FF").replace(" + ", "\n+ ") for n in names]
@@ -134,37 +151,45 @@ def plot_variants(variants: dict, path: Path, title: str) -> Path:
     return save_figure(fig, path)
 
 
-def variants_conclusion(variants: dict) -> str:
-    """Which combination a designer should use, and by how much it beats the paper's choice
-    (the observer only), per controller, from the numbers."""
-    sentences = []
+def _mm(x: float) -> str:
+    return f"{x * 1e3:.3g} mm"
+
+
+def _controller_verdict(controller: str, by_variant: dict) -> str:
+    """One controller's sentence: the best variant that flew to the end against the paper's
+    choice, the lumped feed-forward against neither, and every variant that was lost."""
     paper = VARIANTS[0][0]
-    for controller, by_variant in variants.items():
-        ranked = sorted(by_variant, key=lambda n: by_variant[n]["position_error_peak_m"])
-        best = ranked[0]
-        ratio = by_variant[paper]["position_error_peak_m"] / max(
-            by_variant[best]["position_error_peak_m"], 1e-12
-        )
-        lumped = by_variant["lumped feed-forward only"]["position_error_peak_m"]
-        neither = by_variant["neither"]["position_error_peak_m"]
-        verdict = (
-            f"With the {controller.upper()}, the best is **{best}** (peak position error "
-            f"{by_variant[best]['position_error_peak_m'] * 1e3:.3g} mm after the arm starts)"
-        )
-        if best == paper:
-            verdict += ", the paper's own choice"
-        else:
-            verdict += (
-                f", {ratio:.3g}x smaller than the paper's observer alone "
-                f"({by_variant[paper]['position_error_peak_m'] * 1e3:.3g} mm)"
-            )
+    flew = {n: m for n, m in by_variant.items() if not is_lost(m)}
+    lost = [f"the {n} variant is {lost_text(m)}" for n, m in by_variant.items() if is_lost(m)]
+    peak = {n: m["position_error_peak_m"] for n, m in flew.items()}
+    if not flew:
+        return f"With the {controller.upper()}, every variant is **lost**: " + "; ".join(lost) + "."
+    best = min(peak, key=peak.get)
+    verdict = (
+        f"With the {controller.upper()}, the best is **{best}** (peak position error "
+        f"{_mm(peak[best])} after the arm starts)"
+    )
+    if best == paper:
+        verdict += ", the paper's own choice"
+    elif paper in peak:
+        ratio = peak[paper] / max(peak[best], 1e-12)
+        verdict += f", {ratio:.3g}x smaller than the paper's observer alone ({_mm(peak[paper])})"
+    lumped, neither = peak.get("lumped feed-forward only"), peak.get("neither")
+    if lumped is not None and neither is not None:
         helps = "does nothing" if abs(lumped - neither) < 0.1 * neither else "helps"
         verdict += (
-            f"; the lumped feed-forward {helps} ({lumped * 1e3:.3g} mm against "
-            f"{neither * 1e3:.3g} mm with neither)."
+            f"; the lumped feed-forward {helps} ({_mm(lumped)} against {_mm(neither)} with neither)"
         )
-        sentences.append(verdict)
-    return " ".join(sentences)
+    if lost:
+        verdict += "; **lost**: " + "; ".join(lost)
+    return verdict + "."
+
+
+def variants_conclusion(variants: dict) -> str:
+    """Which combination a designer should use, and by how much it beats the paper's choice
+    (the observer only), per controller, from the numbers; a variant that was lost is named
+    as lost and never ranked."""
+    return " ".join(_controller_verdict(c, by_variant) for c, by_variant in variants.items())
 
 
 def write_variants(out_dir: Path, robot: AerialRobot, progress=print, client=None) -> dict:

@@ -13,13 +13,18 @@ def _values(value: Any) -> list[float]:
     return [float(v) for v in value] if isinstance(value, list) else [float(value)] * 6
 
 
+COUNT_WORDS = {2: "two", 3: "three", 4: "four", 5: "five", 6: "six", 8: "eight", 12: "twelve"}
+"""How a count of channels or rotors reads in prose (other counts as digits)."""
+
+
 def _where(values: list[float], acts_on: str) -> str:
-    """``"0.9 on all six channels"`` or ``"0.7 on rotor 3"``-style text."""
-    names = CHANNELS if acts_on == "channels" else [f"rotor {k + 1}" for k in range(6)]
+    """``"0.9 on all six channels"`` or ``"0.7 on rotor 3"``-style text (any rotor count)."""
+    names = CHANNELS if acts_on == "channels" else [f"rotor {k + 1}" for k in range(len(values))]
+    every = f"all {COUNT_WORDS.get(len(values), str(len(values)))} {acts_on}"
     if len(set(values)) == 1:
-        return f"{values[0]:g} on all six {acts_on}"
+        return f"{values[0]:g} on {every}"
     changed = [f"{v:g} on {n}" for v, n in zip(values, names, strict=True) if v != 1.0]
-    return ", ".join(changed) or f"1 on all six {acts_on}"
+    return ", ".join(changed) or f"1 on {every}"
 
 
 def fault_text(doc: dict) -> str:
@@ -44,6 +49,18 @@ def fault_text(doc: dict) -> str:
     if not parts:
         return "no fault"
     return " times ".join(parts) + f" ({reading} reading)"
+
+
+def motion_text(doc: dict) -> str:
+    """Where a scenario document starts and where it flies to, on x, y, z and pitch:
+    ``"from (0, 0.2, 0.2) m, pitch -0.1 rad to (0.4, 0.4, 0) m, pitch 0 rad"``."""
+
+    def where(position: list[float]) -> str:
+        xyz = ", ".join(f"{p:g}" for p in position[:3])
+        return f"({xyz}) m, pitch {position[4]:g} rad"
+
+    start, target = doc["initial"]["position"], doc["target"]["position"]
+    return f"from {where(start)} to {where(target)}"
 
 
 def arm_text(doc: dict) -> str:

@@ -27,19 +27,26 @@ from aero_pin import __version__
 from aero_pin.analysis.claims_markdown import claims_markdown
 from aero_pin.analysis.claims_rules import DEPENDS
 from aero_pin.analysis.coupling_report import write_coupling
-from aero_pin.analysis.describe import arm_text, fault_text, lumped_text, noise_text
 from aero_pin.analysis.fidelity import SCENARIOS as FIDELITY_SCENARIOS
 from aero_pin.analysis.fidelity import fidelity_specs, study_key, write_fidelity
+from aero_pin.analysis.fidelity_report import (
+    PAIRS,
+    fidelity_conclusion,  # noqa: F401 (the report's conclusion, also importable from here)
+    fidelity_section,
+    pair_clauses,
+    variants_section,
+)
 from aero_pin.analysis.paper_report import write_paper
 from aero_pin.analysis.progress import Progress
+from aero_pin.analysis.report_summary import summary_section
 from aero_pin.analysis.sweep_coarse import coarse_sweeps_section, run_coarse_sweeps
+from aero_pin.analysis.workers import add_workers_argument
 from aero_pin.cli import Command
 from aero_pin.io import atomic_write_json, atomic_write_text
 from aero_pin.robot.options import add_robot_arguments, robot_from_args
 from aero_pin.scenarios import load_scenario
 from aero_pin.sim.loop import check_scenario_memory
 from aero_pin.sim.parallel import submit_specs
-from aero_pin.sim.spec import run_label
 from aero_pin.studies import require_arm_motion_fits, require_flyable
 from aero_pin.sweep.runner import local_client
 from aero_pin.viewer.page import write_compare_page
@@ -143,247 +150,6 @@ states. Details: `paper/claims.md`, `paper/claims.json`; every run's metrics:
 """
 
 
-def _f(x, unit: str, scale: float = 1.0, digits: int = 3) -> str:
-    return "never" if x is None else f"{x * scale:.{digits}g} {unit}"
-
-
-def _mm(x: float | None) -> str:
-    """A length [m] in mm, or in m from 10 m on."""
-    if x is None or not math.isfinite(x):
-        return "never"
-    return f"{x:.3g} m" if x >= 10.0 else f"{x * 1e3:.3g} mm"
-
-
-HOLD_M = 0.01
-"""A vehicle "holds position" when its worst final position error is below this [m]."""
-
-PAIRS = (("nftsmc", "fto", "NFTSMC + FTO"), ("smc", "none", "the SMC baseline"))
-"""The (controller, observer) pairs the conclusion compares, with their names in prose."""
-
-
-def _final_errors(runs: dict, scenarios: list[str], label: str, plant: str) -> dict:
-    """Per position channel, the largest final error over the experiments [m]."""
-    return {
-        c: max(
-            runs[f"{s}/{label}"]["plants"][plant]["channels"][c]["final_error"] or math.inf
-            for s in scenarios
-        )
-        for c in ("x", "y", "z")
-    }
-
-
-def _ending(metrics: dict, lumped_worst: float) -> str:
-    """How a run ends on x, y, z: an oscillation (amplitude, frequency, growing or not) when
-    the last seconds swing by more than ``HOLD_M``, else its worst final error."""
-    channels = metrics["channels"]
-    swings = {c: channels[c].get("oscillation") or {} for c in ("x", "y", "z")}
-    worst = max(swings, key=lambda c: swings[c].get("amplitude") or 0.0)
-    swing = swings[worst]
-    if (swing.get("amplitude") or 0.0) > HOLD_M:
-        growth = "growing" if swing["growing"] else "not growing"
-        return (
-            f"it ends in an oscillation on {worst} of amplitude {_mm(swing['amplitude'])} at "
-            f"{_f(swing['frequency_hz'], 'Hz')} ({growth}; rigid-lumped predicts a final error "
-            f"of {_mm(lumped_worst)})"
-        )
-    worst_final = max(channels[c]["final_error"] or math.inf for c in ("x", "y", "z"))
-    return (
-        f"worst final position error {_mm(worst_final)} (rigid-lumped predicts {_mm(lumped_worst)})"
-    )
-
-
-def _agreement(truth: float, model: float) -> str:
-    ratio = truth / max(model, 1e-12)
-    if ratio > 3:
-        return f"{ratio:.0f}x too optimistic"
-    if ratio < 1 / 3:
-        return f"{1 / ratio:.0f}x too pessimistic"
-    return "close to the truth"
-
-
-def fidelity_conclusion(document: dict, coupling: dict) -> str:
-    """Plain-language conclusion, every clause decided by the numbers of ``fidelity.json``
-    (``document``) and ``coupling.json`` (``coupling``)."""
-    runs, scenarios = document["runs"], list(document["scenarios"])
-    sentences = []
-    for controller, observer, name in PAIRS:
-        label = run_label(controller, observer)
-        truth = _final_errors(runs, scenarios, label, "multibody")
-        lumped = _final_errors(runs, scenarios, label, "rigid-lumped")
-        worst = max(truth, key=truth.get)
-        optimistic = max(truth, key=lambda c: truth[c] / max(lumped[c], 1e-12))
-        holds = "holds" if truth[worst] < HOLD_M else "does not hold"
-        clause = (
-            f"On the multibody plant, {name} {holds} position within {HOLD_M * 100:.0f} cm "
-            f"after the fault and the arm motion (worst final error "
-            f"{_mm(truth[worst])}, on {worst}); the rigid-lumped plant predicts "
-            f"{_mm(lumped[worst])} there, {_agreement(truth[worst], lumped[worst])}"
-        )
-        if optimistic != worst:
-            clause += (
-                f", and {_mm(lumped[optimistic])} on {optimistic} against "
-                f"{_mm(truth[optimistic])}, "
-                f"{_agreement(truth[optimistic], lumped[optimistic])}"
-            )
-        sentences.append(clause + ".")
-    printed_key = next(
-        (k for k in runs if k.endswith("/" + run_label("nftsmc-printed", "fto"))), None
-    )
-    if printed_key is not None:
-        scenario = printed_key.split("/")[0]
-        truth = runs[printed_key]["plants"]["multibody"]
-        standard = runs[f"{scenario}/{run_label('nftsmc', 'fto')}"]["plants"]["multibody"]
-        errors = [truth["channels"][c]["final_error"] or math.inf for c in ("x", "y", "z")]
-        errors = [
-            max(e, (truth["channels"][c].get("oscillation") or {}).get("amplitude") or 0.0)
-            for e, c in zip(errors, ("x", "y", "z"), strict=True)
-        ]
-        pitch = truth["channels"]["theta"]["peak_deviation_after_onset"]
-        pitch_std = standard["channels"]["theta"]["peak_deviation_after_onset"]
-        lumped = runs[printed_key]["plants"]["rigid-lumped"]["channels"]
-        lumped_worst = max(lumped[c]["final_error"] or math.inf for c in ("x", "y", "z"))
-        holds = "holds" if max(errors) < HOLD_M else "does not hold"
-        stopped = "" if truth["complete"] else f" (the run stopped: {truth['status']})"
-        onset = truth["onset_s"]
-        sentences.append(
-            f"The printed law (27), with its floor on |e_dot|, {holds} position on the "
-            f"multibody plant in {scenario}{stopped}: {_ending(truth, lumped_worst)}, "
-            f"pitch peak after the onset ({_f(onset, 's')}) {_f(pitch, 'mrad', 1e3)} against "
-            f"{_f(pitch_std, 'mrad', 1e3)} for the standard form."
-        )
-    term = coupling["lumped_term"]
-    sentences.append(
-        "The difference is what the coupling study measures: the arm's pitch moment on the "
-        f"airframe changes by {coupling['headline']['exact_pitch_moment_range_n_m']:.2f} N m "
-        "over the motion and is present before and after it, while the lumped term is a "
-        f"{term['end_s'] - term['start_s']:g} s transient of at most {term['amplitude']:g}. An "
-        "observer estimates that moment and the controller cancels it; a controller without "
-        "one is left with the tilt it causes, which the lumped model does not show."
-    )
-    return " ".join(sentences)
-
-
-FIDELITY_HEADER = (
-    "| run | plant | x settling (2 %) | x peak after onset | z peak after onset "
-    "| pitch peak after onset | x final error | observer RMS error, pitch, after onset "
-    "| rotor samples at a limit |\n|---|---|---|---|---|---|---|---|---|"
-)
-
-
-def _scenario_lines(document: dict) -> str:
-    return "\n".join(
-        f"- `{name}`: {fault_text(doc)}; arm {arm_text(doc)}; {lumped_text(doc)} on the "
-        f"lumped plants; {noise_text(doc)}; {doc['duration_s']:g} s at "
-        f"{doc['control_rate_hz']:g} Hz."
-        for name, doc in document["scenarios"].items()
-    )
-
-
-def fidelity_section(fidelity: dict, pages: list[str], coupling: dict) -> tuple[str, dict]:
-    """The report's fidelity section and its headline numbers."""
-    document = fidelity["document"]
-    runs = document["runs"]
-    rows, headline = [], {}
-    for key, run in runs.items():
-        for plant, m in run["plants"].items():
-            ch = m["channels"]
-            est = m["estimation_vs_true_gamma"]
-            est_text = (
-                "no observer" if est is None else f"{est['theta']['rms_error_after_onset']:.3g}"
-            )
-            rows.append(
-                f"| {key} | {plant} | {_f(ch['x']['settling_time_s'], 's')} | "
-                f"{_mm(ch['x']['peak_deviation_after_onset'])} | "
-                f"{_mm(ch['z']['peak_deviation_after_onset'])} | "
-                f"{_f(ch['theta']['peak_deviation_after_onset'], 'mrad', 1e3)} | "
-                f"{_mm(ch['x']['final_error'])} | {est_text} | "
-                f"{100 * m['rotors'].get('fraction_of_samples_saturated', 0.0):.2g} % |"
-            )
-        gap = run["gaps"]["rigid-lumped_minus_multibody"]
-        headline[key] = {
-            "x_peak_after_onset_gap_m": gap["x"]["peak_deviation_after_onset"],
-            "x_final_error_gap_m": gap["x"]["final_error"],
-            "theta_peak_after_onset_gap_rad": gap["theta"]["peak_deviation_after_onset"],
-            "multibody_x_final_error_m": run["plants"]["multibody"]["channels"]["x"]["final_error"],
-            "lumped_x_final_error_m": run["plants"]["rigid-lumped"]["channels"]["x"]["final_error"],
-        }
-    table = "\n".join(rows)
-    figures = "\n".join(f"![{n}](fidelity/{n})" for n in document["figures"])
-    links = "\n".join(f"- [{p}]({p})" for p in pages)
-    conclusion = fidelity_conclusion(document, coupling)
-    text = f"""## 3. Model fidelity: the same controller on plants of rising fidelity
-
-Robot: **{document["robot"]}** ({document["robot_origin"]}). The scenarios, as the runs read
-them:
-
-{_scenario_lines(document)}
-
-Four plants: `paper` ({document["paper_plant"]}), `rigid-lumped` (one rigid body with the
-robot's total mass and airframe inertia, its rotor thrusts with their limits, the lumped
-d_tau), `rigid-exact` (the airframe with the exact arm wrench of the scripted motion on all
-six axes), `multibody` (Pinocchio: the free-flying airframe and the arm joints, rotor forces
-at the rotor frames, the arm joints driven by computed torque along the cycloid). On the
-three rotorcraft plants the controller runs as a cascade (position control -> thrust and
-attitude references through a filter -> attitude control -> allocation); their attitude
-metrics are measured against the commanded attitude. Every number is in
-`fidelity/fidelity.json`, with the fidelity gap (rigid-lumped minus multibody, paper minus
-multibody) for each metric.
-
-**Conclusion.** {conclusion}
-
-{FIDELITY_HEADER}
-{table}
-
-Meshcat replays (open in a browser; multibody solid, rigid-lumped ghost):
-
-{links}
-
-{figures}
-"""
-    return text, headline
-
-
-VARIANTS_HEADER = (
-    "| controller | variant | peak position error | RMS position error | peak attitude error "
-    "| smallest rotor margin | observer's pitch estimate, RMS [rad/s^2] |\n"
-    "|---|---|---|---|---|---|---|"
-)
-
-
-def variants_section(document: dict) -> str:
-    """The report's section on observer against feed-forward (from
-    ``fidelity/controller_variants.json``)."""
-    variants = document["controller_variants"]
-    scenario = variants["scenario"]
-    rows = []
-    for controller, by_variant in variants["variants"].items():
-        for name, m in by_variant.items():
-            rows.append(
-                f"| {controller} | {name} | {_mm(m['position_error_peak_m'])} | "
-                f"{_mm(m['position_error_rms_m'])} | "
-                f"{_f(m['attitude_error_peak_rad'], 'mrad', 1e3)} | "
-                f"{_f(m['rotor_margin_min_n'], 'N')} | "
-                f"{m['observer_pitch_estimate_rms_rad_s2']:.3g} |"
-            )
-    table = "\n".join(rows)
-    return f"""## 4. Observer or feed-forward? The controller question on the multibody plant
-
-Scenario `{scenario["name"]}`: {scenario["description"]}; arm {arm_text(scenario)};
-{noise_text(scenario)}; {scenario["duration_s"]:g} s. The exact feed-forward adds the arm
-reaction Pinocchio predicts for the planned motion (RNEA at the measured attitude and rates,
-all six axes); the lumped one adds the paper's d_tau; with both an observer and a
-feed-forward the observer is told the feed-forward, so it estimates only the residual.
-Errors after the arm starts; attitude against the commanded attitude.
-
-**Conclusion.** {variants["conclusion"]}
-
-{VARIANTS_HEADER}
-{table}
-
-![controller variants](fidelity/{variants["figure"]})
-"""
-
-
 def write_report(out_dir: Path, sections: list[str], summary: dict) -> None:
     """Write ``report.md`` and ``summary.json`` atomically."""
     header = f"""# aero_pin report
@@ -412,25 +178,8 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="leave out the coarse validity map and fault envelope (section 5)",
     )
-    parser.add_argument(
-        "--workers",
-        type=_workers,
-        default=None,
-        metavar="N",
-        help="Dask worker processes for the fidelity study's runs and the sweeps (default: "
-        "one per core; 0 runs everything in this process)",
-    )
+    add_workers_argument(parser, "the fidelity study's runs and the sweeps")
     parser.add_argument("--out", required=True, type=Path, help="output folder")
-
-
-def _workers(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"--workers {text!r}: need an integer >= 0")
-    return value
 
 
 COUPLING_SCENARIO = "paper-exp1"
@@ -475,7 +224,12 @@ def _run(args: argparse.Namespace) -> int:
         later = _fidelity_and_sweeps(
             args, robot, coupling, progress, client, summary, sweeps, started
         )
-    sections = [coupling_section(coupling), paper_section(paper), *later]
+    sections = [
+        summary_section(summary, paper["summary"]["figures"]),
+        coupling_section(coupling),
+        paper_section(paper),
+        *later,
+    ]
     write_report(args.out, sections, summary)
     progress(f"wrote {args.out / 'report.md'} and {args.out / 'summary.json'}")
     return 0
@@ -510,10 +264,13 @@ def _fidelity_and_sweeps(
     progress(f"wrote {', '.join(pages)}")
     text, headline = fidelity_section(fidelity, pages, coupling)
     summary["fidelity"] = headline
+    summary["fidelity_findings"] = pair_clauses(fidelity["document"])
     sections = [text]
     if "controller_variants" in fidelity["document"]:
         sections.append(variants_section(fidelity["document"]))
-        summary["controller_variants"] = fidelity["document"]["controller_variants"]["variants"]
+        variants = fidelity["document"]["controller_variants"]
+        summary["controller_variants"] = variants["variants"]
+        summary["controller_variants_conclusion"] = variants["conclusion"]
     if not args.no_sweeps:
         progress("coarse sweeps: validity map and fault envelope ...")
         text, summary["sweeps"] = coarse_sweeps_section(

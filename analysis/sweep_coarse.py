@@ -150,7 +150,7 @@ rotors. {cmp_text}
     return text, summary
 
 
-def _worst_single(entry: Mapping) -> float | None:
+def worst_single(entry: Mapping) -> float | None:
     """The smallest largest-loss-survived over single rotors (None: some rotor survives
     none)."""
     values = [v for k, v in entry["largest_loss_survived"].items() if "+" not in k]
@@ -171,7 +171,7 @@ def envelope_comparison(own: Mapping, other: Mapping, own_name: str, other_name:
             theirs = other["pairs"].get(pair, {}).get(onset)
             if theirs is None:
                 continue
-            mine_worst, their_worst = _worst_single(entry), _worst_single(theirs)
+            mine_worst, their_worst = worst_single(entry), worst_single(theirs)
             mine_total, their_total = _total_losses_survived(entry), _total_losses_survived(theirs)
             rows.append(
                 f"| {pair} | {onset} | {_pct(mine_worst)} | {mine_total[0]} of {mine_total[1]} | "

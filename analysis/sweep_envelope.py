@@ -113,14 +113,27 @@ def envelope_text(summary: dict) -> str:
                 continue
             worst = min(single, key=lambda k: -1 if single[k] is None else single[k])
             best = max(single, key=lambda k: -1 if single[k] is None else single[k])
-            text = (
-                f"{pair_name(pair)}, onset at {onset} s: the largest single-rotor loss survived "
-                f"(every smaller loss survived too) is {percent(single[best])} (rotor {best}) at "
-                f"best and {percent(single[worst])} (rotor {worst}) at worst"
-            )
+            head = f"{pair_name(pair)}, onset at {onset} s: "
+            if single[best] is None:
+                text = head + (
+                    "no loss of any single rotor is survived, not even the smallest swept "
+                    "(the vehicle is lost with every rotor set)"
+                )
+            else:
+                at_worst = (
+                    f"rotor {worst} survives none of the losses swept"
+                    if single[worst] is None
+                    else f"{percent(single[worst])} (rotor {worst}) at worst"
+                )
+                text = head + (
+                    "the largest single-rotor loss survived (every smaller loss survived too) "
+                    f"is {percent(single[best])} (rotor {best}) at best and {at_worst}"
+                )
             if double:
                 lo = min(double.values(), key=lambda v: -1 if v is None else v)
-                text += f"; for two rotors at once at worst {percent(lo)}"
+                text += "; for two rotors at once " + (
+                    "some pair survives none" if lo is None else f"at worst {percent(lo)}"
+                )
             total = {k: v for k, v in entry["total_loss"].items() if "+" not in k}
             lost = [v for v in total.values() if not v["survived"]]
             if lost:
