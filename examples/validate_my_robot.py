@@ -4,12 +4,14 @@ Copy this file into your tests, point MY_URDF and MY_ROTORS at your robot (or se
 environment variables AERO_PIN_URDF / AERO_PIN_ROTORS), and run ``pytest``. Each ``assert_*``
 call fails with one sentence naming the link, joint or rotor at fault, and returns the
 ``CheckResult`` (residual, tolerance, details) when it passes. As shipped, it checks the
-toolkit's default hexarotor.
+toolkit's default hexarotor, whose URDF and sidecar the installed package writes (so the
+file runs wherever it is copied).
 """
 
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -29,17 +31,27 @@ from aero_pin.testing import (
     check_single_rotor_loss,
 )
 
-HERE = Path(__file__).resolve().parent
-MY_URDF = Path(os.environ.get("AERO_PIN_URDF", HERE.parent / "urdf/aero_pin_hexarotor.urdf"))
-MY_ROTORS = Path(
-    os.environ.get("AERO_PIN_ROTORS", HERE.parent / "urdf/aero_pin_hexarotor.rotors.toml")
-)
+MY_URDF = os.environ.get("AERO_PIN_URDF")  # your robot: a URDF path ...
+MY_ROTORS = os.environ.get("AERO_PIN_ROTORS")  # ... and its rotor sidecar (.rotors.toml)
+
+
+def robot_files(folder: Path) -> tuple[Path, Path]:
+    """MY_URDF and MY_ROTORS, or the default hexarotor's files written into ``folder`` by
+    the installed package (the same as the repository's ``urdf/aero_pin_hexarotor.*``)."""
+    if MY_URDF is not None:
+        urdf = Path(MY_URDF)
+        return urdf, Path(MY_ROTORS) if MY_ROTORS else urdf.with_suffix(".rotors.toml")
+    from aero_pin.robot.urdf_generator import write_robot_files
+
+    return write_robot_files(folder)
 
 
 def load_my_robot():
     """The robot under test (checked against its sidecar first, so a mismatch is named)."""
-    assert_sidecar_matches_urdf(MY_URDF, MY_ROTORS)
-    return load_robot(MY_URDF, MY_ROTORS)
+    with tempfile.TemporaryDirectory() as folder:
+        urdf, rotors = robot_files(Path(folder))
+        assert_sidecar_matches_urdf(urdf, rotors)
+        return load_robot(urdf, rotors)
 
 
 @pytest.fixture(scope="module")

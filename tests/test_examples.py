@@ -58,3 +58,35 @@ def test_the_coupling_of_a_chosen_motion(tmp_path):
 def test_every_example_has_a_docstring_that_says_how_to_run_it(script):
     text = (EXAMPLES / script).read_text()
     assert text.startswith('"""') and ("python examples/" in text or "pytest" in text)
+
+
+def test_the_robot_checks_run_when_copied_out_of_the_repository(tmp_path):
+    """The example suite finds the default robot through the installed package, not through
+    the repository's ``urdf/`` folder: copied elsewhere, it passes; pointed at a robot whose
+    second rotor spins the wrong way, it fails naming the rotor."""
+    import shutil
+
+    from aero_pin.robot.urdf_generator import write_robot_files
+
+    copy = tmp_path / "mine" / "test_my_robot.py"
+    copy.parent.mkdir()
+    shutil.copy(EXAMPLES / "validate_my_robot.py", copy)
+    env = {k: v for k, v in os.environ.items() if not k.startswith("AERO_PIN_")}
+
+    def pytest_in(folder: Path, **extra: str) -> subprocess.CompletedProcess:
+        return subprocess.run(
+            [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-n", "0", copy.name],
+            capture_output=True,
+            text=True,
+            cwd=folder,
+            env=env | extra,
+            timeout=300,
+        )
+
+    done = pytest_in(copy.parent)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "5 passed" in done.stdout
+    urdf, rotors = write_robot_files(tmp_path / "bad")
+    rotors.write_text(rotors.read_text().replace("spin = -1", "spin = 1", 1))  # rotor 2
+    bad = pytest_in(copy.parent, AERO_PIN_URDF=str(urdf), AERO_PIN_ROTORS=str(rotors))
+    assert bad.returncode == 1 and "rotor_2" in bad.stdout

@@ -1,5 +1,5 @@
-"""The front door: ``import aero_pin`` offers what one run needs, and the README's "From
-Python" section uses only that and runs (shortened)."""
+"""The front door: ``import aero_pin`` offers what one run needs, and the docs' "From Python"
+page (``docs/from-python.md``) uses only that and runs (shortened)."""
 
 from __future__ import annotations
 
@@ -19,16 +19,15 @@ import pytest
 import aero_pin
 
 REPO = Path(__file__).resolve().parents[1]
-README = REPO / "README.md"
+FROM_PYTHON = REPO / "docs" / "from-python.md"
 SHORT_S = 1.0
-"""The run length the README's examples are cut to here [s] (1.2 s and 2.2 s of CPU)."""
+"""The run length the page's examples are cut to here [s] (1.2 s and 2.2 s of CPU)."""
 
 
 def _from_python_blocks() -> list[str]:
-    """The ```python blocks of the README's "From Python" section, in order."""
-    text = README.read_text(encoding="utf-8")
-    section = re.search(r"^## From Python\s*$(.*?)^## ", text, re.S | re.M).group(1)
-    return re.findall(r"^```python\n(.*?)^```", section, re.S | re.M)
+    """The ```python blocks of the "From Python" page, in order."""
+    text = FROM_PYTHON.read_text(encoding="utf-8")
+    return re.findall(r"^```python\n(.*?)^```", text, re.S | re.M)
 
 
 def _shortened(code: str) -> str:
@@ -46,7 +45,7 @@ def _run_block(code: str, name: str) -> tuple[dict, str]:
     out = io.StringIO()
     try:
         with contextlib.redirect_stdout(out):
-            exec(compile(code, f"README.md ({name})", "exec"), module.__dict__)
+            exec(compile(code, f"docs/from-python.md ({name})", "exec"), module.__dict__)
     finally:
         del sys.modules[name]
     return module.__dict__, out.getvalue()
@@ -93,10 +92,10 @@ def test_import_aero_pin_loads_neither_numpy_nor_a_subpackage():
     assert done.stdout.strip() == "['aero_pin']"
 
 
-# --- the README ----------------------------------------------------------------------------
+# --- the page ------------------------------------------------------------------------------
 
 
-def test_readme_from_python_uses_only_the_front_door():
+def test_from_python_page_from_python_uses_only_the_front_door():
     blocks = _from_python_blocks()
     assert len(blocks) == 3
     exported = set(aero_pin.__all__)
@@ -113,7 +112,7 @@ def test_readme_from_python_uses_only_the_front_door():
                 assert node.attr in exported, node.attr
 
 
-def test_readme_robot_example_gives_the_arms_weight_at_rest():
+def test_from_python_page_robot_example_gives_the_arms_weight_at_rest():
     ns, _ = _run_block(_from_python_blocks()[0], "readme_robot")
     robot, q, v, a = ns["robot"], ns["q"], ns["v"], ns["a"]
     wrench = aero_pin.reaction_wrench(robot, q, v, a)
@@ -123,7 +122,7 @@ def test_readme_robot_example_gives_the_arms_weight_at_rest():
     assert ns["borinot"].n_arm == 2
 
 
-def test_readme_run_example_saves_reloads_and_scores_a_batch(tmp_path, monkeypatch):
+def test_from_python_page_run_example_saves_reloads_and_scores_a_batch(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     ns, out = _run_block(_shortened(_from_python_blocks()[1]), "readme_run")
     result, again = ns["result"], ns["again"]
@@ -137,7 +136,7 @@ def test_readme_run_example_saves_reloads_and_scores_a_batch(tmp_path, monkeypat
     assert toml.rstrip("\n") == again.spec.to_toml()[:200].rstrip("\n")
 
 
-def test_readme_controller_example_flies_and_is_recorded_by_import_path():
+def test_from_python_page_controller_example_flies_and_is_recorded_by_import_path():
     ns, out = _run_block(_shortened(_from_python_blocks()[2]), "readme_controller")
     result = ns["result"]
     assert result.spec.controller.options["class"] == "readme_controller:PD"
