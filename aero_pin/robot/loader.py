@@ -96,6 +96,15 @@ class AerialRobot:
     package_dirs: tuple[str, ...]
     source: str = "default"
 
+    def __repr__(self) -> str:
+        """One line: name, source, rotors, arm joints and masses (not the Pinocchio models
+        and the URDF text, which ``model`` and ``urdf_xml`` hold)."""
+        return (
+            f"AerialRobot({self.name!r}, source={self.source!r}, {self.n_rotors} rotors, "
+            f"{self.n_arm} arm joints, mass {self.total_mass_kg:.4g} kg "
+            f"(arm {self.arm_mass_kg:.3g} kg))"
+        )
+
     @property
     def gravity_m_s2(self) -> float:
         """|g| [m/s^2]."""

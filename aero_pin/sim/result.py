@@ -112,6 +112,45 @@ class SimResult:
                 f"{len(self.spec.seeds)} seeds"
             )
 
+    def __repr__(self) -> str:
+        """One line: what ran, how many samples over how long, and whether it completed (the
+        arrays are attributes; ``spec.to_toml()`` gives every value of the run)."""
+        what = "assembled by hand" if self.spec is None else self.spec.title
+        span = f"{self.t_s[-1]:g} s" if len(self.t_s) else "no samples"
+        ended = "complete" if self.complete else f"incomplete: {self.status}"
+        members = "" if self.n_batch == 1 else f", {self.n_batch} batch members"
+        return f"SimResult({what}; {len(self.t_s)} samples to {span}{members}; {ended})"
+
+    def plot(self, channels: tuple[str, ...] = ("x", "y", "z", "theta"), member: int = 0):
+        """Channel positions against time, one panel per channel, the set-point dotted.
+
+        Args:
+            channels: names from ``x y z phi theta psi``.
+            member: the batch member drawn.
+
+        Returns:
+            The matplotlib ``Figure`` (matplotlib is imported here, on first use).
+
+        Raises:
+            UnknownNameError: a channel name not in ``x y z phi theta psi``.
+        """
+        from aero_pin.sim.result_views import plot_result
+
+        return plot_result(self, channels, member)
+
+    def to_dataframe(self, member: int = 0):
+        """The logged signals of one batch member as a pandas ``DataFrame`` indexed by
+        ``t_s`` [s]: columns ``x_<channel>``, ``v_<channel>``, ``u_<channel>``, ``s_<channel>``,
+        ``gamma_hat_<channel>``, ``gamma_true_<channel>`` and the ``extra`` signals
+        (``<name>_<k>`` per component), in the units of the attributes.
+
+        Raises:
+            MissingDependencyError: pandas is not installed (``pip install pandas``).
+        """
+        from aero_pin.sim.result_views import result_dataframe
+
+        return result_dataframe(self, member)
+
     def require_spec(self) -> RunSpec:
         """The run spec; ResultFileError when the result was assembled without one."""
         if self.spec is None:

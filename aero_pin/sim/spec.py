@@ -141,6 +141,15 @@ class RunSpec:
         """The run's timing (from the scenario)."""
         return self.scenario.timing
 
+    def __repr__(self) -> str:
+        """One line: the title, the run length and rate, and the seeds (``to_toml()`` gives
+        every value)."""
+        timing = self.timing
+        return (
+            f"RunSpec({self.title}; {timing.duration_s:g} s at {1 / timing.dt_s:g} Hz, "
+            f"seeds {list(self.seeds)})"
+        )
+
     @property
     def label(self) -> str:
         """``"<controller> + <observer>"`` (``+ <kind> feed-forward`` when there is one), the
