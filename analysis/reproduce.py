@@ -18,7 +18,6 @@ scenario fact in the prose is read from the JSON the studies write (``coupling.j
 from __future__ import annotations
 
 import argparse
-import math
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import ExitStack, contextmanager
 from pathlib import Path
@@ -26,7 +25,7 @@ from pathlib import Path
 from aero_pin import __version__
 from aero_pin.analysis.claims_markdown import claims_markdown
 from aero_pin.analysis.claims_rules import DEPENDS
-from aero_pin.analysis.coupling_report import write_coupling
+from aero_pin.analysis.coupling_report import coupling_body, write_coupling
 from aero_pin.analysis.fidelity import SCENARIOS as FIDELITY_SCENARIOS
 from aero_pin.analysis.fidelity import fidelity_specs, study_key, write_fidelity
 from aero_pin.analysis.fidelity_report import (
@@ -54,77 +53,9 @@ from aero_pin.viewer.page import write_compare_page
 
 def coupling_section(summary: dict) -> str:
     """The report's coupling section, drawn from ``coupling.json``'s numbers."""
-    h = summary["headline"]
-    fixed = summary["fixed_airframe"]
-    free = summary["free_airframe_g0"]
-    split = fixed["pitch_moment_split"]
-    axes = fixed["axes"]
-    rows = "\n".join(
-        f"| {axis} | {a['exact_peak']:.4g} | {a['exact_rms']:.4g} | {a['unmodelled_rms']:.4g} | "
-        f"{a['lumped_rms_error_torque_reading']:.4g} | {a['lumped_rms_error_paper_reading']:.4g} |"
-        for axis, a in axes.items()
+    return "## 1. The lumped arm term against the exact coupling\n\n" + coupling_body(
+        summary, "coupling/"
     )
-    header = (
-        "| axis | exact peak | exact RMS | unmodelled RMS | lumped RMS error (torque reading) "
-        "| lumped RMS error (paper reading) |\n|---|---|---|---|---|---|"
-    )
-    ratio_torque = h["exact_range_over_lumped_peak_torque_reading"]
-    ratio_paper = h["exact_range_over_lumped_peak_paper_reading"]
-    com = summary["system_com_body_m"]
-    inertia = summary["system_inertia_diag_kg_m2"]
-    missed = [axis for axis, a in axes.items() if axis != "ty" and a["unmodelled_peak"] > 1e-6]
-    term, motion = summary["lumped_term"], summary["motion"]
-    amplitude, t_on, t_off = term["amplitude"], term["start_s"], term["end_s"]
-    q0 = ", ".join(f"{math.degrees(q):.0f}" for q in motion["q0_rad"])
-    qf = ", ".join(f"{math.degrees(q):.0f}" for q in motion["qf_rad"])
-    m_start, m_end = motion["start_s"], motion["start_s"] + motion["duration_s"]
-    static, inertial = split["static"]["range_n_m"], split["inertial"]["peak_n_m"]
-    nature = (
-        "almost all static: the arm's weight acting through a moving centre of mass"
-        if static > 3 * inertial
-        else "largely inertial: the arm's accelerations matter as much as its weight"
-    )
-    paper_iyy = summary["paper_vehicle"]["inertia_kg_m2"][1]
-    return f"""## 1. The lumped arm term against the exact coupling
-
-Robot: **{summary["robot"]}** ({summary["robot_origin"]}); arm mass {summary["arm_mass_kg"]:.3g} kg.
-The paper replaces the arm's whole effect by one pitch term, d_tau = {amplitude:g} cos(pi t / 3)
-on t in [{t_on:g}, {t_off:g}] s (eq. 40; the values of scenario `{summary["scenario"]}`).
-Pinocchio's RNEA gives the exact wrench the arm exerts on the airframe along the same scripted
-motion (cycloid from [{q0}] deg to [{qf}] deg, {m_start:g} s to {m_end:g} s), body frame, about
-the airframe CoM. Window {summary["window_s"][0]:g} s to {summary["window_s"][1]:g} s,
-{summary["samples"]} samples.
-
-**Headline.** With the airframe held level, the exact pitch moment changes by
-**{h["exact_pitch_moment_range_n_m"]:.3f} N m** over the motion (from
-{split["total"]["start_n_m"]:+.3f} to {split["total"]["end_n_m"]:+.3f} N m), against the
-lumped term's peak of {h["lumped_peak_torque_reading_n_m"]:.3g} (read as a torque,
-{ratio_torque:.1f}x smaller) or {amplitude:g} rad/s^2 x Iyy ({summary["iyy_kg_m2"]:.3g} kg m^2) =
-{h["lumped_peak_paper_reading_n_m"]:.4f} N m (the paper's reading as an angular acceleration,
-{ratio_paper:.1f}x smaller).
-The exact moment is {nature} (static part range {static:.3f} N m, inertial part peak
-{inertial:.4f} N m). It is also present before t = {t_on:g} s and after t = {t_off:g} s, when
-the lumped term is zero. The lumped model has no term at all on
-{", ".join(missed) or "no other axis"}, where the exact reaction is non-zero.
-
-![coupling](coupling/coupling.png)
-
-Airframe fixed, gravity on (N, N m). "Unmodelled" is the exact wrench minus what the paper's
-rigid m_T body already contains (the arm's mass as a point at the CoM).
-
-{header}
-{rows}
-
-Airframe free-floating (g = 0, no thrust, so that the airframe's own motion shows without a
-stabilising loop): it moves {free["airframe_displacement_m"] * 1000:.1f} mm and pitches
-{free["airframe_peak_pitch_rad"] * 1000:.1f} mrad in reaction; total momentum is conserved to
-{max(free["momentum_drift_max"]):.1e}.
-
-The system CoM moves from x = {com["start"][0] * 1000:+.1f} mm to {com["end"][0] * 1000:+.1f} mm
-(body frame; z {com["start"][2] * 1000:+.1f} to {com["end"][2] * 1000:+.1f} mm). The total inertia
-about the system CoM: Iyy {inertia["min"][1]:.4f} to {inertia["max"][1]:.4f} kg m^2 (the paper's
-model uses {paper_iyy:g} throughout).
-"""
 
 
 def paper_section(paper: dict) -> str:

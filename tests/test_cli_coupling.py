@@ -22,3 +22,17 @@ def test_coupling_command_writes_json_and_figure(tmp_path, cli):
     )
     assert summary["robot"] == "aero_pin_hexarotor"
     assert not list(out.glob(".*.tmp"))
+
+
+def test_coupling_command_writes_a_report_that_quotes_its_json(tmp_path, cli):
+    from aero_pin.analysis.lost import holes
+
+    out = tmp_path / "out"
+    assert cli("coupling", "--robot", "borinot", "--out", str(out)).returncode == 0
+    summary = json.loads((out / "coupling.json").read_text())
+    report = (out / "report.md").read_text()
+    assert report.startswith("# The lumped arm term against the exact coupling")
+    assert "robot **borinot_flynig_arm_2**" in report and "**Headline.**" in report
+    assert f"**{summary['headline']['exact_pitch_moment_range_n_m']:.3f} N m**" in report
+    assert "| axis | exact peak |" in report and "![coupling](coupling.png)" in report
+    assert holes(report) == []
