@@ -9,6 +9,7 @@ from aero_pin import __version__
 from aero_pin.analysis.sweep_columns import ONSET
 from aero_pin.analysis.sweep_envelope import envelope_summary, envelope_text
 from aero_pin.analysis.sweep_figures import plot_envelope, plot_open_loop, plot_validity_maps
+from aero_pin.analysis.sweep_runs import runs_outputs
 from aero_pin.analysis.sweep_validity import validity_summary, validity_text
 from aero_pin.io import atomic_write_text
 from aero_pin.robot.source import robot_from_source
@@ -18,6 +19,7 @@ from aero_pin.sweep import SweepSpec
 def write_study_outputs(sweep: SweepSpec, outcome, folder: Path) -> tuple[str, dict, list[str]]:
     """Figures and ``report.md`` of a finished sweep; returns (headline, summary, figures)."""
     rows = outcome.rows
+    body = ""
     if sweep.kind == "validity-map":
         summary = validity_summary(rows)
         headline = validity_text(summary)
@@ -31,8 +33,10 @@ def write_study_outputs(sweep: SweepSpec, outcome, folder: Path) -> tuple[str, d
         figures = plot_envelope(rows, summary, folder, sweep.name, robot)
     else:
         summary = {"points": len(rows), "failed": sum(r["status"] != "ok" for r in rows)}
-        headline = f"{summary['points']} points, {summary['failed']} failed."
-        figures = []
+        axes = [a.name for a in sweep.axes if rows and a.name in rows[0]]
+        headline, figures, body = runs_outputs(
+            rows, axes, folder, sweep.name, sweep.sampling == "grid"
+        )
     failed = [f"- point {i}: {reason}" for i, reason in outcome.failed[:20]]
     text = f"""# {sweep.name}
 
@@ -47,7 +51,8 @@ metric, units in the column names); each point's record is in `points/`; the spe
 **Headline.** {headline}
 
 {chr(10).join(f"![{n}]({n})" for n in figures)}
-"""
+
+{body}"""
     if failed:
         text += "\nFailed points (the rest completed):\n\n" + "\n".join(failed) + "\n"
     atomic_write_text(folder / "report.md", text)
