@@ -46,3 +46,13 @@ def claims_markdown(claims: list[Claim]) -> str:
         ]
         lines.append("| " + " | ".join(cell.replace("|", "\\|") for cell in cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def claims_short_table(claims: list[Claim]) -> str:
+    """The claims as a short table for the main report: id, section, what is claimed, what
+    is measured, the verdict (the quote, the rule and the reason are in ``claims.md``)."""
+    lines = ["| id | section | claimed | measured | verdict |", "|---|---|---|---|---|"]
+    for c in claims:
+        cells = [c.id, c.section, c.claimed, c.measured, f"**{c.verdict}**"]
+        lines.append("| " + " | ".join(cell.replace("|", "\\|") for cell in cells) + " |")
+    return "\n".join(lines) + "\n"

@@ -23,7 +23,7 @@ from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 from aero_pin import __version__
-from aero_pin.analysis.claims_markdown import claims_markdown
+from aero_pin.analysis.claims_markdown import claims_short_table
 from aero_pin.analysis.claims_rules import DEPENDS
 from aero_pin.analysis.coupling_report import coupling_body, write_coupling
 from aero_pin.analysis.fidelity import SCENARIOS as FIDELITY_SCENARIOS
@@ -61,8 +61,11 @@ def coupling_section(summary: dict) -> str:
 def paper_section(paper: dict) -> str:
     """The report's paper-reproduction section: the claims table and the figures."""
     c = paper["summary"]["claims"]
-    figures = "\n".join(f"![{name}](paper/{name})" for name in paper["summary"]["figures"])
-    table = claims_markdown(paper["claims"]).split("\n", 2)[2]
+    figures = "\n".join(
+        f'<a href="paper/{name}"><img src="paper/{name}" alt="{name}" width="300"></a>'
+        for name in paper["summary"]["figures"]
+    )
+    table = claims_short_table(paper["claims"])
     depends = [claim.id for claim in paper["claims"] if claim.verdict == DEPENDS]
     which = f" (`{'`, `'.join(depends)}`; each names the choice it rests on)" if depends else ""
     return f"""## 2. The paper on its own plant: reproduction and claims audit
@@ -73,8 +76,8 @@ NFTSMC with the improved reaching law (Table 2 gains), against a conventional SM
 Of {c["total"]} quantitative claims, **{c["reproduced"]} reproduce**, **{c["not_reproduced"]} do
 not**, and **{c["depends_on_unstated_choice"]} depend on a choice the paper does not
 state**{which}. Every verdict is computed from the measured figure and the tolerance its rule
-states. Details: `paper/claims.md`, `paper/claims.json`; every run's metrics:
-`paper/paper.json`.
+states. Each claim's quote, rule and reason: `paper/claims.md`; the numbers:
+`paper/claims.json`; every run's metrics: `paper/paper.json`.
 
 {table}
 {figures}

@@ -276,3 +276,30 @@ def test_the_summary_opens_with_the_findings_and_names_a_lost_run():
     assert "**lost**: paper-exp1/smc + none lost at 3.6 s (the vehicle tilted 94 deg" in text
     assert 'src="paper/fig04_exp1_x.png"' in text and 'src="coupling/coupling.png"' in text
     assert "7.32" not in text and holes(text) == []
+
+
+def _weak_arm_robot():
+    """The toolkit's hexarotor with an arm of 10 g point masses: a nearly weightless arm."""
+    import dataclasses
+
+    from aero_pin.params import ArmParams, VehicleParams
+    from aero_pin.sweep.spec import generated_robot
+
+    arm = dataclasses.replace(ArmParams(), elbow_mass_kg=0.005, tip_mass_kg=0.005)
+    return generated_robot(dataclasses.replace(VehicleParams(), arm=arm))
+
+
+@pytest.mark.parametrize("which", ["default", "borinot", "weak arm"])
+def test_the_coupling_report_has_no_holes_for_any_robot(which, tmp_path):
+    from aero_pin.analysis.coupling_report import write_coupling_report
+    from aero_pin.analysis.reproduce import coupling_section
+    from aero_pin.robot.source import resolve_robot
+
+    robot = _weak_arm_robot() if which == "weak arm" else resolve_robot(which)
+    summary = write_coupling_report(robot, tmp_path, load_scenario("paper-exp1"))
+    report = (tmp_path / "report.md").read_text()
+    assert holes(report) == [] and holes(coupling_section(summary)) == []
+    assert f"arm mass {summary['arm_mass_kg']:.3g} kg" in report
+    if which == "weak arm":
+        assert summary["arm_mass_kg"] == pytest.approx(0.01, abs=1e-9)
+        assert "almost all static" in report  # 10 g of arm: its weight, not its inertia
