@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import socket
 
+import numpy as np
 import pytest
 from test_viewer import fault_flight, pid_alive
 
@@ -183,5 +184,65 @@ def test_static_borinot_page_renders_its_meshes(browser, tmp_path):
         early = page.screenshot()
         page.seek(0.9)
         assert changed_pixels(early, page.screenshot()) > 500  # it flies and its arm swings
+    finally:
+        page.close()
+
+
+_CURSOR_JS = """() => {
+    const u = aeroPinPlots.plots()[0];
+    const box = u.over.getBoundingClientRect();
+    return {left: box.left, top: box.top, width: box.width, height: box.height,
+            x: box.left + u.valToPos(aeroPinPlots.time(), "x")};
+}"""
+
+
+def _dark_column_share(image, box: dict, x: float) -> float:
+    """The share of the plot area's rows with a near-black pixel within a pixel of column
+    ``x`` (the cursor line is black, 1.5 px wide and antialiased; the plot's own lines are
+    coloured, its grid light grey)."""
+    top, bottom = round(box["top"]) + 2, round(box["top"] + box["height"]) - 2
+    near = image[top:bottom, int(x) - 1 : int(x) + 2].astype(int)
+    return float(np.mean((near.max(axis=2) < 70).any(axis=1)))
+
+
+def test_static_page_plots_follow_the_animation_clock(browser, tmp_path):
+    """Five panels under the 3D view; the black cursor line sits at the animation's time in
+    every panel and moves with it; a click on a panel seeks the animation there; hiding the
+    panels gives the 3D view the whole window."""
+    out = write_page(fault_flight(2.0), tmp_path / "plots.html")
+    page = ViewerPage(browser, out.resolve().as_uri(), 1000, 800)
+    try:
+        page.wait_ready()
+        assert page.page.evaluate("() => aeroPinPlots.plots().length") == 5
+        titles = page.page.evaluate(
+            "() => [...document.querySelectorAll('#aero-pin-plots .u-title')]"
+            ".map((e) => e.textContent)"
+        )
+        assert titles[0] == "position error (target - position) [m]" and len(titles) == 5
+        page.seek(1.5)
+        assert page.page.evaluate("() => aeroPinPlots.time()") == 1.5
+        box = page.page.evaluate(_CURSOR_JS)
+        at_15 = page.screenshot()
+        assert _dark_column_share(at_15, box, box["x"]) > 0.9  # the cursor, full height
+        page.seek(0.5)
+        moved = page.page.evaluate(_CURSOR_JS)
+        at_05 = page.screenshot()
+        assert moved["x"] < box["x"] - 100  # 1 s earlier, at least 100 px to the left
+        assert _dark_column_share(at_05, moved, moved["x"]) > 0.9
+        assert _dark_column_share(at_05, box, box["x"]) < 0.2  # gone from where it was
+        # a click at 3/4 of the plot's width seeks the animation to 3/4 of its 2 s
+        page.page.mouse.click(box["left"] + 0.75 * box["width"], box["top"] + box["height"] / 2)
+        page.page.evaluate("() => new Promise((r) => requestAnimationFrame(r))")
+        clicked = page.page.evaluate("() => viewer.animator.actions[0].time")
+        assert abs(clicked - 1.5) < 0.05
+        pane = page.page.evaluate("() => document.getElementById('meshcat-pane').offsetHeight")
+        assert 450 < pane < 520  # 62 % of the 800 px window; the panels take the rest
+        page.page.evaluate("() => aeroPinPlots.show(false)")
+        pane = page.page.evaluate("() => document.getElementById('meshcat-pane').offsetHeight")
+        assert pane > 750
+        requested = {url.split(":", 1)[0] for url in page.requests}
+        assert requested <= {"file", "data"}, page.requests
+        page.page.evaluate("() => aeroPinPlots.show(true)")
+        page.seek(1.5)
     finally:
         page.close()

@@ -23,6 +23,7 @@ from aero_pin.viewer.overlays import (
     TRAIL_RGB,
     ViewStyle,
 )
+from aero_pin.viewer.plots import plots_html
 from aero_pin.viewer.recorder import recording_visualizer
 from aero_pin.viewer.scene import draw_replay
 from aero_pin.viewer.trajectory import Trajectory, load_trajectory, read_result
@@ -66,8 +67,10 @@ def replay_page_html(
     ghost: Trajectory | None = None,
     style: ViewStyle | None = None,
     title: str = "",
+    plots: str = "",
 ) -> str:
-    """The self-contained HTML page replaying ``primary`` (and ``ghost``) on ``robot``."""
+    """The self-contained HTML page replaying ``primary`` (and ``ghost``) on ``robot``, with
+    ``plots`` (:func:`aero_pin.viewer.plots.plots_html`) under the 3D view."""
     style = style or ViewStyle()
     vis, _ = recording_visualizer()
     draw_replay(vis, robot, primary, ghost, style)
@@ -76,7 +79,7 @@ def replay_page_html(
     page = page.replace("<title>MeshCat</title>", f"<title>{html.escape(title)}</title>", 1)
     legend = legend_html(primary, ghost, style, title)
     head, sep, tail = page.rpartition("</body>")
-    return head + legend + "\n" + sep + tail
+    return head + legend + "\n" + plots + sep + tail
 
 
 def page_title(result: SimResult, compare: SimResult | None = None) -> str:
@@ -117,7 +120,9 @@ def write_page(
     primary = load_trajectory(result, robot, member)
     ghost = None if compare is None else load_trajectory(compare, robot, member)
     title = title or page_title(result, compare)
-    return atomic_write_text(out_html, replay_page_html(robot, primary, ghost, style, title))
+    panels = plots_html(result, primary, member, compare)
+    page = replay_page_html(robot, primary, ghost, style, title, panels)
+    return atomic_write_text(out_html, page)
 
 
 def write_compare_page(
