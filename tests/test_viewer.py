@@ -14,7 +14,7 @@ import signal
 import socket
 import subprocess
 import sys
-import time
+import urllib.error
 import urllib.request
 from pathlib import Path
 
@@ -510,7 +510,10 @@ def _read_line(stream, timeout_s: float) -> str:
     return stream.readline()
 
 
-def test_view_command_serves_until_interrupted_then_stops_its_server(tmp_path):
+def test_view_command_serves_the_page_until_interrupted_then_exits_130(tmp_path):
+    """Server mode serves the same page as ``--html`` (title, legend, panels), answers the
+    browser's favicon request without an error, and Ctrl-C ends it with 130, nothing left
+    listening."""
     result = fault_flight(duration_s=0.3).save(tmp_path / "run.npz")
     port = free_port()
     proc = subprocess.Popen(
@@ -520,28 +523,28 @@ def test_view_command_serves_until_interrupted_then_stops_its_server(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    server_pid = None
     try:
         line = _read_line(proc.stdout, 60.0)
-        match = re.search(
-            r"open (http://127\.0\.0\.1:(\d+)/static/) \(meshcat server pid (\d+)\)", line
-        )
+        match = re.search(r"open (http://127\.0\.0\.1:(\d+)/) ; Ctrl-C stops serving", line)
         assert match, line
-        url, served_port, server_pid = match.group(1), int(match.group(2)), int(match.group(3))
+        url, served_port = match.group(1), int(match.group(2))
         assert served_port >= port
         with urllib.request.urlopen(url, timeout=10) as response:
-            assert b"MeshCat.Viewer" in response.read()
+            page = response.read().decode("utf-8")
+        assert "<title>aero_pin replay: paper-exp1, multibody plant" in page
+        assert "MeshCat.Viewer" in page and 'id="aero-pin-legend"' in page
+        assert 'id="aero-pin-plots"' in page and "aeroPinPlots" in page
+        with urllib.request.urlopen(url + "favicon.ico", timeout=10) as response:
+            assert response.status == 204
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=20) == 0
-        assert "stopped the meshcat server" in proc.stderr.read()
-        deadline = time.monotonic() + 5
-        while pid_alive(server_pid) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        assert not pid_alive(server_pid)
+        assert proc.wait(timeout=20) == 130
+        stderr = proc.stderr.read()
+        assert "stopped serving the page" in stderr and "interrupted by SIGINT" in stderr
+        with pytest.raises(urllib.error.URLError):  # nothing listens there any more
+            urllib.request.urlopen(url, timeout=5)
     finally:
-        for pid in (proc.pid, server_pid):
-            if pid is not None and pid_alive(pid):
-                os.kill(pid, signal.SIGKILL)
+        if pid_alive(proc.pid):
+            os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
 
 

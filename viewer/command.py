@@ -1,8 +1,9 @@
 """``aero-pin view RESULT [--compare RESULT2] [--html OUT.html] [--port N]``: replay a run.
 
-Without ``--html``: starts a meshcat server on the first free web port at or after ``--port``
-(default 7000), draws the replay, prints the URL and serves until Ctrl-C, then stops the
-server process. With ``--html``: writes a self-contained page (no server, no network).
+Both ways give the same self-contained page: the run's title, its legend, the 3D replay and
+the time-series panels under it. Without ``--html``: serves it on the first free port at or
+after ``--port`` (default 7000) of this machine, prints the URL and serves until Ctrl-C
+(exit 130; SIGTERM 143). With ``--html``: writes it (no server, no network).
 Unreadable results, a result from another robot, an ``--html`` path that cannot be written
 (a folder, a missing or read-only folder): one line on stderr, exit 2, checked before the page
 is drawn. The page is written atomically (a temporary file beside it, renamed over it).
@@ -17,7 +18,6 @@ import sys
 import time
 from pathlib import Path
 
-from aero_pin import AerialRobot, interrupts
 from aero_pin.cli import Command, build_parser, run_command
 from aero_pin.exceptions import FileAccessError
 from aero_pin.io import atomic_write_text
@@ -26,8 +26,9 @@ from aero_pin.robot.source import resolve_robot
 from aero_pin.sim.result import SimResult
 from aero_pin.viewer.overlays import ViewStyle
 from aero_pin.viewer.page import page_title, replay_page_html
-from aero_pin.viewer.scene import draw_replay
-from aero_pin.viewer.server import DEFAULT_WEB_PORT, MeshcatServer, ViewerServerError
+from aero_pin.viewer.page_server import PageServer
+from aero_pin.viewer.plots import plots_html
+from aero_pin.viewer.server import DEFAULT_WEB_PORT, ViewerServerError
 from aero_pin.viewer.trajectory import load_trajectory, read_result, trajectory_from_result
 
 
@@ -116,33 +117,20 @@ def check_html_path(path: Path) -> None:
         )
 
 
-def _serve(robot: AerialRobot, primary, ghost, style: ViewStyle, port: int) -> int:
-    # Ctrl-C and SIGTERM both end the wait and stop the server: ``aero_pin.cli.run_command``
-    # turns both into KeyboardInterrupt (and re-arms SIGINT if it was inherited ignored).
-    # Serving ends that way by design, so it exits 0.
+def _serve(page_html: str, port: int) -> int:
+    """Serve the replay page until Ctrl-C or SIGTERM, which end the command with 130 / 143
+    (``aero_pin.cli.run_command`` turns them into the interrupt that ends the wait)."""
+    server = PageServer(page_html, port)
     try:
-        server = MeshcatServer.start(web_port=port)
-        try:
-            if server.web_port != port:
-                print(
-                    f"aero-pin view: port {port} is in use; using {server.web_port}",
-                    file=sys.stderr,
-                )
-            draw_replay(server.visualizer(), robot, primary, ghost, style)
-            print(
-                f"aero-pin view: open {server.web_url} (meshcat server pid {server.pid}); "
-                "Ctrl-C stops it",
-                flush=True,
-            )
-            while server.is_running():
-                time.sleep(0.2)
-            raise ViewerServerError(f"the meshcat server (pid {server.pid}) exited on its own")
-        finally:
-            server.stop()
-    except KeyboardInterrupt:
-        interrupts.clear()  # handled: the stop this command waits for
-        print("aero-pin view: stopped the meshcat server", file=sys.stderr)
-        return 0
+        if server.port != port:
+            print(f"aero-pin view: port {port} is in use; using {server.port}", file=sys.stderr)
+        print(f"aero-pin view: open {server.url} ; Ctrl-C stops serving", flush=True)
+        while server.is_running():
+            time.sleep(0.2)
+        raise ViewerServerError("the page server stopped on its own")
+    finally:
+        server.stop()
+        print("aero-pin view: stopped serving the page", file=sys.stderr)
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -155,10 +143,12 @@ def _run(args: argparse.Namespace) -> int:
     ghost = None
     if args.compare is not None:
         ghost = load_trajectory(args.compare, robot, args.member)
+    compare = None if args.compare is None else read_result(args.compare)
+    panels = plots_html(result, primary, args.member, compare)
+    page = replay_page_html(robot, primary, ghost, style, page_title(result, compare), panels)
     if args.html is None:
-        return _serve(robot, primary, ghost, style, args.port)
-    title = page_title(result, None if args.compare is None else read_result(args.compare))
-    atomic_write_text(args.html, replay_page_html(robot, primary, ghost, style, title))
+        return _serve(page, args.port)
+    atomic_write_text(args.html, page)
     print(f"aero-pin view: wrote {args.html}")
     return 0
 
