@@ -17,7 +17,7 @@ from mkdocs.structure.files import File
 
 REPO = Path(__file__).resolve().parent.parent
 FOLDERS = ("aero_pin", "analysis", "viewer", "examples")
-SCREENSHOTS = ("screenshot.png", "screenshot_compare.png")
+SCREENSHOTS = ("screenshot.png", "screenshot_compare.png", "screenshot_plots.png")
 
 
 def _help(parser) -> str:
