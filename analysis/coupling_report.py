@@ -14,6 +14,7 @@ from pathlib import Path
 
 from aero_pin import AerialRobot, __version__
 from aero_pin.analysis.plotting import plt, save_figure
+from aero_pin.analysis.report_html import write_report_html
 from aero_pin.cli import Command
 from aero_pin.coupling.study import (
     AXES,
@@ -167,9 +168,10 @@ def write_coupling(robot: AerialRobot, out_dir: Path, scenario: Scenario) -> dic
 
 
 def write_coupling_report(robot: AerialRobot, out_dir: Path, scenario: Scenario) -> dict:
-    """:func:`write_coupling`, and ``report.md`` beside its JSON and figure."""
+    """:func:`write_coupling`, and ``report.md`` (and ``report.html``, the figure inline)
+    beside its JSON and figure."""
     summary = write_coupling(robot, out_dir, scenario)
-    atomic_write_text(out_dir / "report.md", coupling_report(summary))
+    write_report_html(atomic_write_text(out_dir / "report.md", coupling_report(summary)))
     return summary
 
 

@@ -22,6 +22,7 @@ from aero_pin.analysis.fidelity_report import fidelity_body, variants_body
 from aero_pin.analysis.lost import stop_time
 from aero_pin.analysis.plotting import channel_axis_label, plt, save_figure
 from aero_pin.analysis.progress import Progress
+from aero_pin.analysis.report_html import write_report_html
 from aero_pin.analysis.workers import add_workers_argument
 from aero_pin.cli import Command
 from aero_pin.io import atomic_write_json, atomic_write_text
@@ -299,8 +300,10 @@ def _run(args: argparse.Namespace) -> int:
     robot = robot_from_args(args)
     with local_client(args.workers) as client:
         fidelity = write_fidelity(args.out, progress, robot=robot, client=client)
-    atomic_write_text(args.out / "report.md", fidelity_report(fidelity["document"]))
-    progress(f"wrote {args.out / 'report.md'} and {args.out / 'fidelity.json'}")
+    write_report_html(
+        atomic_write_text(args.out / "report.md", fidelity_report(fidelity["document"]))
+    )
+    progress(f"wrote {args.out / 'report.md'} (and .html) and {args.out / 'fidelity.json'}")
     return 0
 
 

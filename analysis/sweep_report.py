@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from aero_pin import __version__
+from aero_pin.analysis.report_html import write_report_html
 from aero_pin.analysis.sweep_columns import ONSET
 from aero_pin.analysis.sweep_envelope import envelope_summary, envelope_text
 from aero_pin.analysis.sweep_figures import plot_envelope, plot_open_loop, plot_validity_maps
@@ -55,5 +56,5 @@ metric, units in the column names); each point's record is in `points/`; the spe
 {body}"""
     if failed:
         text += "\nFailed points (the rest completed):\n\n" + "\n".join(failed) + "\n"
-    atomic_write_text(folder / "report.md", text)
+    write_report_html(atomic_write_text(folder / "report.md", text))
     return headline, summary, figures

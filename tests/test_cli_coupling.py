@@ -36,3 +36,5 @@ def test_coupling_command_writes_a_report_that_quotes_its_json(tmp_path, cli):
     assert f"**{summary['headline']['exact_pitch_moment_range_n_m']:.3f} N m**" in report
     assert "| axis | exact peak |" in report and "![coupling](coupling.png)" in report
     assert holes(report) == []
+    page = (out / "report.html").read_text()  # the HTML twin, the figure inline
+    assert "<table>" in page and page.count("data:image/png;base64,") == 1

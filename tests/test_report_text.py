@@ -234,6 +234,8 @@ def test_a_real_report_has_no_holes(reproduced_borinot):
     report = (reproduced_borinot / "report.md").read_text()
     assert holes(report) == []
     assert re.search(r"\| outcome \|", report)  # the fidelity table states each run's outcome
+    page = (reproduced_borinot / "report.html").read_text()
+    assert page.count("data:image/png;base64,") == report.count("![") + report.count("<img ")
 
 
 def test_the_fidelity_command_report_stands_alone():
@@ -303,3 +305,44 @@ def test_the_coupling_report_has_no_holes_for_any_robot(which, tmp_path):
     if which == "weak arm":
         assert summary["arm_mass_kg"] == pytest.approx(0.01, abs=1e-9)
         assert "almost all static" in report  # 10 g of arm: its weight, not its inertia
+
+
+def test_the_html_twin_holds_the_tables_and_the_figures_inline(tmp_path):
+    import base64
+    import struct
+    import zlib
+
+    from aero_pin.analysis.report_html import write_report_html
+
+    def png(width: int, height: int) -> bytes:
+        def chunk(kind: bytes, data: bytes) -> bytes:
+            return (
+                struct.pack(">I", len(data))
+                + kind
+                + data
+                + struct.pack(">I", zlib.crc32(kind + data))
+            )
+
+        header = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+        rows = zlib.compress(b"".join(b"\x00" + b"\x80" * width for _ in range(height)))
+        return (
+            b"\x89PNG\r\n\x1a\n"
+            + chunk(b"IHDR", header)
+            + chunk(b"IDAT", rows)
+            + chunk(b"IEND", b"")
+        )
+
+    (tmp_path / "fig").mkdir()
+    figure = png(3, 2)
+    (tmp_path / "fig" / "a.png").write_bytes(figure)
+    (tmp_path / "report.md").write_text(
+        "# A study\n\n**Conclusion.** It holds.\n\n| run | outcome |\n|---|---|\n"
+        "| exp1 | **lost at 3.6 s** |\n\n![a](fig/a.png)\n\n"
+        '<img src="fig/a.png" width="300">\n\n[the replay](replay.html), ![gone](missing.png)\n'
+    )
+    page = write_report_html(tmp_path / "report.md").read_text()
+    assert "<title>A study</title>" in page
+    assert "<td><strong>lost at 3.6 s</strong></td>" in page  # the table, rendered
+    inline = f"data:image/png;base64,{base64.b64encode(figure).decode()}"
+    assert page.count(inline) == 2  # the Markdown image and the HTML one
+    assert 'href="replay.html"' in page and 'src="missing.png"' in page  # left as they were
