@@ -162,3 +162,25 @@ def test_the_controller_variants_answer_observer_or_feedforward(robot):
         assert both < 0.3 * v["observer only"]["observer_pitch_estimate_rms_rad_s2"]
     text = variants_conclusion(variants)
     assert "With the NFTSMC, the best is" in text and "lumped feed-forward does nothing" in text
+
+
+@ON_ONE_WORKER
+def test_the_fidelity_commands_report_reads_the_study(fidelity):
+    """``aero-pin fidelity``'s report from a real (shortened) study: a row per run and plant,
+    each with its outcome, the conclusion, the figures, and no sentence with a hole."""
+    from aero_pin.analysis.fidelity import fidelity_report
+    from aero_pin.analysis.lost import holes
+
+    out, _ = fidelity
+    doc = json.loads((out / "fidelity.json").read_text())
+    text = fidelity_report(doc)
+    rows = [line for line in text.splitlines() if line.startswith("| paper-exp2/")]
+    assert len(rows) == 2 * len(PLANTS)  # NFTSMC + FTO and the SMC, on every plant
+    for line in rows:
+        outcome = line.split("|")[3].strip()
+        run, plant = (c.strip() for c in line.split("|")[1:3])
+        metrics = doc["runs"][run]["plants"][plant]
+        assert outcome == "complete" if metrics["complete"] else outcome.startswith("**lost at")
+    assert "**Conclusion.** On the multibody plant, NFTSMC + FTO" in text
+    assert all(f"]({name})" in text for name in doc["figures"])
+    assert holes(text) == []
