@@ -174,4 +174,4 @@ def envelope_text(summary: dict) -> str:
             f"Known result: {expected}; {verdict} ({known['agree']} of {total} "
             "controller/onset/rotor cases)."
         )
-    return " ".join(sentences)
+    return "\n\n".join(sentences)  # a paragraph each: per controller, the known result

@@ -203,4 +203,4 @@ def validity_text(summary: dict) -> str:
             f"N m RMS and no pitch-only term carries the {ol['force_peak_n']:.3f} N of force "
             "the arm puts on the other axes; in closed loop " + "; ".join(words) + "."
         )
-    return " ".join(sentences)
+    return "\n\n".join(sentences)  # a paragraph each: per controller, the paper's point
