@@ -19,7 +19,7 @@ import numpy as np
 from aero_pin import __version__
 from aero_pin.analysis.controller_variants import variant_specs, write_variants
 from aero_pin.analysis.fidelity_report import fidelity_body, variants_body
-from aero_pin.analysis.lost import stop_time
+from aero_pin.analysis.lost import is_lost, lost_cell, stop_time
 from aero_pin.analysis.plotting import channel_axis_label, plt, save_figure
 from aero_pin.analysis.progress import Progress
 from aero_pin.analysis.report_html import write_report_html
@@ -92,6 +92,12 @@ def gaps(by_plant: dict) -> dict:
     return out
 
 
+def _legend(plant: str, entry: dict) -> str:
+    """A plant's legend entry: its name, and for a run that was lost when it was lost."""
+    metrics = entry["metrics"]
+    return f"{plant} ({lost_cell(metrics).strip('*')})" if is_lost(metrics) else plant
+
+
 def _mark_onset(ax, onset_s: float | None) -> None:
     if onset_s is not None:
         ax.axvline(onset_s, color="grey", lw=0.8, ls="--", label=f"onset {onset_s:g} s")
@@ -105,9 +111,14 @@ def plot_overlay(by_plant: dict, path: Path, title: str) -> Path:
         i = CHANNELS.index(ch)
         for plant, entry in by_plant.items():
             r = entry["result"]
-            ax.plot(r.t_s, r.x[:, 0, i], lw=1.1, label=plant)
+            ax.plot(r.t_s, r.x[:, 0, i], lw=1.1, label=_legend(plant, entry))
         target = next(iter(by_plant.values()))["result"].target[0, i]
         ax.axhline(target, color="k", ls=":", lw=1, label="set-point")
+        flew = [e["result"].x[:, 0, i] for e in by_plant.values() if not is_lost(e["metrics"])]
+        if flew and len(flew) < len(by_plant):  # a lost run leaves the scale of the others
+            lo, hi = min(target, *(f.min() for f in flew)), max(target, *(f.max() for f in flew))
+            margin = 0.15 * (hi - lo) or 0.05
+            ax.set_ylim(lo - margin, hi + margin)
         _mark_onset(ax, onset)
         ax.set_ylabel(channel_axis_label(ch))
         ax.grid(alpha=0.3)
@@ -137,7 +148,12 @@ def plot_rotors(by_plant: dict, path: Path, title: str, limits_n) -> Path:
             continue
         for plant in shown:
             r = by_plant[plant]["result"]
-            ax.plot(r.t_s, r.extra["rotor_thrust_n"][:, 0, k], lw=0.9, label=plant)
+            ax.plot(
+                r.t_s,
+                r.extra["rotor_thrust_n"][:, 0, k],
+                lw=0.9,
+                label=_legend(plant, by_plant[plant]),
+            )
         for limit in (low, high):
             ax.axhline(limit, color="r", lw=0.8, ls=":")
         _mark_onset(ax, onset)
@@ -162,7 +178,12 @@ def plot_estimation(by_plant: dict, path: Path, title: str) -> Path:
         i = CHANNELS.index(ch)
         for plant, entry in by_plant.items():
             r = entry["result"]
-            ax.plot(r.t_s, r.gamma_hat[:, 0, i] - r.gamma_true[:, 0, i], lw=0.9, label=plant)
+            ax.plot(
+                r.t_s,
+                r.gamma_hat[:, 0, i] - r.gamma_true[:, 0, i],
+                lw=0.9,
+                label=_legend(plant, entry),
+            )
         _mark_onset(ax, onset)
         unit = "rad/s^2" if ch == "theta" else "m/s^2"
         ax.set_ylabel(f"{'pitch' if ch == 'theta' else ch}: gamma_hat - gamma [{unit}]")

@@ -346,3 +346,49 @@ def test_the_html_twin_holds_the_tables_and_the_figures_inline(tmp_path):
     inline = f"data:image/png;base64,{base64.b64encode(figure).decode()}"
     assert page.count(inline) == 2  # the Markdown image and the HTML one
     assert 'href="replay.html"' in page and 'src="missing.png"' in page  # left as they were
+
+
+def test_a_lost_run_is_named_in_the_figures_legends_and_leaves_the_scale(tmp_path, monkeypatch):
+    import dataclasses
+
+    import numpy as np
+    from matplotlib.figure import Figure
+    from test_viewer import fault_flight
+
+    from aero_pin.analysis import fidelity
+
+    by_plant = {}
+    for plant in fidelity.PLANTS:
+        result = fault_flight(2.0)
+        lost = plant == "multibody"
+        if lost:  # it flips: x runs away to 7 m before it stops at 1.5 s
+            keep = result.t_s <= 1.5
+            x = result.x[keep].copy()
+            x[:, 0, 0] = np.linspace(0.0, 7.0, keep.sum())
+            extra = {name: v[keep] for name, v in result.extra.items()}
+            arrays = {
+                n: getattr(result, n)[keep] for n in ("v", "u", "s", "gamma_hat", "gamma_true")
+            }
+            result = dataclasses.replace(
+                result,
+                t_s=result.t_s[keep],
+                x=x,
+                extra=extra,
+                complete=False,
+                status=TILTED,
+                **arrays,
+            )
+        metrics = {"onset_s": 1.0, "complete": not lost, "status": result.status}
+        metrics["stopped_at_s"] = float(result.t_s[-1])
+        by_plant[plant] = {"result": result, "metrics": metrics}
+    drawn = []
+    monkeypatch.setattr(fidelity, "save_figure", lambda fig, path: drawn.append(fig) or path)
+    fidelity.plot_overlay(by_plant, tmp_path / "c.png", "t")
+    fidelity.plot_rotors(by_plant, tmp_path / "r.png", "t", (np.zeros(6), np.full(6, 15.0)))
+    channels, rotors = drawn
+    assert isinstance(channels, Figure)
+    x_axes = channels.axes[0]
+    labels = [line.get_label() for line in x_axes.lines]
+    assert "multibody (lost at 1.5 s)" in labels and "paper" in labels
+    assert x_axes.get_ylim()[1] < 1.0  # the others' 0-0.6 m, not the lost run's 7 m
+    assert "multibody (lost at 1.5 s)" in [line.get_label() for line in rotors.axes[0].lines]
