@@ -18,10 +18,14 @@ import numpy as np
 
 from aero_pin import __version__
 from aero_pin.analysis.controller_variants import variant_specs, write_variants
+from aero_pin.analysis.fidelity_report import fidelity_body, variants_body
+from aero_pin.analysis.lost import is_lost, lost_cell, stop_time
 from aero_pin.analysis.plotting import channel_axis_label, plt, save_figure
 from aero_pin.analysis.progress import Progress
+from aero_pin.analysis.report_html import write_report_html
+from aero_pin.analysis.workers import add_workers_argument
 from aero_pin.cli import Command
-from aero_pin.io import atomic_write_json
+from aero_pin.io import atomic_write_json, atomic_write_text
 from aero_pin.metrics import metric_gaps, result_metrics, rms_error_after, rotor_saturation
 from aero_pin.params import CHANNELS
 from aero_pin.robot import AerialRobot, load_robot
@@ -31,6 +35,7 @@ from aero_pin.scenarios.document import scenario_document
 from aero_pin.sim.parallel import iter_runs
 from aero_pin.sim.spec import PAPER_MODEL_NOTE, RunKey, run_label, run_spec
 from aero_pin.studies import require_arm_motion_fits, require_flyable
+from aero_pin.sweep.runner import local_client
 
 PLANTS = ("paper", "rigid-lumped", "rigid-exact", "multibody")
 SCENARIOS = ("paper-exp1", "paper-exp2")
@@ -73,6 +78,7 @@ def _plant_entry(plant: str, result, wall_s: float, robot: AerialRobot) -> dict:
     saturation = rotor_saturation(result, limits)
     metrics["rotors"] = {} if saturation is None else saturation.as_dict()
     metrics["wall_time_s"] = wall_s
+    metrics["stopped_at_s"] = stop_time(result)
     return {"result": result, "metrics": metrics}
 
 
@@ -84,6 +90,12 @@ def gaps(by_plant: dict) -> dict:
         other = by_plant[reference]["metrics"]["channels"]
         out[f"{reference}_minus_{TRUTH}"] = metric_gaps(other, truth, SHOWN, GAP_METRICS)
     return out
+
+
+def _legend(plant: str, entry: dict) -> str:
+    """A plant's legend entry: its name, and for a run that was lost when it was lost."""
+    metrics = entry["metrics"]
+    return f"{plant} ({lost_cell(metrics).strip('*')})" if is_lost(metrics) else plant
 
 
 def _mark_onset(ax, onset_s: float | None) -> None:
@@ -99,9 +111,14 @@ def plot_overlay(by_plant: dict, path: Path, title: str) -> Path:
         i = CHANNELS.index(ch)
         for plant, entry in by_plant.items():
             r = entry["result"]
-            ax.plot(r.t_s, r.x[:, 0, i], lw=1.1, label=plant)
+            ax.plot(r.t_s, r.x[:, 0, i], lw=1.1, label=_legend(plant, entry))
         target = next(iter(by_plant.values()))["result"].target[0, i]
         ax.axhline(target, color="k", ls=":", lw=1, label="set-point")
+        flew = [e["result"].x[:, 0, i] for e in by_plant.values() if not is_lost(e["metrics"])]
+        if flew and len(flew) < len(by_plant):  # a lost run leaves the scale of the others
+            lo, hi = min(target, *(f.min() for f in flew)), max(target, *(f.max() for f in flew))
+            margin = 0.15 * (hi - lo) or 0.05
+            ax.set_ylim(lo - margin, hi + margin)
         _mark_onset(ax, onset)
         ax.set_ylabel(channel_axis_label(ch))
         ax.grid(alpha=0.3)
@@ -114,25 +131,42 @@ def plot_overlay(by_plant: dict, path: Path, title: str) -> Path:
 
 
 def plot_rotors(by_plant: dict, path: Path, title: str, limits_n) -> Path:
-    """Applied rotor thrusts on the rotorcraft plants, with the thrust limits and the onset."""
+    """Applied rotor thrusts as small multiples: one panel per rotor (shared axes), the
+    rotorcraft plants overlaid in each, with the thrust limits and the onset."""
     shown = [p for p in PLANTS if "rotor_thrust_n" in by_plant[p]["result"].extra]
-    fig, axes = plt.subplots(len(shown), 1, figsize=(10, 2.6 * len(shown)), sharex=True)
+    n_rotors = by_plant[shown[0]]["result"].extra["rotor_thrust_n"].shape[2]
+    cols = min(n_rotors, 4 if n_rotors % 4 == 0 else 3)
+    rows = -(-n_rotors // cols)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(3.6 * cols, 2.4 * rows + 0.6), sharex=True, sharey=True, squeeze=False
+    )
     low, high = (float(np.min(limits_n[0])), float(np.max(limits_n[1])))
     onset = next(iter(by_plant.values()))["metrics"]["onset_s"]
-    for ax, plant in zip(np.atleast_1d(axes), shown, strict=True):
-        r = by_plant[plant]["result"]
-        for k in range(r.extra["rotor_thrust_n"].shape[2]):
-            ax.plot(r.t_s, r.extra["rotor_thrust_n"][:, 0, k], lw=0.9, label=f"rotor {k + 1}")
+    for k, ax in enumerate(axes.ravel()):
+        if k >= n_rotors:
+            ax.set_visible(False)
+            continue
+        for plant in shown:
+            r = by_plant[plant]["result"]
+            ax.plot(
+                r.t_s,
+                r.extra["rotor_thrust_n"][:, 0, k],
+                lw=0.9,
+                label=_legend(plant, by_plant[plant]),
+            )
         for limit in (low, high):
             ax.axhline(limit, color="r", lw=0.8, ls=":")
-        ax.text(r.t_s[0], high, f" limit {high:g} N", va="top", fontsize=7, color="r")
         _mark_onset(ax, onset)
-        ax.set_ylabel(f"{plant}\nthrust [N]")
+        ax.set_title(f"rotor {k + 1}", fontsize=9)
         ax.grid(alpha=0.3)
-    np.atleast_1d(axes)[0].legend(fontsize=7, ncol=7)
-    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
-    fig.suptitle(title)
-    fig.tight_layout()
+    for ax in axes[:, 0]:
+        ax.set_ylabel("thrust [N]")
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
+    fig.suptitle(f"{title}: rotor thrusts (limits {low:g}-{high:g} N dotted)")
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
     return save_figure(fig, path)
 
 
@@ -144,7 +178,12 @@ def plot_estimation(by_plant: dict, path: Path, title: str) -> Path:
         i = CHANNELS.index(ch)
         for plant, entry in by_plant.items():
             r = entry["result"]
-            ax.plot(r.t_s, r.gamma_hat[:, 0, i] - r.gamma_true[:, 0, i], lw=0.9, label=plant)
+            ax.plot(
+                r.t_s,
+                r.gamma_hat[:, 0, i] - r.gamma_true[:, 0, i],
+                lw=0.9,
+                label=_legend(plant, entry),
+            )
         _mark_onset(ax, onset)
         unit = "rad/s^2" if ch == "theta" else "m/s^2"
         ax.set_ylabel(f"{'pitch' if ch == 'theta' else ch}: gamma_hat - gamma [{unit}]")
@@ -253,15 +292,39 @@ def write_fidelity(
     return {"document": document, "study": study}
 
 
+def fidelity_report(document: dict) -> str:
+    """``report.md`` of ``aero-pin fidelity``: the study's scenarios, conclusion, table and
+    figures, and the controller variants when they ran."""
+    text = f"""# Model fidelity: the same controller on plants of rising fidelity
+
+Generated by `aero-pin fidelity` (aero_pin {__version__}) for robot **{document["robot"]}**.
+Every number below is read from `fidelity.json` beside this report; every figure is in this
+folder.
+
+{fidelity_body(document, None)}"""
+    if "controller_variants" in document:
+        text += (
+            "\n## Observer or feed-forward? The controller question on the multibody plant\n\n"
+            + variants_body(document["controller_variants"])
+        )
+    return text
+
+
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
     add_robot_arguments(parser)
+    add_workers_argument(parser, "the study's runs")
     parser.add_argument("--out", required=True, type=Path, help="output folder")
 
 
 def _run(args: argparse.Namespace) -> int:
     progress = Progress()
-    write_fidelity(args.out, progress, robot=robot_from_args(args))
-    progress(f"wrote {args.out / 'fidelity.json'}")
+    robot = robot_from_args(args)
+    with local_client(args.workers) as client:
+        fidelity = write_fidelity(args.out, progress, robot=robot, client=client)
+    write_report_html(
+        atomic_write_text(args.out / "report.md", fidelity_report(fidelity["document"]))
+    )
+    progress(f"wrote {args.out / 'report.md'} (and .html) and {args.out / 'fidelity.json'}")
     return 0
 
 
