@@ -52,7 +52,9 @@ Arrays:
 * ``vf``, ``af``, ``qf``, ``rf``: the rigid-exact reaction's RNEA inputs and its result (the
   multibody plant's logged arm reaction's RNEA comes back in ``rf`` too; for one member, the
   RNEA's own output ``data.tau``);
-* ``log`` (samples, N, 36): x, v, u, s, gamma_hat, gamma_true;
+* ``ring`` (L, N, 12): the true channels of the last L samples (the sensor's delay line; L =
+  delay + 1);
+* ``log`` (samples, N, 36): x, v (the truth), u, s, gamma_hat, gamma_true;
 * ``log_extra`` (samples, N, m): the plant's and the cascade's logged signals
   (:mod:`aero_pin.plants.signals`), at the columns ``ic`` gives.
 """
@@ -84,14 +86,15 @@ from aero_pin.kernels.rotorcraft import (
     twist_at_base,
 )
 
-X1, X2, F, GAMMA_HAT, U, S, TARGET, W_FF, ARM_WRENCH = range(9)
-SIGNALS = 9
+X1, X2, F, GAMMA_HAT, U, S, TARGET, W_FF, ARM_WRENCH, MX1, MX2 = range(11)
+SIGNALS = 11
 
 (OBS_CODE, LAW_CODE, FOLD, COM_IS_ORIGIN, BASE_OFFSET, ARM_FROM_STATE, N_ARM, KIND) = range(8)
 (HAS_EXTRA, CLOSED_FORM, COM_OFFSET, HAS_FF, FF_ON, N_ROTORS) = range(8, 14)
 (COL_BASE, COL_QUAT, COL_Q_ARM, COL_THRUST, COL_RHO, COL_WRENCH, COL_AREF) = range(14, 21)
 (ROTOR_LAG, COL_THRUST_CMD) = range(21, 23)
-ARM_Q = 23
+(SENSING, SENSE_DELAY, SENSE_EVERY, MEAS, COL_MEAS) = range(23, 28)
+ARM_Q = 28
 """Integer constants: the observer's and the law's codes, the fold mode, whether the channel
 point is the base origin, whether the logged base position is ``Q - R c_airframe`` (rigid
 bodies with an offset CoM), whether the logged arm angles come from the state (else from the
@@ -102,8 +105,11 @@ driver at each :data:`FEEDFORWARD` pause) whether it returned one, the number of
 first column in ``log_extra`` of each logged signal (the base position and attitude, the arm
 angles, the rotor thrusts and effectiveness, the arm wrench, the attitude reference: the
 schema :mod:`aero_pin.plants.signals`); whether the rotors lag their command (the vehicle
-plant's rotor dynamics) and the column of the commanded thrusts; from :data:`ARM_Q` the arm's
-q indices (n_arm), then its v indices (n_arm)."""
+plant's rotor dynamics) and the column of the commanded thrusts; whether the parts see a
+measured state (the vehicle plant's sensing), its delay and interval in samples, the ``sig``
+row of the measured positions (:data:`MX1`, or :data:`X1` itself without sensing; the rates
+the next row) and the measured channels' log column; from :data:`ARM_Q` the arm's q indices
+(n_arm), then its v indices (n_arm)."""
 
 GIVEN_COMMAND = -1
 """The law code of a period whose commanded thrusts are given in ``command`` (no cascade
@@ -207,6 +213,10 @@ def pack_model(
     ic[COL_AREF] = columns["attitude_reference_rad"].start
     ic[ROTOR_LAG] = model.rotor_lag
     ic[COL_THRUST_CMD] = columns["rotor_thrust_cmd_n"].start
+    ic[SENSING] = model.sensing
+    ic[SENSE_DELAY], ic[SENSE_EVERY] = model.sense_delay_steps, model.sense_every_steps
+    ic[MEAS] = MX1 if model.sensing else X1
+    ic[COL_MEAS] = columns["measured_channels"].start
     ic[ARM_Q : ARM_Q + n_arm] = model.arm_q_idx
     ic[ARM_Q + n_arm :] = model.arm_v_idx
     pc = np.zeros(float_count(n_rotors))
@@ -224,10 +234,14 @@ wrench the stage's ABA is given (:data:`TOTAL`)."""
 
 
 @njit(cache=True, inline="always")
-def sample_observe(k, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_state, log_extra):
-    """Sample ``k`` up to the control law: the measured channels and the drift f into
-    ``sig``, the poses, the observer's estimate (from the second sample on) and, when the
-    sample is logged (``row >= 0``), the attitude reference the law will use.
+def sample_observe(
+    k, i, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_state, ring, sensor, log_extra
+):
+    """Sample ``k`` up to the control law: the true channels into ``sig`` (and, with sensing,
+    the measured ones: the true ones of ``ring`` ``delay`` samples back, plus the sensor row
+    ``sensor[i]``, held between sensor samples), the drift f of the measured rates, the
+    poses, the observer's estimate (from the second sample on) and, when the sample is
+    logged (``row >= 0``), the attitude reference the law will use.
 
     Args:
         k: the sample. row: its log row, or -1 when it is not logged.
@@ -244,6 +258,9 @@ def sample_observe(k, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_
             for j in range(3):
                 x1[b, j] = com[b, j]
                 x2[b, j] = vcom[b, j]
+    if ic[SENSING] != 0:
+        _measure(k, i, ic, sig, ring, sensor)
+    x2 = sig[ic[MEAS] + 1]  # what the parts see from here on
     drift_batch(pc[GYRO : GYRO + 6], pc[GRAVITY], x2, f)
     if k > 0:
         gain = pc[GAIN : GAIN + 6]
@@ -254,6 +271,27 @@ def sample_observe(k, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_
             log_extra[row, b, aref] = ref[0, b, 0]
             log_extra[row, b, aref + 1] = ref[0, b, 1]
             log_extra[row, b, aref + 2] = sig[TARGET, b, 5]
+
+
+@njit(cache=True, inline="always")
+def _measure(k, i, ic, sig, ring, sensor):
+    """The sensor: the true channels of sample k into ``ring`` (slot k mod its length), and
+    at a sensor sample the measured channels ``sig[MX1], sig[MX2]``: the true ones of sample
+    ``max(k - delay, 0)`` plus ``sensor[i]`` (one row, or one per member); held otherwise."""
+    slots = ring.shape[0]
+    slot = k % slots
+    for b in range(ring.shape[1]):
+        for c in range(6):
+            ring[slot, b, c] = sig[X1, b, c]
+            ring[slot, b, 6 + c] = sig[X2, b, c]
+    if k % ic[SENSE_EVERY] != 0:
+        return
+    source = max(k - ic[SENSE_DELAY], 0) % slots
+    for b in range(ring.shape[1]):
+        m = b if sensor.shape[1] > 1 else 0
+        for c in range(6):
+            sig[MX1, b, c] = ring[source, b, c] + sensor[i, m, c]
+            sig[MX2, b, c] = ring[source, b, 6 + c] + sensor[i, m, 6 + c]
 
 
 @njit(cache=True, inline="always")
@@ -277,7 +315,7 @@ def sample_command(
         allocation_t, inertia: the plant's thrust-to-force map (n, nv) and rigid inertia.
         thrust, wrench, extra: out, as :func:`aero_pin.kernels.rotorcraft.prepare_batch`.
     """
-    x1, x2, n_rotors = sig[X1], sig[X2], ic[N_ROTORS]
+    x1, x2, n_rotors = sig[ic[MEAS]], sig[ic[MEAS] + 1], ic[N_ROTORS]
     if ic[LAW_CODE] != GIVEN_COMMAND:
         cascade_into(
             ic[LAW_CODE], law_p, cascade_c, has_w, sig[W_FF] if has_w else x1, x1, x2,
@@ -337,6 +375,7 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, command, thrust, log, lo
     else:
         base[:] = Q[:, :3]
     rotor, rho_at, cmd_at = ic[COL_THRUST], ic[COL_RHO], ic[COL_THRUST_CMD]
+    seen, meas_at = ic[MEAS], ic[COL_MEAS]
     for b in range(n):
         for c in range(3):
             log_extra[row, b, ic[COL_BASE] + c] = base[b, c]
@@ -350,6 +389,9 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, command, thrust, log, lo
         for c in range(ic[N_ROTORS]):
             log_extra[row, b, rotor + c] = thrust[b, 0, c]
             log_extra[row, b, cmd_at + c] = command[b, c]
+        for c in range(6):
+            log_extra[row, b, meas_at + c] = sig[seen, b, c]
+            log_extra[row, b, meas_at + 6 + c] = sig[seen + 1, b, c]
             log_extra[row, b, rho_at + c] = rho[i, 0, c]
 
 
@@ -513,20 +555,23 @@ class LoopData(NamedTuple):
     com: np.ndarray
     vcom: np.ndarray
     acom: np.ndarray
+    ring: np.ndarray
     log: np.ndarray
     log_extra: np.ndarray
 
 
 class LoopChunk(NamedTuple):
     """The time-only stage tables of one chunk of samples: effectiveness ``rho`` (C, 3, n),
-    ``additive`` (C, 3, M, 6), the rigid body's ``torque`` (C, 3), the scripted ``arm``
-    (C, 3, 3 n_arm) and the ``servo`` reference (C, 3, n_arm)."""
+        ``additive`` (C, 3, M, 6), the rigid body's ``torque`` (C, 3), the scripted ``arm``
+        (C, 3, 3 n_arm), the ``servo`` reference (C, 3, n_arm) and the ``sensor`` noise and bias of
+    each sample (C, M, 12)."""
 
     rho: np.ndarray
     additive: np.ndarray
     torque: np.ndarray
     arm: np.ndarray
     servo: np.ndarray
+    sensor: np.ndarray
 
 
 @njit(cache=True)
@@ -568,16 +613,17 @@ def run_chunk(k_first, k_stop, n, every, first_row, check_every, constants, data
     ic, pc, obs_c, cascade_c, allocation_t, inertia, input_rows = borrowed(constants)
     (
         Q, V, sig, command, ref, poses, obs_state, law_p, stage_cmd, rotor_w, thrust, wrench,
-        extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, log, log_extra,
+        extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, ring, log, log_extra,
     ) = borrowed(data)  # fmt: skip
-    rho, additive, torque, arm, servo = borrowed(chunk)
+    rho, additive, torque, arm, servo, sensor = borrowed(chunk)
     kind = ic[KIND]
     for k in range(k_first, k_stop):
         i = k - k_first
         row = k // every - first_row if every > 0 and k % every == 0 else -1
         sample_observe(
-            k, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_state, log_extra
-        )
+            k, i, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_state, ring, sensor,
+            log_extra,
+        )  # fmt: skip
         if k > 0 and (k - 1) % check_every == 0:
             yield CHECK
         if ic[HAS_FF] != 0:

@@ -93,6 +93,8 @@ def _vehicle(scenario, seeds, params, robot) -> Plant:
         robot,
         sized_nominal_vehicle(robot),
         rotor_dynamics=scenario.rotor_dynamics,
+        sensing=scenario.sensing,
+        sensor_seeds=seeds,
         **_rotorcraft_options(scenario, seeds),
     )
 

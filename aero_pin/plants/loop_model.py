@@ -64,6 +64,9 @@ class RotorcraftModel:
             ``rotor_tau_up_s``, ``rotor_tau_down_s`` [s], ``rotor_slew_rad_s2`` [rad/s^2]
             (0: none), and per rotor ``rotor_thrust_coeff`` [N s^2/rad^2],
             ``rotor_speed_min_rad_s`` and ``rotor_speed_max_rad_s`` (n,) [rad/s].
+        sensing: the controller and observer see a measured state (the vehicle plant's
+            ``[sensing]``, :mod:`aero_pin.vehicle.sensing`), delayed by
+            ``sense_delay_steps`` samples and updated every ``sense_every_steps``.
     """
 
     kind: int
@@ -97,6 +100,9 @@ class RotorcraftModel:
     rotor_thrust_coeff: np.ndarray | None = None
     rotor_speed_min_rad_s: np.ndarray | None = None
     rotor_speed_max_rad_s: np.ndarray | None = None
+    sensing: bool = False
+    sense_delay_steps: int = 0
+    sense_every_steps: int = 1
 
     @property
     def n_arm(self) -> int:

@@ -27,7 +27,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from aero_pin.exceptions import DimensionError
+from aero_pin.exceptions import ConfigError, DimensionError
 from aero_pin.kernels import lie_group
 from aero_pin.kernels import rotorcraft_generator as kernels
 from aero_pin.kernels.observers import NONE as NO_OBSERVER
@@ -109,7 +109,7 @@ LAW_SIGNALS = ("attitude_reference_rad",)
 class Chunks:
     """The plant's time-only stage tables a chunk at a time (or one period at a time), with
     stand-ins for the tables it does not have (healthy rotors, no additive terms, no torque,
-    no servo)."""
+    no servo, a noiseless sensor)."""
 
     def __init__(self, plant, n_batch: int) -> None:
         self.tables = plant.stage_tables()
@@ -122,6 +122,7 @@ class Chunks:
             "rho": np.ones((self.size, 3, n)),
             "torque": np.zeros((self.size, 3)),
             "servo": np.zeros((self.size, 3, 0)),
+            "sensor": np.zeros((self.size, 1, 12)),
         }
         self._no_additive = np.zeros((self.size, 0, 1, 6))
 
@@ -134,10 +135,11 @@ class Chunks:
         return self._chunk(lambda table: table.stages(k)[None], 1)
 
     def _chunk(self, read, size: int) -> kernels.LoopChunk:
-        tables = self.tables
+        tables = {"sensor": None, **self.tables}
         out = {"arm": read(tables["arm"])}
         for name, stand_in in self._stand_ins.items():
-            out[name] = stand_in[:size] if tables[name] is None else read(tables[name])
+            table = tables[name]
+            out[name] = stand_in[:size] if table is None else read(table)
         if tables["additive"] is None:
             out["additive"] = self._no_additive[:size]
         else:
@@ -266,6 +268,12 @@ class PeriodRunner:
     ) -> None:
         self.plant = plant
         model = plant.loop_model()
+        if law.code == GIVEN_COMMAND and model.sensing:
+            raise ConfigError(
+                f"the {plant.name} plant's [sensing] runs in the compiled closed loop only (the "
+                "shipped cascade with a compiled observer); a controller or observer of your "
+                "own, or a plant stepped from Python, would see the true state: drop [sensing]"
+            )
         self.model = model
         nv = plant.model.nv
         self.columns = signals.columns(model.n_arm, model.n_rotors)
@@ -297,7 +305,7 @@ class PeriodRunner:
             np.zeros((n_batch, n_full)),
             np.tile(pin.neutral(full), (n_batch, 1)) if exact else np.zeros((n_batch, 0)),
             results["tau"], results["com"], results["vcom"], results["acom"],
-            log,
+            np.zeros((model.sense_delay_steps + 1, n_batch, 12)), log,
             np.empty((log.shape[0], n_batch, signals.extra_floats(model.n_arm, model.n_rotors))),
         )  # fmt: skip
         self.pauses = Pauses(self.data, row_lists)

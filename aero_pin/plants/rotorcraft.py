@@ -279,7 +279,7 @@ class RotorcraftPlant(Plant[RotorcraftState]):
             "has_extra": self._additive is not None and self._fold_mode == kernels.FOLD_EXTRA,
         }
 
-    def stage_tables(self) -> dict[str, StageTable | None]:
+    def stage_tables(self) -> dict[str, Any]:
         """The plant's time-only stage tables: effectiveness ``rho``, ``additive``
         accelerations, scripted ``arm`` motion, the rigid body's ``torque`` and the
         multibody ``servo`` reference (None for one the plant does not have). The generator

@@ -62,6 +62,13 @@ ROTORCRAFT_SIGNALS = (
         "the arm's reaction on the airframe, body frame, about the airframe CoM",
     ),
     Signal(
+        "measured_channels",
+        12,
+        "m, rad, m/s, rad/s",
+        "the channels the controller and observer saw: positions, then rates (the truth "
+        "without sensing)",
+    ),
+    Signal(
         "attitude_reference_rad",
         3,
         "rad",

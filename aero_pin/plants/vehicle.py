@@ -4,7 +4,10 @@ The top rung of the fidelity ladder. It is :class:`~aero_pin.plants.multibody.Mu
 with the effects a scenario switches on, each in the compiled period (one kernel branch each):
 
 * rotor dynamics (``[rotor_dynamics]``, :mod:`aero_pin.vehicle.rotor_dynamics`): each rotor's
-  speed lags its command; the state then carries the rotor speeds.
+  speed lags its command; the state then carries the rotor speeds;
+* sensing (``[sensing]``, :mod:`aero_pin.vehicle.sensing`): the controller and the observer
+  see the state delayed, sampled, noisy and with a walking gyro bias (the log's ``x`` and
+  ``v`` stay the truth, ``measured_channels`` is what they saw).
 
 With every effect off the run is the multibody plant's, bit for bit (tested).
 
@@ -16,27 +19,35 @@ vehicle that starts in hover starts without an actuator transient.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-from aero_pin.coupling.arm_motion import CycloidMotion
-from aero_pin.disturbances import Disturbance, FaultModel
 from aero_pin.params import ChannelVehicle
 from aero_pin.plants.loop_model import read_only
-from aero_pin.plants.multibody import DEFAULT_SERVO_BANDWIDTH_RAD_S, MultibodyPlant
+from aero_pin.plants.multibody import MultibodyPlant
 from aero_pin.robot.loader import AerialRobot
 from aero_pin.vehicle.rotor_dynamics import RotorDynamics
+from aero_pin.vehicle.sensing import Sensing, SensorNoise
 
 
 class VehiclePlant(MultibodyPlant):
     """``vehicle``: the multibody plant with the effects of a real vehicle.
 
     Args:
-        robot, params, fault, noise, arm_motion, dt_s, duration_s, servo_bandwidth_rad_s:
-            as :class:`~aero_pin.plants.multibody.MultibodyPlant`.
+        robot, params: as :class:`~aero_pin.plants.multibody.MultibodyPlant`.
         rotor_dynamics: the rotors' speed lag, or None for ideal rotors (thrust as
             commanded).
+        sensing: what the controller and observer see, or None for the true state.
+        sensor_seeds: one seed per batch member for the sensor's noise (default: 0 for
+            every member, as many as the run has members).
+        **options: the multibody plant's other options (``fault``, ``noise``,
+            ``arm_motion``, ``dt_s``, ``duration_s``, ``servo_bandwidth_rad_s``).
+
+    Raises:
+        ConfigError: the sensing does not fit the run's timing
+            (:meth:`aero_pin.vehicle.sensing.Sensing.steps`).
     """
 
     name = "vehicle"
@@ -45,18 +56,23 @@ class VehiclePlant(MultibodyPlant):
         self,
         robot: AerialRobot,
         params: ChannelVehicle | None = None,
-        fault: FaultModel | None = None,
-        noise: Disturbance | None = None,
-        arm_motion: CycloidMotion | None = None,
-        dt_s: float = 1e-3,
-        duration_s: float = 20.0,
-        servo_bandwidth_rad_s: float = DEFAULT_SERVO_BANDWIDTH_RAD_S,
+        *,
         rotor_dynamics: RotorDynamics | None = None,
+        sensing: Sensing | None = None,
+        sensor_seeds: Sequence[int] = (0,),
+        **options: Any,
     ) -> None:
-        super().__init__(
-            robot, params, fault, noise, arm_motion, dt_s, duration_s, servo_bandwidth_rad_s
-        )
+        super().__init__(robot, params, **options)
         self.rotor_dynamics = rotor_dynamics
+        self.sensing = sensing
+        self._sensor_steps = (0, 1) if sensing is None else sensing.steps(self.timing)
+        self._sensor: SensorNoise | None = None
+        if sensing is not None and sensing.noisy:
+            self._sensor = SensorNoise(sensing, sensor_seeds, self.dt_s)
+
+    def stage_tables(self) -> dict[str, Any]:
+        """The multibody plant's tables and the sensor's noise and bias (``sensor``)."""
+        return {**super().stage_tables(), "sensor": self._sensor}
 
     def hover_rotor_speeds(self) -> np.ndarray:
         """The rotor speeds (n,) [rad/s] of the least-norm static hover thrusts (``m g`` on
@@ -78,6 +94,9 @@ class VehiclePlant(MultibodyPlant):
 
     def _model_fields(self) -> dict[str, Any]:
         fields = super()._model_fields()
+        if self.sensing is not None:
+            delay, every = self._sensor_steps
+            fields |= {"sensing": True, "sense_delay_steps": delay, "sense_every_steps": every}
         lag = self.rotor_dynamics
         if lag is None:
             return fields

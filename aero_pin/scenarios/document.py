@@ -122,6 +122,8 @@ def scenario_document(scenario: Scenario) -> dict[str, Any]:
     }
     if scenario.rotor_dynamics is not None:  # absent: ideal rotors (the paper's scenarios)
         document["rotor_dynamics"] = scenario.rotor_dynamics.to_table()
+    if scenario.sensing is not None:  # absent: the true state (the paper's scenarios)
+        document["sensing"] = scenario.sensing.to_table()
     return document
 
 

@@ -80,6 +80,7 @@ from aero_pin.exceptions import (
 from aero_pin.io import load_toml, read_text
 from aero_pin.scenarios.schema import Scenario
 from aero_pin.vehicle.rotor_dynamics import RotorDynamics
+from aero_pin.vehicle.sensing import Sensing
 
 _TABLES: dict[str, tuple[str, ...]] = {
     "initial": ("position", "velocity"),
@@ -89,6 +90,7 @@ _TABLES: dict[str, tuple[str, ...]] = {
     "arm_term": ("reading", "amplitude", "start_s", "end_s"),
     "arm_motion": ("q0_deg", "qf_deg", "q0_rad", "qf_rad", "start_s", "duration_s", "fit"),
     "rotor_dynamics": tuple(f.name for f in dataclasses.fields(RotorDynamics)),
+    "sensing": tuple(f.name for f in dataclasses.fields(Sensing)),
 }
 _TOP_KEYS = ("name", "description", "duration_s", "control_rate_hz", "seed", *_TABLES)
 TABLE_KEYS: dict[str, tuple[str, ...]] = dict(_TABLES)
@@ -324,13 +326,16 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>", name: str =
         kwargs["arm_motion"] = CycloidMotion(**motion)
     except ConfigError as err:
         reader.fail(f"[arm_motion]: {err}")
-    if "rotor_dynamics" in data:
-        try:
-            kwargs["rotor_dynamics"] = RotorDynamics.from_table(
-                reader.table(data, "rotor_dynamics")
-            )
-        except (ConfigError, TypeError) as err:
-            reader.fail(str(err))
+    effects: dict[str, type[RotorDynamics] | type[Sensing]] = {
+        "rotor_dynamics": RotorDynamics,
+        "sensing": Sensing,
+    }
+    for key, effect in effects.items():  # the vehicle plant's; absent: off
+        if key in data:
+            try:
+                kwargs[key] = effect.from_table(reader.table(data, key))
+            except (ConfigError, TypeError) as err:
+                reader.fail(str(err))
     try:
         return Scenario(**kwargs)
     except (ConfigError, UnknownNameError) as err:

@@ -37,6 +37,7 @@ from aero_pin.limits import MAX_DISTANCE_M
 from aero_pin.params import ChannelVehicle, VehicleParams
 from aero_pin.timing import Timing
 from aero_pin.vehicle.rotor_dynamics import RotorDynamics
+from aero_pin.vehicle.sensing import Sensing
 
 _ZERO6 = (0.0,) * 6
 
@@ -70,6 +71,8 @@ class Scenario:
         seed: default noise seed (batch member seeds are passed to :meth:`disturbance`).
         rotor_dynamics: the vehicle plant's rotor speed lag (``[rotor_dynamics]``), or None
             for ideal rotors (every other plant ignores it).
+        sensing: what the vehicle plant's controller and observer see (``[sensing]``), or
+            None for the true state (every other plant ignores it).
     """
 
     name: str
@@ -92,6 +95,7 @@ class Scenario:
     seed: int = 0
     arm_motion_fit: str = "first-joints"
     rotor_dynamics: RotorDynamics | None = None
+    sensing: Sensing | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.name, str) and self.name):
@@ -132,6 +136,10 @@ class Scenario:
             raise ConfigError(
                 f"Scenario.rotor_dynamics = {self.rotor_dynamics!r} is not a RotorDynamics"
             )
+        if self.sensing is not None:
+            if not isinstance(self.sensing, Sensing):
+                raise ConfigError(f"Scenario.sensing = {self.sensing!r} is not a Sensing")
+            self.sensing.steps(self.timing)  # the delay and rate fit the run
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"Scenario.seed = {self.seed!r} is not allowed: need an int >= 0")
 

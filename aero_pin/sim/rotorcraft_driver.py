@@ -99,11 +99,12 @@ def run_rotorcraft(
     feedforward = parts.feedforward
     status = ""
     X1, X2, W_FF, FF_ON = kernels.X1, kernels.X2, kernels.W_FF, kernels.FF_ON
+    seen = int(ints[kernels.MEAS])  # the rows the law sees (measured with sensing)
 
     def loop_event(event: int, k: int) -> bool:
         nonlocal status
         if event == kernels.FEEDFORWARD:  # the law's own call, at its sample k
-            w = feedforward(k, sig[X1], sig[X2])
+            w = feedforward(k, sig[seen], sig[seen + 1])
             ints[FF_ON] = w is not None
             if w is not None:
                 sig[W_FF] = w

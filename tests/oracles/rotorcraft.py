@@ -180,6 +180,7 @@ class PythonGlue:
             "rotor_thrust_cmd_n": as_thrusts(u, self.n_rotors),
             "rotor_effectiveness": _rows(inputs.effectiveness[0], state[0].shape[0]),
             "arm_wrench_body": self._arm_wrench(state, inputs, a1),
+            "measured_channels": np.concatenate(self.channels(state), axis=1),
         }
 
 
