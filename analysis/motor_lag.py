@@ -1,8 +1,8 @@
-"""``aero-pin motor-lag``: how much rotor lag the shipped controller survives on the vehicle.
+"""``aero-pin motor-lag``: how much rotor lag and sensing delay the shipped controller survives.
 
 The shipped cascade (NFTSMC + FTO, gains sized for the robot) flies the ``vehicle`` plant
-with its rotors lagging their command (:mod:`aero_pin.vehicle.rotor_dynamics`), one run per
-time constant, in two scenarios:
+with its rotors lagging their command (:mod:`aero_pin.vehicle.rotor_dynamics`) or its state
+seen late (:mod:`aero_pin.vehicle.sensing`), one run per case, in two scenarios:
 
 * ``hover-swing``: noise-free hover at the set-point with one arm swing (``paper-exp1``'s
   target and arm motion, started at 1 s; no fault, no lumped term, no noise), 10 s; the pitch
@@ -35,20 +35,29 @@ from aero_pin.sim.parallel import run_specs
 from aero_pin.sim.result import SimResult
 from aero_pin.sim.spec import RunSpec, run_spec
 from aero_pin.vehicle.rotor_dynamics import RotorDynamics
+from aero_pin.vehicle.sensing import Sensing
 
-LAGS_S: tuple[tuple[float, float] | None, ...] = (
-    None,
-    (0.0125, 0.0125),
-    (0.0125, 0.025),
-    (0.025, 0.025),
-    (0.03, 0.03),
-    (0.04, 0.04),
-    (0.05, 0.05),
-    (0.072, 0.072),
+Lag = tuple[float, float] | None
+"""Rotor time constants (up, down) [s], or None for ideal rotors."""
+
+CASES: tuple[tuple[Lag, float], ...] = (
+    (None, 0.0),
+    ((0.0125, 0.0125), 0.0),
+    ((0.0125, 0.025), 0.0),
+    ((0.025, 0.025), 0.0),
+    ((0.03, 0.03), 0.0),
+    ((0.04, 0.04), 0.0),
+    ((0.05, 0.05), 0.0),
+    ((0.072, 0.072), 0.0),
+    (None, 0.01),
+    (None, 0.02),
+    ((0.05, 0.05), 0.01),
 )
-"""The rotor time constants (up, down) [s] flown; None: ideal rotors. 50 ms is about PX4's
-SIH simulator's (its ``SIH_T_TAU`` default), 72 ms a small quadrotor's, as the issue that
-asked for this study quoted them."""
+"""The cases flown: the rotor time constants and the sensing delay [s]. 50 ms is about
+PX4's SIH simulator's motor time constant (its ``SIH_T_TAU`` default), 72 ms a small
+quadrotor's; 50 ms with a 10 ms delay is a PX4-like vehicle."""
+LAGS_S = tuple(lag for lag, delay in CASES if delay == 0.0)
+"""The rotor time constants flown without delay."""
 
 WINDOWS_S = {"hover-swing": (5.0, 10.0), "paper-exp1": (4.0, 8.0)}
 """The window [s] of each scenario's pitch peak to peak."""
@@ -72,25 +81,28 @@ def scenarios() -> dict[str, Scenario]:
     return {"hover-swing": hover, "paper-exp1": dataclasses.replace(exp1, duration_s=8.0)}
 
 
-def lag_label(lag: tuple[float, float] | None) -> str:
-    """``none``, ``25 ms`` or ``12.5 ms up / 25 ms down``."""
+def lag_label(lag: Lag, delay_s: float = 0.0) -> str:
+    """``none``, ``25 ms``, ``12.5 ms up / 25 ms down``, ``none, delay 10 ms``."""
     if lag is None:
-        return "none"
-    up, down = (f"{1e3 * t:g} ms" for t in lag)
-    return up if lag[0] == lag[1] else f"{up} up / {down} down"
+        text = "none"
+    else:
+        up, down = (f"{1e3 * t:g} ms" for t in lag)
+        text = up if lag[0] == lag[1] else f"{up} up / {down} down"
+    return text if delay_s == 0.0 else f"{text}, delay {1e3 * delay_s:g} ms"
 
 
-def study_specs(robot=None) -> list[tuple[str, tuple[float, float] | None, RunSpec]]:
-    """``(scenario, lag, spec)`` of every run."""
+def study_specs(robot=None) -> list[tuple[str, Lag, float, RunSpec]]:
+    """``(scenario, lag, delay, spec)`` of every run."""
     out = []
     for name, scenario in scenarios().items():
-        for lag in LAGS_S:
-            dynamics = None if lag is None else RotorDynamics(*lag)
-            flown = dataclasses.replace(scenario, rotor_dynamics=dynamics)
-            spec = run_spec(
-                flown, plant="vehicle", controller="nftsmc", observer="fto", robot=robot
+        for lag, delay in CASES:
+            flown = dataclasses.replace(
+                scenario,
+                rotor_dynamics=None if lag is None else RotorDynamics(*lag),
+                sensing=Sensing(delay_s=delay) if delay else None,
             )
-            out.append((name, lag, spec))
+            spec = run_spec(flown, "vehicle", "nftsmc", "fto", robot=robot)
+            out.append((name, lag, delay, spec))
     return out
 
 
@@ -122,7 +134,7 @@ def _cell(entry: dict) -> str:
 def table_markdown(rows: list[dict]) -> str:
     """The study's table: one row per lag, a pitch peak to peak (or "lost at") per scenario."""
     lines = [
-        "| rotor time constant | hover after an arm swing: pitch p2p, 5-10 s (mrad) "
+        "| rotor time constant, sensing delay | hover after an arm swing: pitch p2p, 5-10 s (mrad) "
         "| paper-exp1: pitch p2p, 4-8 s (mrad) | paper-exp1: position error at 8 s (mm) |",
         "|---|---|---|---|",
     ]
@@ -143,6 +155,15 @@ complete run above it is "a limit cycle" (chosen: ten times the attitude noise a
 vehicle's estimator shows at rest is a visible oscillation)."""
 
 
+def _outcome(row: dict) -> str:
+    """One case in words: held / limit cycle with its number, or lost with its time."""
+    kind = verdict(row)
+    if kind == "lost":
+        where = next(s for s in WINDOWS_S if not row[s]["complete"])
+        return f"lost ({where}, at {row[where]['lost_at_s']:.2f} s)"
+    return f"{kind} ({row['hover-swing']['pitch_p2p_mrad']:.3g} mrad in hover)"
+
+
 def verdict(row: dict) -> str:
     """``held``, ``limit cycle`` or ``lost`` for one lag (module docstring)."""
     if not all(row[s]["complete"] for s in WINDOWS_S):
@@ -152,7 +173,7 @@ def verdict(row: dict) -> str:
 
 def conclusion(rows: list[dict]) -> str:
     """Where the controller stops, from the numbers."""
-    lagged = [r for r in rows if r["lag_s"] is not None]
+    lagged = [r for r in rows if r["lag_s"] is not None and not r["delay_s"]]
     by_verdict: dict[str, list[dict]] = {"held": [], "limit cycle": [], "lost": []}
     for row in lagged:
         by_verdict[verdict(row)].append(row)
@@ -183,10 +204,13 @@ def conclusion(rows: list[dict]) -> str:
             f"From {first['lag']} on it loses the vehicle ({where[0]}: "
             f"{first[where[0]]['status']})."
         )
+    for row in rows:
+        if row["delay_s"]:
+            parts.append(f"With {row['lag']}: {_outcome(row)}.")
     parts.append(
         "The cascade's bandwidth rule (docs/design.md 4.9) looks at the control period only, "
-        "not at the actuator: these numbers are what that rule gives on a vehicle whose rotors "
-        "lag."
+        "not at the actuator or the sensor: these numbers are what that rule gives on a vehicle "
+        "whose rotors lag and whose state arrives late."
     )
     return " ".join(parts)
 
@@ -195,10 +219,11 @@ def write_motor_lag(out_dir: Path, progress=None, robot=None, client=None) -> di
     """Run the study and write ``motor_lag.json`` and ``motor_lag.md`` in ``out_dir``."""
     out_dir.mkdir(parents=True, exist_ok=True)
     planned = study_specs(robot)
-    results = run_specs([spec for _, _, spec in planned], robot, client, progress)
+    results = run_specs([spec for *_, spec in planned], robot, client, progress)
     by_lag: dict[str, dict] = {}
-    for (name, lag, _), (result, _) in zip(planned, results, strict=True):
-        row = by_lag.setdefault(lag_label(lag), {"lag": lag_label(lag), "lag_s": lag})
+    for (name, lag, delay, _), (result, _) in zip(planned, results, strict=True):
+        label = lag_label(lag, delay)
+        row = by_lag.setdefault(label, {"lag": label, "lag_s": lag, "delay_s": delay})
         row[name] = measure(result, WINDOWS_S[name])
     rows = list(by_lag.values())
     document = {

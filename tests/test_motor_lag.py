@@ -6,8 +6,8 @@ from __future__ import annotations
 import re
 
 from aero_pin.analysis.motor_lag import (
+    CASES,
     HELD_MRAD,
-    LAGS_S,
     WINDOWS_S,
     conclusion,
     lag_label,
@@ -28,8 +28,11 @@ def _entry(p2p=None, lost_at=None):
     }
 
 
-def _row(lag, hover, exp1):
-    return {"lag": lag_label(lag), "lag_s": lag, "hover-swing": hover, "paper-exp1": exp1}
+def _row(lag, hover, exp1, delay=0.0):
+    return {
+        "lag": lag_label(lag, delay), "lag_s": lag, "delay_s": delay, "hover-swing": hover,
+        "paper-exp1": exp1,
+    }  # fmt: skip
 
 
 ROWS = [
@@ -39,11 +42,13 @@ ROWS = [
     _row((0.025, 0.025), _entry(8.6), _entry(20.0)),
     _row((0.04, 0.04), _entry(1200.0), _entry(150.0)),
     _row((0.05, 0.05), _entry(lost_at=7.0), _entry(lost_at=3.9)),
+    _row(None, _entry(5.3), _entry(8.1), 0.02),
 ]
 
 
 def test_each_lag_gets_its_verdict_from_its_numbers():
-    assert [verdict(r) for r in ROWS[1:]] == ["held", "held", "held", "limit cycle", "lost"]
+    verdicts = [verdict(r) for r in ROWS[1:]]
+    assert verdicts == ["held", "held", "held", "limit cycle", "lost", "held"]
     assert HELD_MRAD == 10.0
 
 
@@ -52,11 +57,12 @@ def test_the_conclusion_names_the_longest_held_lag_and_the_first_lost_one():
     assert "up to a rotor time constant of 25 ms (8.6 mrad)" in text
     assert "oscillation at 40 ms (1.2e+03 mrad)" in text
     assert "From 50 ms on it loses the vehicle (hover-swing: diverged" in text
+    assert "With none, delay 20 ms: held (5.3 mrad in hover)." in text
 
 
 def test_a_lost_run_shows_when_it_was_lost_and_no_number():
     table = table_markdown(ROWS)
-    last = table.splitlines()[-1]
+    last = table.splitlines()[-2]
     assert last == "| 50 ms | lost at 7.00 s | lost at 3.90 s | lost at 3.90 s |"
     assert not re.search(r"\| *\|", table)  # no empty cell
     assert "None" not in table and "nan" not in table
@@ -64,8 +70,9 @@ def test_a_lost_run_shows_when_it_was_lost_and_no_number():
 
 def test_the_study_flies_every_lag_in_both_scenarios_on_the_vehicle():
     planned = study_specs()
-    assert len(planned) == len(LAGS_S) * len(WINDOWS_S)
-    assert {spec.plant for _, _, spec in planned} == {"vehicle"}
-    lags = {lag: spec.scenario.rotor_dynamics for _, lag, spec in planned}
-    assert lags[None] is None
-    assert lags[(0.0125, 0.025)].time_constant_down_s == 0.025
+    assert len(planned) == len(CASES) * len(WINDOWS_S)
+    assert {spec.plant for *_, spec in planned} == {"vehicle"}
+    flown = {(lag, delay): spec.scenario for _, lag, delay, spec in planned}
+    assert flown[(None, 0.0)].rotor_dynamics is None and flown[(None, 0.0)].sensing is None
+    assert flown[((0.0125, 0.025), 0.0)].rotor_dynamics.time_constant_down_s == 0.025
+    assert flown[((0.05, 0.05), 0.01)].sensing.delay_s == 0.01
