@@ -67,6 +67,7 @@ import numpy as np
 from numba import njit
 
 from aero_pin.kernels import lie_group
+from aero_pin.kernels.air import drag_accel
 from aero_pin.kernels.borrowed import borrowed
 from aero_pin.kernels.cascade import cascade_into
 from aero_pin.kernels.lie_group import ACC, V_NEXT, VEL, stage
@@ -93,8 +94,8 @@ SIGNALS = 11
 (HAS_EXTRA, CLOSED_FORM, COM_OFFSET, HAS_FF, FF_ON, N_ROTORS) = range(8, 14)
 (COL_BASE, COL_QUAT, COL_Q_ARM, COL_THRUST, COL_RHO, COL_WRENCH, COL_AREF) = range(14, 21)
 (ROTOR_LAG, COL_THRUST_CMD) = range(21, 23)
-(SENSING, SENSE_DELAY, SENSE_EVERY, MEAS, COL_MEAS) = range(23, 28)
-ARM_Q = 28
+(SENSING, SENSE_DELAY, SENSE_EVERY, MEAS, COL_MEAS, AERO) = range(23, 29)
+ARM_Q = 29
 """Integer constants: the observer's and the law's codes, the fold mode, whether the channel
 point is the base origin, whether the logged base position is ``Q - R c_airframe`` (rigid
 bodies with an offset CoM), whether the logged arm angles come from the state (else from the
@@ -108,7 +109,8 @@ schema :mod:`aero_pin.plants.signals`); whether the rotors lag their command (th
 plant's rotor dynamics) and the column of the commanded thrusts; whether the parts see a
 measured state (the vehicle plant's sensing), its delay and interval in samples, the ``sig``
 row of the measured positions (:data:`MX1`, or :data:`X1` itself without sensing; the rates
-the next row) and the measured channels' log column; from :data:`ARM_Q` the arm's q indices
+the next row) and the measured channels' log column; whether the body drags in the air
+(the vehicle plant's ``[aero]``); from :data:`ARM_Q` the arm's q indices
 (n_arm), then its v indices (n_arm)."""
 
 GIVEN_COMMAND = -1
@@ -132,6 +134,7 @@ FLOAT_LAYOUT = (
     ("rotor_tau_up_s", 1),
     ("rotor_tau_down_s", 1),
     ("rotor_slew_rad_s2", 1),
+    ("body_drag_coeff", 3),
     ("thrust_min_n", -1),
     ("thrust_max_n", -1),
     ("rotor_thrust_coeff", -1),
@@ -144,7 +147,8 @@ not have is zeros): gravity [m/s^2], the rigid body's mass [kg], the servo's k_p
 k_d [1/s], the nominal input gains and Euler coefficients, the channel point and the rigid
 body's base offset in the base frame [m], the CF4 constants, the rigid-exact twist map and
 the arm reaction's wrench map (6 x 6 each, row-major), the rotor lag's time constants up
-and down [s] and slew limit [rad/s^2] (0: none), the rotor limits [N], and the lagged rotors'
+and down [s] and slew limit [rad/s^2] (0: none), the body drag coefficients per body axis
+[N s^2/m^2], the rotor limits [N], and the lagged rotors'
 thrust coefficients [N s^2/rad^2] and speed limits [rad/s]."""
 
 
@@ -166,7 +170,7 @@ COM, AIRFRAME_COM = _OFFSETS["channel_point_m"], _OFFSETS["base_offset_m"]
 C4, TO_BASE = _OFFSETS["cf4_constants"], _OFFSETS["twist_to_base"]
 TO_COM = _OFFSETS["reaction_to_com"]
 TAU_UP, TAU_DOWN = _OFFSETS["rotor_tau_up_s"], _OFFSETS["rotor_tau_down_s"]
-SLEW = _OFFSETS["rotor_slew_rad_s2"]
+SLEW, DRAG = _OFFSETS["rotor_slew_rad_s2"], _OFFSETS["body_drag_coeff"]
 LIMITS = _OFFSETS["thrust_min_n"]
 """Offsets into ``pc`` (:data:`FLOAT_LAYOUT`); from LIMITS the per-rotor fields, n each: the
 minimum and maximum thrusts, the thrust coefficients, the minimum and maximum speeds."""
@@ -217,6 +221,7 @@ def pack_model(
     ic[SENSE_DELAY], ic[SENSE_EVERY] = model.sense_delay_steps, model.sense_every_steps
     ic[MEAS] = MX1 if model.sensing else X1
     ic[COL_MEAS] = columns["measured_channels"].start
+    ic[AERO] = model.aero
     ic[ARM_Q : ARM_Q + n_arm] = model.arm_q_idx
     ic[ARM_Q + n_arm :] = model.arm_v_idx
     pc = np.zeros(float_count(n_rotors))
@@ -455,9 +460,11 @@ STAGE_TIME = (0, 1, 1, 2)
 
 
 @njit(cache=True, inline="always")
-def _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra):
+def _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, wind):
     """The acceleration of stage ``s`` of each member from what Pinocchio returned into
-    ``raw`` (and ``minv``), stored by :func:`aero_pin.kernels.lie_group.stage`."""
+    ``raw`` (and ``minv``), stored by :func:`aero_pin.kernels.lie_group.stage`; on the
+    multibody plant with ``[aero]``, the body drag in the stage's ``wind`` first
+    (:func:`aero_pin.kernels.air.drag_accel`)."""
     tj = STAGE_TIME[s]
     n_arm = ic[N_ARM]
     arm_q = ic[ARM_Q : ARM_Q + n_arm]
@@ -467,8 +474,15 @@ def _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra):
         if ic[KIND] == MULTIBODY:
             q = Q[b] if s == 0 else qs[b]
             v = V[b] if s == 0 else W[b, VEL + s]
+            a0 = raw[b]
+            if ic[AERO] != 0:
+                a0 = np.empty(raw.shape[1])
+                drag_accel(
+                    raw[b], minv[b], q, v, pc[COM : COM + 3], pc[DRAG : DRAG + 3], wind[i, tj],
+                    a0,
+                )  # fmt: skip
             servo_accel(
-                raw[b], minv[b], q, v, servo[i, tj], arm_q, arm_v, pc[KP], pc[KD],
+                a0, minv[b], q, v, servo[i, tj], arm_q, arm_v, pc[KP], pc[KD],
                 extra[b, tj], ic[HAS_EXTRA] != 0, ic[CLOSED_FORM] != 0, W[b, ACC + s],
             )  # fmt: skip
             stage(s, c4, V[b], W[b, ACC + s], W[b])  # the row is already in place
@@ -562,9 +576,9 @@ class LoopData(NamedTuple):
 
 class LoopChunk(NamedTuple):
     """The time-only stage tables of one chunk of samples: effectiveness ``rho`` (C, 3, n),
-        ``additive`` (C, 3, M, 6), the rigid body's ``torque`` (C, 3), the scripted ``arm``
-        (C, 3, 3 n_arm), the ``servo`` reference (C, 3, n_arm) and the ``sensor`` noise and bias of
-    each sample (C, M, 12)."""
+    ``additive`` (C, 3, M, 6), the rigid body's ``torque`` (C, 3), the scripted ``arm``
+    (C, 3, 3 n_arm), the ``servo`` reference (C, 3, n_arm), the ``sensor`` noise and bias of
+    each sample (C, M, 12) and the ``wind`` at the stage times (C, 3, 3) [m/s]."""
 
     rho: np.ndarray
     additive: np.ndarray
@@ -572,6 +586,7 @@ class LoopChunk(NamedTuple):
     arm: np.ndarray
     servo: np.ndarray
     sensor: np.ndarray
+    wind: np.ndarray
 
 
 @njit(cache=True)
@@ -615,7 +630,7 @@ def run_chunk(k_first, k_stop, n, every, first_row, check_every, constants, data
         Q, V, sig, command, ref, poses, obs_state, law_p, stage_cmd, rotor_w, thrust, wrench,
         extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, ring, log, log_extra,
     ) = borrowed(data)  # fmt: skip
-    rho, additive, torque, arm, servo, sensor = borrowed(chunk)
+    rho, additive, torque, arm, servo, sensor, wind = borrowed(chunk)
     kind = ic[KIND]
     for k in range(k_first, k_stop):
         i = k - k_first
@@ -641,7 +656,7 @@ def run_chunk(k_first, k_stop, n, every, first_row, check_every, constants, data
                 yield RNEA + s
                 _stage_wrench(s, ic, pc, wrench, rf, W, sig)
             yield s
-            _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra)
+            _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, wind)
             if s == 0:
                 if row >= 0:
                     if kind == MULTIBODY:

@@ -95,6 +95,8 @@ def _vehicle(scenario, seeds, params, robot) -> Plant:
         rotor_dynamics=scenario.rotor_dynamics,
         sensing=scenario.sensing,
         sensor_seeds=seeds,
+        wind=scenario.wind,
+        aero=scenario.aero,
         **_rotorcraft_options(scenario, seeds),
     )
 

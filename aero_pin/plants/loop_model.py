@@ -67,6 +67,9 @@ class RotorcraftModel:
         sensing: the controller and observer see a measured state (the vehicle plant's
             ``[sensing]``, :mod:`aero_pin.vehicle.sensing`), delayed by
             ``sense_delay_steps`` samples and updated every ``sense_every_steps``.
+        aero: the body drags in the wind (the vehicle plant's ``[aero]``,
+            :mod:`aero_pin.vehicle.air`), with ``body_drag_coeff`` per body axis (3,)
+            [N s^2/m^2], at ``channel_point_m``.
     """
 
     kind: int
@@ -103,6 +106,8 @@ class RotorcraftModel:
     sensing: bool = False
     sense_delay_steps: int = 0
     sense_every_steps: int = 1
+    aero: bool = False
+    body_drag_coeff: np.ndarray | None = None
 
     @property
     def n_arm(self) -> int:

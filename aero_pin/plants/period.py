@@ -123,6 +123,7 @@ class Chunks:
             "torque": np.zeros((self.size, 3)),
             "servo": np.zeros((self.size, 3, 0)),
             "sensor": np.zeros((self.size, 1, 12)),
+            "wind": np.zeros((self.size, 3, 3)),
         }
         self._no_additive = np.zeros((self.size, 0, 1, 6))
 
@@ -135,7 +136,7 @@ class Chunks:
         return self._chunk(lambda table: table.stages(k)[None], 1)
 
     def _chunk(self, read, size: int) -> kernels.LoopChunk:
-        tables = {"sensor": None, **self.tables}
+        tables = {"sensor": None, "wind": None, **self.tables}
         out = {"arm": read(tables["arm"])}
         for name, stand_in in self._stand_ins.items():
             table = tables[name]

@@ -7,7 +7,9 @@ with the effects a scenario switches on, each in the compiled period (one kernel
   speed lags its command; the state then carries the rotor speeds;
 * sensing (``[sensing]``, :mod:`aero_pin.vehicle.sensing`): the controller and the observer
   see the state delayed, sampled, noisy and with a walking gyro bias (the log's ``x`` and
-  ``v`` stay the truth, ``measured_channels`` is what they saw).
+  ``v`` stay the truth, ``measured_channels`` is what they saw);
+* air (``[wind]``, ``[aero]``, :mod:`aero_pin.vehicle.air`): a mean wind and a 1 - cos gust,
+  and the body's drag in it.
 
 With every effect off the run is the multibody plant's, bit for bit (tested).
 
@@ -27,7 +29,9 @@ import numpy as np
 from aero_pin.params import ChannelVehicle
 from aero_pin.plants.loop_model import read_only
 from aero_pin.plants.multibody import MultibodyPlant
+from aero_pin.plants.time_table import StageTable
 from aero_pin.robot.loader import AerialRobot
+from aero_pin.vehicle.air import Aero, Wind
 from aero_pin.vehicle.rotor_dynamics import RotorDynamics
 from aero_pin.vehicle.sensing import Sensing, SensorNoise
 
@@ -40,6 +44,8 @@ class VehiclePlant(MultibodyPlant):
         rotor_dynamics: the rotors' speed lag, or None for ideal rotors (thrust as
             commanded).
         sensing: what the controller and observer see, or None for the true state.
+        wind: the wind field, or None for still air.
+        aero: the body's drag, or None for none (the wind then acts on nothing).
         sensor_seeds: one seed per batch member for the sensor's noise (default: 0 for
             every member, as many as the run has members).
         **options: the multibody plant's other options (``fault``, ``noise``,
@@ -60,19 +66,27 @@ class VehiclePlant(MultibodyPlant):
         rotor_dynamics: RotorDynamics | None = None,
         sensing: Sensing | None = None,
         sensor_seeds: Sequence[int] = (0,),
+        wind: Wind | None = None,
+        aero: Aero | None = None,
         **options: Any,
     ) -> None:
         super().__init__(robot, params, **options)
         self.rotor_dynamics = rotor_dynamics
         self.sensing = sensing
         self._sensor_steps = (0, 1) if sensing is None else sensing.steps(self.timing)
+        self.wind, self.aero = wind, aero
+        self._wind = None
+        if wind is not None:
+            wind.check_run(self.timing.duration_s)
+            self._wind = StageTable(wind.velocity, self.dt_s, self.timing.n_steps)
         self._sensor: SensorNoise | None = None
         if sensing is not None and sensing.noisy:
             self._sensor = SensorNoise(sensing, sensor_seeds, self.dt_s)
 
     def stage_tables(self) -> dict[str, Any]:
-        """The multibody plant's tables and the sensor's noise and bias (``sensor``)."""
-        return {**super().stage_tables(), "sensor": self._sensor}
+        """The multibody plant's tables, the sensor's noise and bias (``sensor``) and the
+        wind (``wind``)."""
+        return {**super().stage_tables(), "sensor": self._sensor, "wind": self._wind}
 
     def hover_rotor_speeds(self) -> np.ndarray:
         """The rotor speeds (n,) [rad/s] of the least-norm static hover thrusts (``m g`` on
@@ -97,6 +111,9 @@ class VehiclePlant(MultibodyPlant):
         if self.sensing is not None:
             delay, every = self._sensor_steps
             fields |= {"sensing": True, "sense_delay_steps": delay, "sense_every_steps": every}
+        if self.aero is not None and any(self.aero.body_drag_coeff_n_s2_m2):
+            drag = read_only(self.aero.body_drag_coeff_n_s2_m2)
+            fields |= {"aero": True, "body_drag_coeff": drag}
         lag = self.rotor_dynamics
         if lag is None:
             return fields

@@ -79,6 +79,7 @@ from aero_pin.exceptions import (
 )
 from aero_pin.io import load_toml, read_text
 from aero_pin.scenarios.schema import Scenario
+from aero_pin.vehicle.air import Aero, Wind
 from aero_pin.vehicle.rotor_dynamics import RotorDynamics
 from aero_pin.vehicle.sensing import Sensing
 
@@ -91,6 +92,8 @@ _TABLES: dict[str, tuple[str, ...]] = {
     "arm_motion": ("q0_deg", "qf_deg", "q0_rad", "qf_rad", "start_s", "duration_s", "fit"),
     "rotor_dynamics": tuple(f.name for f in dataclasses.fields(RotorDynamics)),
     "sensing": tuple(f.name for f in dataclasses.fields(Sensing)),
+    "wind": tuple(f.name for f in dataclasses.fields(Wind)),
+    "aero": tuple(f.name for f in dataclasses.fields(Aero)),
 }
 _TOP_KEYS = ("name", "description", "duration_s", "control_rate_hz", "seed", *_TABLES)
 TABLE_KEYS: dict[str, tuple[str, ...]] = dict(_TABLES)
@@ -326,9 +329,11 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>", name: str =
         kwargs["arm_motion"] = CycloidMotion(**motion)
     except ConfigError as err:
         reader.fail(f"[arm_motion]: {err}")
-    effects: dict[str, type[RotorDynamics] | type[Sensing]] = {
+    effects: dict[str, type[RotorDynamics] | type[Sensing] | type[Wind] | type[Aero]] = {
         "rotor_dynamics": RotorDynamics,
         "sensing": Sensing,
+        "wind": Wind,
+        "aero": Aero,
     }
     for key, effect in effects.items():  # the vehicle plant's; absent: off
         if key in data:

@@ -36,6 +36,7 @@ from aero_pin.exceptions import ConfigError
 from aero_pin.limits import MAX_DISTANCE_M
 from aero_pin.params import ChannelVehicle, VehicleParams
 from aero_pin.timing import Timing
+from aero_pin.vehicle.air import Aero, Wind
 from aero_pin.vehicle.rotor_dynamics import RotorDynamics
 from aero_pin.vehicle.sensing import Sensing
 
@@ -73,6 +74,8 @@ class Scenario:
             for ideal rotors (every other plant ignores it).
         sensing: what the vehicle plant's controller and observer see (``[sensing]``), or
             None for the true state (every other plant ignores it).
+        wind, aero: the vehicle plant's air (``[wind]``, ``[aero]``), or None for still air
+            and no drag (every other plant ignores them).
     """
 
     name: str
@@ -96,6 +99,8 @@ class Scenario:
     arm_motion_fit: str = "first-joints"
     rotor_dynamics: RotorDynamics | None = None
     sensing: Sensing | None = None
+    wind: Wind | None = None
+    aero: Aero | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.name, str) and self.name):
@@ -140,6 +145,12 @@ class Scenario:
             if not isinstance(self.sensing, Sensing):
                 raise ConfigError(f"Scenario.sensing = {self.sensing!r} is not a Sensing")
             self.sensing.steps(self.timing)  # the delay and rate fit the run
+        if self.wind is not None:
+            if not isinstance(self.wind, Wind):
+                raise ConfigError(f"Scenario.wind = {self.wind!r} is not a Wind")
+            self.wind.check_run(self.duration_s)
+        if self.aero is not None and not isinstance(self.aero, Aero):
+            raise ConfigError(f"Scenario.aero = {self.aero!r} is not an Aero")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"Scenario.seed = {self.seed!r} is not allowed: need an int >= 0")
 
