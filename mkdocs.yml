@@ -14,10 +14,12 @@ nav:
       - Your own controller: tutorials/own-controller.md
       - A sweep on a Dask cluster: tutorials/dask-sweep.md
       - Reading a result in Python: tutorials/reading-results.md
+      - Your controller on a real vehicle: tutorials/real-vehicle.md
   - Model conventions: conventions.md
   - Design notes: design.md
   - CLI reference: cli.md
   - API reference: api.md
+  - Trust boundaries: trust.md
   - Layout: layout.md
   - Speed: speed.md
 hooks:

@@ -38,6 +38,10 @@ BUILTIN_COMMANDS: dict[str, tuple[str, str]] = {
         "aero_pin.analysis.paper_report:COMMAND",
         "reproduce the paper's Figures 2-11 and audit its Section 5 claims",
     ),
+    "presets": (
+        "aero_pin.analysis.presets:COMMAND",
+        "the vehicle presets a scenario may name (preset = ...), with their values",
+    ),
     "reproduce": (
         "aero_pin.analysis.reproduce:COMMAND",
         "the main job: run every study and write report.md and summary.json",

@@ -120,6 +120,8 @@ def scenario_document(scenario: Scenario) -> dict[str, Any]:
         },
         "arm_motion": _arm_motion(scenario.arm_motion) | {"fit": scenario.arm_motion_fit},
     }
+    if scenario.preset is not None:  # named for the reader; every table is written out too
+        document["preset"] = scenario.preset
     if scenario.rotor_dynamics is not None:  # absent: ideal rotors (the paper's scenarios)
         document["rotor_dynamics"] = scenario.rotor_dynamics.to_table()
     if scenario.sensing is not None:  # absent: the true state (the paper's scenarios)

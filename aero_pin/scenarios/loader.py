@@ -80,6 +80,7 @@ from aero_pin.exceptions import (
 from aero_pin.io import load_toml, read_text
 from aero_pin.scenarios.schema import Scenario
 from aero_pin.vehicle.air import Aero, Wind
+from aero_pin.vehicle.presets import with_preset
 from aero_pin.vehicle.rotor_dynamics import RotorDynamics
 from aero_pin.vehicle.sensing import Sensing
 
@@ -95,7 +96,7 @@ _TABLES: dict[str, tuple[str, ...]] = {
     "wind": tuple(f.name for f in dataclasses.fields(Wind)),
     "aero": tuple(f.name for f in dataclasses.fields(Aero)),
 }
-_TOP_KEYS = ("name", "description", "duration_s", "control_rate_hz", "seed", *_TABLES)
+_TOP_KEYS = ("name", "description", "duration_s", "control_rate_hz", "seed", "preset", *_TABLES)
 TABLE_KEYS: dict[str, tuple[str, ...]] = dict(_TABLES)
 """A scenario document's tables and the keys each allows."""
 TOP_KEYS: tuple[str, ...] = _TOP_KEYS
@@ -255,6 +256,11 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>", name: str =
     """
     reader = _Reader(source)
     reader.check_keys(data, _TOP_KEYS, "the top-level table")
+    if "preset" in data:  # its tables under the scenario's own, key by key
+        try:
+            data = with_preset(data)
+        except UnknownNameError as err:
+            reader.fail(f"preset: {err}")
     kwargs: dict[str, Any] = {"name": name}
     kwargs |= reader.fields(
         data,
@@ -265,6 +271,7 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>", name: str =
             "duration_s": ("duration_s", _NUMBER),
             "control_rate_hz": ("control_rate_hz", _NUMBER),
             "seed": ("seed", _SEED),
+            "preset": ("preset", _STRING),
         },
     )
     initial = reader.table(data, "initial")

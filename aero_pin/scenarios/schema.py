@@ -76,6 +76,8 @@ class Scenario:
             None for the true state (every other plant ignores it).
         wind, aero: the vehicle plant's air (``[wind]``, ``[aero]``), or None for still air
             and no drag (every other plant ignores them).
+        preset: the vehicle preset the scenario named (:mod:`aero_pin.vehicle.presets`;
+            its tables are already in the fields above), or None.
     """
 
     name: str
@@ -101,6 +103,7 @@ class Scenario:
     sensing: Sensing | None = None
     wind: Wind | None = None
     aero: Aero | None = None
+    preset: str | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.name, str) and self.name):
