@@ -474,13 +474,16 @@ def _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, wind):
         if ic[KIND] == MULTIBODY:
             q = Q[b] if s == 0 else qs[b]
             v = V[b] if s == 0 else W[b, VEL + s]
-            a0 = raw[b]
-            if ic[AERO] != 0:
-                a0 = np.empty(raw.shape[1])
+            if (
+                ic[AERO] != 0
+            ):  # the drag first, into the row (servo_accel reads a0[i] before out[i])
                 drag_accel(
                     raw[b], minv[b], q, v, pc[COM : COM + 3], pc[DRAG : DRAG + 3], wind[i, tj],
-                    a0,
+                    W[b, ACC + s],
                 )  # fmt: skip
+                a0 = W[b, ACC + s]
+            else:
+                a0 = raw[b]
             servo_accel(
                 a0, minv[b], q, v, servo[i, tj], arm_q, arm_v, pc[KP], pc[KD],
                 extra[b, tj], ic[HAS_EXTRA] != 0, ic[CLOSED_FORM] != 0, W[b, ACC + s],
