@@ -409,6 +409,9 @@ class PeriodRunner:
                 if name not in LAW_SIGNALS
             }
             true_gamma = data.log[0, :, 30:36].copy()
+            # no sensor runs under a given command: what the parts saw is the truth (the
+            # plant's channels, cached per state; the generator's channel point is not kept)
+            plant_signals["measured_channels"] = np.concatenate(self.plant.channels(state), axis=1)
         next_state: tuple[np.ndarray, ...] | None = None
         if self.k > k:
             next_state = (data.Q.copy(), data.V.copy())
