@@ -245,6 +245,24 @@ def write_motor_lag(out_dir: Path, progress=None, robot=None, client=None) -> di
     return document
 
 
+def vehicle_section(document: dict, folder: str = "vehicle") -> str:
+    """The main report's section on the vehicle plant: the study's table and conclusion."""
+    return f"""## 6. A real vehicle: rotors that lag, a state that arrives late
+
+The toolkit's top rung, the `vehicle` plant, is the multibody plant plus the effects a real
+vehicle adds (`[rotor_dynamics]`, `[sensing]`, `[wind]`, `[aero]` in a scenario; all off in the
+paper's scenarios, where it is the multibody plant bit for bit). Here the shipped
+controller, the {document["controller"]}, flies it with its rotors lagging their command or
+its state seen late, in a hover after an arm swing and on paper-exp1 (cut to 8 s, before
+its fault); a run that leaves the flight envelope is marked lost, with the time. From
+`{folder}/motor_lag.json` (`aero-pin motor-lag`).
+
+{table_markdown(document["rows"])}
+
+{document["conclusion"]}
+"""
+
+
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, type=Path, help="output folder")
 

@@ -35,6 +35,7 @@ from aero_pin.analysis.fidelity_report import (
     pair_clauses,
     variants_section,
 )
+from aero_pin.analysis.motor_lag import vehicle_section, write_motor_lag
 from aero_pin.analysis.paper_report import write_paper
 from aero_pin.analysis.progress import Progress
 from aero_pin.analysis.report_html import write_report_html
@@ -218,6 +219,10 @@ def _fidelity_and_sweeps(
             computed=None if sweeps is None else sweeps.result(),
         )
         sections.append(text)
+    progress("vehicle: the shipped controller with lagging rotors and late sensing ...")
+    vehicle = write_motor_lag(args.out / "vehicle", progress.nested(), robot, client)
+    summary["vehicle"] = {"conclusion": vehicle["conclusion"], "rows": vehicle["rows"]}
+    sections.append(vehicle_section(vehicle))
     return sections
 
 
