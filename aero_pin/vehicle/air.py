@@ -19,12 +19,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from aero_pin.exceptions import ConfigError
+from aero_pin.vehicle import tables
 
 
 def _vector(where: str, value: Any) -> tuple[float, float, float]:
@@ -35,16 +36,6 @@ def _vector(where: str, value: Any) -> tuple[float, float, float]:
     if len(out) != 3 or not all(math.isfinite(v) for v in out):
         raise ConfigError(f"{where} = {value!r} is not allowed: it must be 3 finite numbers")
     return out
-
-
-def _table(cls: type, name: str, table: Mapping[str, Any]) -> dict[str, Any]:
-    known = [f.name for f in fields(cls)]
-    unknown = sorted(set(table) - set(known))
-    if unknown:
-        raise ConfigError(
-            f"[{name}]: unknown key(s) {', '.join(unknown)}; known: {', '.join(known)}"
-        )
-    return dict(table)
 
 
 @dataclass(frozen=True)
@@ -82,17 +73,11 @@ class Wind:
     @classmethod
     def from_table(cls, table: Mapping[str, Any]) -> Wind:
         """From a scenario's ``[wind]`` table."""
-        return cls(**_table(cls, "wind", table))
+        return tables.from_table(cls, "wind", table)
 
     def to_table(self) -> dict[str, Any]:
         """The ``[wind]`` table that gives this."""
-        return {
-            "mean_m_s": list(self.mean_m_s),
-            "gust_amplitude_m_s": float(self.gust_amplitude_m_s),
-            "gust_direction": list(self.gust_direction),
-            "gust_start_s": float(self.gust_start_s),
-            "gust_length_s": float(self.gust_length_s),
-        }
+        return tables.to_table(self)
 
     def check_run(self, duration_s: float) -> None:
         """Refuse a gust that starts after the run ends.
@@ -139,8 +124,8 @@ class Aero:
     @classmethod
     def from_table(cls, table: Mapping[str, Any]) -> Aero:
         """From a scenario's ``[aero]`` table."""
-        return cls(**_table(cls, "aero", table))
+        return tables.from_table(cls, "aero", table)
 
     def to_table(self) -> dict[str, Any]:
         """The ``[aero]`` table that gives this."""
-        return {"body_drag_coeff_n_s2_m2": list(self.body_drag_coeff_n_s2_m2)}
+        return tables.to_table(self)

@@ -26,12 +26,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from aero_pin.exceptions import ConfigError
+from aero_pin.vehicle import tables
 
 DEFAULT_SPEED_MAX_RAD_S = 838.0
 """Default top rotor speed [rad/s]: the RotorS Firefly hexarotor's ``max_rot_velocity``
@@ -80,24 +81,12 @@ class RotorDynamics:
         Raises:
             ConfigError: an unknown key, a missing time constant or a value out of range.
         """
-        known = [f.name for f in fields(cls)]
-        unknown = sorted(set(table) - set(known))
-        if unknown:
-            raise ConfigError(
-                f"[rotor_dynamics]: unknown key(s) {', '.join(unknown)}; known: {', '.join(known)}"
-            )
-        for name in ("time_constant_up_s", "time_constant_down_s"):
-            if name not in table:
-                raise ConfigError(f"[rotor_dynamics] needs {name} [s]")
-        return cls(**dict(table))
+        needs = ("time_constant_up_s", "time_constant_down_s")
+        return tables.from_table(cls, "rotor_dynamics", table, needs)
 
     def to_table(self) -> dict[str, float]:
         """The ``[rotor_dynamics]`` table that gives this (unset options left out)."""
-        return {
-            f.name: float(getattr(self, f.name))
-            for f in fields(self)
-            if getattr(self, f.name) is not None
-        }
+        return tables.to_table(self)
 
     def thrust_coeffs(self, thrust_max_n: np.ndarray) -> np.ndarray:
         """k_f per rotor (n,) [N s^2 / rad^2] for rotors of top thrust ``thrust_max_n`` (n,)

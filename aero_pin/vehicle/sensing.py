@@ -29,6 +29,7 @@ import numpy as np
 
 from aero_pin.exceptions import ConfigError
 from aero_pin.timing import Timing
+from aero_pin.vehicle import tables
 
 NOISE_GROUPS = ("position_noise_m", "attitude_noise_rad", "velocity_noise_m_s", "rate_noise_rad_s")
 """The white-noise standard deviations, one per group of three channels, in channel order."""
@@ -81,21 +82,11 @@ class Sensing:
     @classmethod
     def from_table(cls, table: Mapping[str, Any]) -> Sensing:
         """From a scenario's ``[sensing]`` table (keys: the attribute names)."""
-        known = [f.name for f in fields(cls)]
-        unknown = sorted(set(table) - set(known))
-        if unknown:
-            raise ConfigError(
-                f"[sensing]: unknown key(s) {', '.join(unknown)}; known: {', '.join(known)}"
-            )
-        return cls(**dict(table))
+        return tables.from_table(cls, "sensing", table)
 
     def to_table(self) -> dict[str, float]:
         """The ``[sensing]`` table that gives this (unset options left out)."""
-        return {
-            f.name: float(getattr(self, f.name))
-            for f in fields(self)
-            if getattr(self, f.name) is not None
-        }
+        return tables.to_table(self)
 
     def steps(self, timing: Timing) -> tuple[int, int]:
         """``(delay, every)``: the delay and the sensor's interval in control periods.

@@ -1,0 +1,41 @@
+"""The scenario tables of the vehicle's effects, read and written the same way for each."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import fields
+from typing import Any, TypeVar
+
+from aero_pin.exceptions import ConfigError
+
+T = TypeVar("T")
+
+
+def from_table(cls: type[T], name: str, table: Mapping[str, Any], needs: Sequence[str] = ()) -> T:
+    """``cls`` built from a scenario's ``[name]`` table, whose keys are ``cls``'s fields.
+
+    Raises:
+        ConfigError: an unknown key (listing the known ones) or a missing one of ``needs``.
+    """
+    known = [f.name for f in fields(cls)]  # type: ignore[arg-type]
+    unknown = sorted(set(table) - set(known))
+    if unknown:
+        raise ConfigError(
+            f"[{name}]: unknown key(s) {', '.join(unknown)}; known: {', '.join(known)}"
+        )
+    for key in needs:
+        if key not in table:
+            raise ConfigError(f"[{name}] needs {key}")
+    return cls(**dict(table))
+
+
+def to_table(effect: Any) -> dict[str, Any]:
+    """The table that gives ``effect`` back: its fields, numbers as floats and vectors as
+    lists, unset (None) ones left out."""
+    out: dict[str, Any] = {}
+    for f in fields(effect):
+        value = getattr(effect, f.name)
+        if value is None:
+            continue
+        out[f.name] = [float(v) for v in value] if isinstance(value, tuple) else float(value)
+    return out
