@@ -503,7 +503,7 @@ CASES = [
         _refused(
             "simulate",
             r"scenario 'long': duration_s = 30000 s at control_rate_hz = 1000 Hz is 30000000 "
-            r"steps \(30000001 samples x 1 batch member\); its logs would need about 18\.8 GiB, "
+            r"steps \(30000001 samples x 1 batch member\); its logs would need about 19\.7 GiB, "
             r"above the limit of 4 GiB; .*",
         ),
         only("long.toml"),

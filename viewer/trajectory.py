@@ -48,7 +48,13 @@ from aero_pin.sim.result import SimResult
 THRUST_CHANNELS = (2, 3, 4, 5)
 """Channels whose inputs the rotors make: z (U3), roll, pitch and yaw torques."""
 PITCH = CHANNELS.index("theta")
-NOT_DRAWN = ("attitude_reference_rad", "rotor_thrust_cmd_n", "measured_channels")
+NOT_DRAWN = (
+    "attitude_reference_rad",
+    "rotor_thrust_cmd_n",
+    "measured_channels",
+    "q_arm_ref_rad",
+    "arm_torque_n_m",
+)
 """The rotorcraft signals the viewer leaves out (it draws the rotors' actual thrusts)."""
 DRAWN = {s.name: s for s in ROTORCRAFT_SIGNALS if s.name not in NOT_DRAWN}
 """The rotorcraft signals (:mod:`aero_pin.plants.signals`) the viewer draws."""

@@ -224,7 +224,10 @@ def true_gamma_batch(
 
 
 @njit(cache=True)
-def servo_accel(a0, minv, q, v, servo, arm_q, arm_v, kp, kd, extra, has_extra, closed_form, out):
+def servo_accel(
+    a0, minv, q, v, servo, arm_q, arm_v, kp, kd, extra, has_extra, closed_form, torque_max, tau_out,
+    out,
+):  # fmt: skip
     """The multibody plant's servoed acceleration (nv,) from one ABA and its Minv.
 
     ``a0`` (nv,) is the acceleration with zero arm torque, ``minv`` (nv, nv) the inverse mass
@@ -233,7 +236,9 @@ def servo_accel(a0, minv, q, v, servo, arm_q, arm_v, kp, kd, extra, has_extra, c
     (a_cmd - a0_arm)``, ``a = a0 + Minv[:, arm] tau`` (Minv is symmetric, so its arm rows are
     its arm columns), then the additive base accelerations ``extra`` (6,) when ``has_extra``.
     With ``closed_form``, one and two joints are solved in closed form; otherwise (and for
-    more joints) by ``np.linalg.solve``.
+    more joints) by ``np.linalg.solve``. With ``torque_max`` > 0 each joint's torque is
+    clipped to ``+-torque_max`` [N m] (then the arm falls behind ``a_cmd``); the torques go
+    to ``tau_out`` (n_arm,).
     """
     n = arm_v.shape[0]
     r = np.empty(n)
@@ -255,6 +260,11 @@ def servo_accel(a0, minv, q, v, servo, arm_q, arm_v, kp, kd, extra, has_extra, c
             for b in range(n):
                 block[a, b] = minv[arm_v[a], arm_v[b]]
         tau[:] = np.linalg.solve(block, r)
+    if torque_max > 0.0:
+        for j in range(n):
+            tau[j] = min(max(tau[j], -torque_max), torque_max)
+    for j in range(n):
+        tau_out[j] = tau[j]
     for i in range(out.shape[0]):
         total = a0[i]
         for j in range(n):

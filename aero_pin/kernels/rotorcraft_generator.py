@@ -94,8 +94,8 @@ SIGNALS = 11
 (HAS_EXTRA, CLOSED_FORM, COM_OFFSET, HAS_FF, FF_ON, N_ROTORS) = range(8, 14)
 (COL_BASE, COL_QUAT, COL_Q_ARM, COL_THRUST, COL_RHO, COL_WRENCH, COL_AREF) = range(14, 21)
 (ROTOR_LAG, COL_THRUST_CMD) = range(21, 23)
-(SENSING, SENSE_DELAY, SENSE_EVERY, MEAS, COL_MEAS, AERO) = range(23, 29)
-ARM_Q = 29
+(SENSING, SENSE_DELAY, SENSE_EVERY, MEAS, COL_MEAS, AERO, COL_Q_REF, COL_TAU) = range(23, 31)
+ARM_Q = 31
 """Integer constants: the observer's and the law's codes, the fold mode, whether the channel
 point is the base origin, whether the logged base position is ``Q - R c_airframe`` (rigid
 bodies with an offset CoM), whether the logged arm angles come from the state (else from the
@@ -110,7 +110,8 @@ plant's rotor dynamics) and the column of the commanded thrusts; whether the par
 measured state (the vehicle plant's sensing), its delay and interval in samples, the ``sig``
 row of the measured positions (:data:`MX1`, or :data:`X1` itself without sensing; the rates
 the next row) and the measured channels' log column; whether the body drags in the air
-(the vehicle plant's ``[aero]``); from :data:`ARM_Q` the arm's q indices
+(the vehicle plant's ``[aero]``), the columns of the arm's reference angles and its servo's
+torques; from :data:`ARM_Q` the arm's q indices
 (n_arm), then its v indices (n_arm)."""
 
 GIVEN_COMMAND = -1
@@ -124,6 +125,7 @@ FLOAT_LAYOUT = (
     ("mass_kg", 1),
     ("servo_kp", 1),
     ("servo_kd", 1),
+    ("servo_torque_max_n_m", 1),
     ("input_gain", 6),
     ("gyro_coeff", 6),
     ("channel_point_m", 3),
@@ -143,13 +145,13 @@ FLOAT_LAYOUT = (
 )
 """``pc``: the float fields of :class:`aero_pin.plants.loop_model.RotorcraftModel` the
 kernels read, in order, with their widths (-1: one per rotor, last; a field the plant does
-not have is zeros): gravity [m/s^2], the rigid body's mass [kg], the servo's k_p [1/s^2] and
-k_d [1/s], the nominal input gains and Euler coefficients, the channel point and the rigid
-body's base offset in the base frame [m], the CF4 constants, the rigid-exact twist map and
-the arm reaction's wrench map (6 x 6 each, row-major), the rotor lag's time constants up
-and down [s] and slew limit [rad/s^2] (0: none), the body drag coefficients per body axis
-[N s^2/m^2], the rotor limits [N], and the lagged rotors'
-thrust coefficients [N s^2/rad^2] and speed limits [rad/s]."""
+not have is zeros): gravity [m/s^2], the rigid body's mass [kg], the servo's k_p [1/s^2],
+k_d [1/s] and torque limit [N m] (0: none), the nominal input gains and Euler coefficients,
+the channel point and the rigid body's base offset in the base frame [m], the CF4
+constants, the rigid-exact twist map and the arm reaction's wrench map (6 x 6 each,
+row-major), the rotor lag's time constants up and down [s] and slew limit [rad/s^2] (0:
+none), the body drag coefficients per body axis [N s^2/m^2], the rotor limits [N], and the
+lagged rotors' thrust coefficients [N s^2/rad^2] and speed limits [rad/s]."""
 
 
 def _float_slices(n_rotors: int) -> dict[str, slice]:
@@ -164,7 +166,7 @@ def _float_slices(n_rotors: int) -> dict[str, slice]:
 
 _OFFSETS = {name: where.start for name, where in _float_slices(0).items()}
 GRAVITY, MASS = _OFFSETS["gravity_m_s2"], _OFFSETS["mass_kg"]
-KP, KD = _OFFSETS["servo_kp"], _OFFSETS["servo_kd"]
+KP, KD, TAU_MAX = _OFFSETS["servo_kp"], _OFFSETS["servo_kd"], _OFFSETS["servo_torque_max_n_m"]
 GAIN, GYRO = _OFFSETS["input_gain"], _OFFSETS["gyro_coeff"]
 COM, AIRFRAME_COM = _OFFSETS["channel_point_m"], _OFFSETS["base_offset_m"]
 C4, TO_BASE = _OFFSETS["cf4_constants"], _OFFSETS["twist_to_base"]
@@ -222,6 +224,8 @@ def pack_model(
     ic[MEAS] = MX1 if model.sensing else X1
     ic[COL_MEAS] = columns["measured_channels"].start
     ic[AERO] = model.aero
+    ic[COL_Q_REF] = columns["q_arm_ref_rad"].start
+    ic[COL_TAU] = columns["arm_torque_n_m"].start
     ic[ARM_Q : ARM_Q + n_arm] = model.arm_q_idx
     ic[ARM_Q + n_arm :] = model.arm_v_idx
     pc = np.zeros(float_count(n_rotors))
@@ -391,6 +395,7 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, command, thrust, log, lo
                 log_extra[row, b, ic[COL_Q_ARM] + j] = Q[b, ic[ARM_Q + j]]
             else:
                 log_extra[row, b, ic[COL_Q_ARM] + j] = arm[i, 0, j]
+            log_extra[row, b, ic[COL_Q_REF] + j] = arm[i, 0, j]
         for c in range(ic[N_ROTORS]):
             log_extra[row, b, rotor + c] = thrust[b, 0, c]
             log_extra[row, b, cmd_at + c] = command[b, c]
@@ -402,8 +407,9 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, command, thrust, log, lo
 
 @njit(cache=True, inline="always")
 def sample_log(
-    i, row, ic, pc, input_rows, torque, poses, V, W, rf, sig, command, acom, log, log_extra
-):
+    i, row, ic, pc, input_rows, torque, poses, V, W, rf, sig, command, acom, arm_tau, log,
+    log_extra,
+):  # fmt: skip
     """The true lumped uncertainty and the arm wrench of a logged sample into its row
     (module docstring), after the first stage.
 
@@ -442,11 +448,13 @@ def sample_log(
         acom,
         gamma,
     )
-    wrench_at = ic[COL_WRENCH]
+    wrench_at, tau_at = ic[COL_WRENCH], ic[COL_TAU]
     for b in range(n):
         for c in range(6):
             log[row, b, 30 + c] = gamma[b, c]
             log_extra[row, b, wrench_at + c] = arm_wrench[b, c]
+        for j in range(ic[N_ARM]):  # the first stage's servo torques (zero on a rigid body)
+            log_extra[row, b, tau_at + j] = arm_tau[b, j] if kind == MULTIBODY else 0.0
 
 
 LOG, MOVE, CHECK, FEEDFORWARD, RNEA = 4, 5, 6, 7, 8
@@ -460,7 +468,7 @@ STAGE_TIME = (0, 1, 1, 2)
 
 
 @njit(cache=True, inline="always")
-def _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, wind):
+def _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, wind, arm_tau):
     """The acceleration of stage ``s`` of each member from what Pinocchio returned into
     ``raw`` (and ``minv``), stored by :func:`aero_pin.kernels.lie_group.stage`; on the
     multibody plant with ``[aero]``, the body drag in the stage's ``wind`` first
@@ -486,7 +494,8 @@ def _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, wind):
                 a0 = raw[b]
             servo_accel(
                 a0, minv[b], q, v, servo[i, tj], arm_q, arm_v, pc[KP], pc[KD],
-                extra[b, tj], ic[HAS_EXTRA] != 0, ic[CLOSED_FORM] != 0, W[b, ACC + s],
+                extra[b, tj], ic[HAS_EXTRA] != 0, ic[CLOSED_FORM] != 0, pc[TAU_MAX],
+                arm_tau[b], W[b, ACC + s],
             )  # fmt: skip
             stage(s, c4, V[b], W[b, ACC + s], W[b])  # the row is already in place
         else:
@@ -573,6 +582,7 @@ class LoopData(NamedTuple):
     vcom: np.ndarray
     acom: np.ndarray
     ring: np.ndarray
+    arm_tau: np.ndarray
     log: np.ndarray
     log_extra: np.ndarray
 
@@ -631,7 +641,8 @@ def run_chunk(k_first, k_stop, n, every, first_row, check_every, constants, data
     ic, pc, obs_c, cascade_c, allocation_t, inertia, input_rows = borrowed(constants)
     (
         Q, V, sig, command, ref, poses, obs_state, law_p, stage_cmd, rotor_w, thrust, wrench,
-        extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, ring, log, log_extra,
+        extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, ring, arm_tau, log,
+        log_extra,
     ) = borrowed(data)  # fmt: skip
     rho, additive, torque, arm, servo, sensor, wind = borrowed(chunk)
     kind = ic[KIND]
@@ -659,13 +670,13 @@ def run_chunk(k_first, k_stop, n, every, first_row, check_every, constants, data
                 yield RNEA + s
                 _stage_wrench(s, ic, pc, wrench, rf, W, sig)
             yield s
-            _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, wind)
+            _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, wind, arm_tau)
             if s == 0:
                 if row >= 0:
                     if kind == MULTIBODY:
                         yield LOG
                     sample_log(i, row, ic, pc, input_rows, torque, poses, V, W, rf, sig,
-                               command, acom, log, log_extra)  # fmt: skip
+                               command, acom, arm_tau, log, log_extra)  # fmt: skip
                 if k == n:
                     return
         yield MOVE

@@ -97,6 +97,7 @@ def _vehicle(scenario, seeds, params, robot) -> Plant:
         sensor_seeds=seeds,
         wind=scenario.wind,
         aero=scenario.aero,
+        arm_servo=scenario.arm_servo,
         **_rotorcraft_options(scenario, seeds),
     )
 

@@ -56,6 +56,7 @@ class RotorcraftModel:
         arm_from_state: the logged arm angles are the state's (multibody), else the script's.
         servo_kp, servo_kd: the multibody arm servo's gains [1/s^2], [1/s].
         servo_closed_form: solve the servo for one or two joints in closed form.
+        servo_torque_max_n_m: the servo's joint torque limit [N m] (0: none).
         twist_to_base: rigid-exact: the airframe twist at its CoM -> at the base-link
             origin (6, 6), else None.
         reaction: the arm's reaction wrench model (rigid-exact, multibody), else None.
@@ -94,6 +95,7 @@ class RotorcraftModel:
     servo_kp: float = 0.0
     servo_kd: float = 0.0
     servo_closed_form: bool = True
+    servo_torque_max_n_m: float = 0.0
     twist_to_base: np.ndarray | None = None
     reaction: ArmReaction | None = None
     rotor_lag: bool = False

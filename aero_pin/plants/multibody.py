@@ -103,6 +103,7 @@ class MultibodyPlant(RotorcraftPlant):
         arm_motion: the cycloid the servo tracks.
         dt_s, duration_s: control period and run length [s].
         servo_bandwidth_rad_s: w of the servo's PD on the tracking error [rad/s], > 0.
+        servo_damping: its damping ratio zeta (k_d = 2 zeta w), > 0 (1: critical).
     """
 
     name = "multibody"
@@ -120,11 +121,14 @@ class MultibodyPlant(RotorcraftPlant):
         dt_s: float = 1e-3,
         duration_s: float = 20.0,
         servo_bandwidth_rad_s: float = DEFAULT_SERVO_BANDWIDTH_RAD_S,
+        servo_damping: float = 1.0,
     ) -> None:
-        if not servo_bandwidth_rad_s > 0:
-            raise ConfigError(
-                f"servo_bandwidth_rad_s = {servo_bandwidth_rad_s!r} is not allowed: it must be > 0"
-            )
+        for name, value in (
+            ("servo_bandwidth_rad_s", servo_bandwidth_rad_s),
+            ("servo_damping", servo_damping),
+        ):
+            if not value > 0:
+                raise ConfigError(f"{name} = {value!r} is not allowed: it must be > 0")
         arm_start = arm_motion or CycloidMotion()
         super().__init__(
             robot,
@@ -139,7 +143,7 @@ class MultibodyPlant(RotorcraftPlant):
             duration_s,
         )
         self.kp = servo_bandwidth_rad_s**2
-        self.kd = 2.0 * servo_bandwidth_rad_s
+        self.kd = 2.0 * servo_damping * servo_bandwidth_rad_s
         self._closed_form = True  # the servo's closed form for one or two joints (tests: False)
         self._com_data = robot.model.createData()
         self.reaction = ArmReaction(robot)

@@ -306,7 +306,8 @@ class PeriodRunner:
             np.zeros((n_batch, n_full)),
             np.tile(pin.neutral(full), (n_batch, 1)) if exact else np.zeros((n_batch, 0)),
             results["tau"], results["com"], results["vcom"], results["acom"],
-            np.zeros((model.sense_delay_steps + 1, n_batch, 12)), log,
+            np.zeros((model.sense_delay_steps + 1, n_batch, 12)),
+            np.zeros((n_batch, model.n_arm)), log,
             np.empty((log.shape[0], n_batch, signals.extra_floats(model.n_arm, model.n_rotors))),
         )  # fmt: skip
         self.pauses = Pauses(self.data, row_lists)

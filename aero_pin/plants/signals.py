@@ -47,6 +47,13 @@ ROTORCRAFT_SIGNALS = (
     Signal("base_position_m", 3, "m", "the base-link origin in the world"),
     Signal("base_quaternion_xyzw", 4, "1", "the airframe's attitude, body to world"),
     Signal("q_arm_rad", PER_ARM_JOINT, "rad", "the arm joint angles"),
+    Signal("q_arm_ref_rad", PER_ARM_JOINT, "rad", "the arm's scripted reference angles"),
+    Signal(
+        "arm_torque_n_m",
+        PER_ARM_JOINT,
+        "N m",
+        "the arm servo's joint torques at the sample (zero on a rigid body)",
+    ),
     Signal("rotor_thrust_n", PER_ROTOR, "N", "each rotor's applied thrust at the sample"),
     Signal(
         "rotor_thrust_cmd_n",

@@ -9,7 +9,9 @@ with the effects a scenario switches on, each in the compiled period (one kernel
   see the state delayed, sampled, noisy and with a walking gyro bias (the log's ``x`` and
   ``v`` stay the truth, ``measured_channels`` is what they saw);
 * air (``[wind]``, ``[aero]``, :mod:`aero_pin.vehicle.air`): a mean wind and a 1 - cos gust,
-  and the body's drag in it.
+  and the body's drag in it;
+* the arm servo (``[arm_servo]``, :mod:`aero_pin.vehicle.arm_servo`): its bandwidth, damping
+  and torque limit.
 
 With every effect off the run is the multibody plant's, bit for bit (tested).
 
@@ -32,6 +34,7 @@ from aero_pin.plants.multibody import MultibodyPlant
 from aero_pin.plants.time_table import StageTable
 from aero_pin.robot.loader import AerialRobot
 from aero_pin.vehicle.air import Aero, Wind
+from aero_pin.vehicle.arm_servo import ArmServo
 from aero_pin.vehicle.rotor_dynamics import RotorDynamics
 from aero_pin.vehicle.sensing import Sensing, SensorNoise
 
@@ -45,6 +48,8 @@ class VehiclePlant(MultibodyPlant):
             commanded).
         sensing: what the controller and observer see, or None for the true state.
         wind: the wind field, or None for still air.
+        arm_servo: the arm servo's bandwidth, damping and torque limit, or None for the
+            multibody plant's ideal servo.
         aero: the body's drag, or None for none (the wind then acts on nothing).
         sensor_seeds: one seed per batch member for the sensor's noise (default: 0 for
             every member, as many as the run has members).
@@ -68,9 +73,16 @@ class VehiclePlant(MultibodyPlant):
         sensor_seeds: Sequence[int] = (0,),
         wind: Wind | None = None,
         aero: Aero | None = None,
+        arm_servo: ArmServo | None = None,
         **options: Any,
     ) -> None:
+        if arm_servo is not None:
+            options |= {
+                "servo_bandwidth_rad_s": arm_servo.bandwidth_rad_s,
+                "servo_damping": arm_servo.damping,
+            }
         super().__init__(robot, params, **options)
+        self.arm_servo = arm_servo
         self.rotor_dynamics = rotor_dynamics
         self.sensing = sensing
         self._sensor_steps = (0, 1) if sensing is None else sensing.steps(self.timing)
@@ -111,6 +123,8 @@ class VehiclePlant(MultibodyPlant):
         if self.sensing is not None:
             delay, every = self._sensor_steps
             fields |= {"sensing": True, "sense_delay_steps": delay, "sense_every_steps": every}
+        if self.arm_servo is not None and self.arm_servo.torque_max_n_m is not None:
+            fields["servo_torque_max_n_m"] = float(self.arm_servo.torque_max_n_m)
         if self.aero is not None and any(self.aero.body_drag_coeff_n_s2_m2):
             drag = read_only(self.aero.body_drag_coeff_n_s2_m2)
             fields |= {"aero": True, "body_drag_coeff": drag}

@@ -126,7 +126,7 @@ def scenario_document(scenario: Scenario) -> dict[str, Any]:
         document["rotor_dynamics"] = scenario.rotor_dynamics.to_table()
     if scenario.sensing is not None:  # absent: the true state (the paper's scenarios)
         document["sensing"] = scenario.sensing.to_table()
-    for key in ("wind", "aero"):  # absent: still air, no drag
+    for key in ("wind", "aero", "arm_servo"):  # absent: still air, no drag, the ideal servo
         effect = getattr(scenario, key)
         if effect is not None:
             document[key] = effect.to_table()

@@ -80,6 +80,7 @@ from aero_pin.exceptions import (
 from aero_pin.io import load_toml, read_text
 from aero_pin.scenarios.schema import Scenario
 from aero_pin.vehicle.air import Aero, Wind
+from aero_pin.vehicle.arm_servo import ArmServo
 from aero_pin.vehicle.presets import with_preset
 from aero_pin.vehicle.rotor_dynamics import RotorDynamics
 from aero_pin.vehicle.sensing import Sensing
@@ -95,6 +96,7 @@ _TABLES: dict[str, tuple[str, ...]] = {
     "sensing": tuple(f.name for f in dataclasses.fields(Sensing)),
     "wind": tuple(f.name for f in dataclasses.fields(Wind)),
     "aero": tuple(f.name for f in dataclasses.fields(Aero)),
+    "arm_servo": tuple(f.name for f in dataclasses.fields(ArmServo)),
 }
 _TOP_KEYS = ("name", "description", "duration_s", "control_rate_hz", "seed", "preset", *_TABLES)
 TABLE_KEYS: dict[str, tuple[str, ...]] = dict(_TABLES)
@@ -336,11 +338,12 @@ def parse_scenario(data: dict[str, Any], source: str = "<scenario>", name: str =
         kwargs["arm_motion"] = CycloidMotion(**motion)
     except ConfigError as err:
         reader.fail(f"[arm_motion]: {err}")
-    effects: dict[str, type[RotorDynamics] | type[Sensing] | type[Wind] | type[Aero]] = {
+    effects: dict[str, Any] = {
         "rotor_dynamics": RotorDynamics,
         "sensing": Sensing,
         "wind": Wind,
         "aero": Aero,
+        "arm_servo": ArmServo,
     }
     for key, effect in effects.items():  # the vehicle plant's; absent: off
         if key in data:

@@ -37,6 +37,7 @@ from aero_pin.limits import MAX_DISTANCE_M
 from aero_pin.params import ChannelVehicle, VehicleParams
 from aero_pin.timing import Timing
 from aero_pin.vehicle.air import Aero, Wind
+from aero_pin.vehicle.arm_servo import ArmServo
 from aero_pin.vehicle.rotor_dynamics import RotorDynamics
 from aero_pin.vehicle.sensing import Sensing
 
@@ -76,6 +77,7 @@ class Scenario:
             None for the true state (every other plant ignores it).
         wind, aero: the vehicle plant's air (``[wind]``, ``[aero]``), or None for still air
             and no drag (every other plant ignores them).
+        arm_servo: the vehicle plant's arm servo (``[arm_servo]``), or None for the ideal one.
         preset: the vehicle preset the scenario named (:mod:`aero_pin.vehicle.presets`;
             its tables are already in the fields above), or None.
     """
@@ -103,6 +105,7 @@ class Scenario:
     sensing: Sensing | None = None
     wind: Wind | None = None
     aero: Aero | None = None
+    arm_servo: ArmServo | None = None
     preset: str | None = None
 
     def __post_init__(self) -> None:
@@ -152,6 +155,8 @@ class Scenario:
             if not isinstance(self.wind, Wind):
                 raise ConfigError(f"Scenario.wind = {self.wind!r} is not a Wind")
             self.wind.check_run(self.duration_s)
+        if self.arm_servo is not None and not isinstance(self.arm_servo, ArmServo):
+            raise ConfigError(f"Scenario.arm_servo = {self.arm_servo!r} is not an ArmServo")
         if self.aero is not None and not isinstance(self.aero, Aero):
             raise ConfigError(f"Scenario.aero = {self.aero!r} is not an Aero")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:

@@ -68,7 +68,7 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 """Preset name -> its one-line description and its tables (module docstring)."""
 
-EFFECT_TABLES = ("rotor_dynamics", "sensing", "wind", "aero")
+EFFECT_TABLES = ("rotor_dynamics", "sensing", "wind", "aero", "arm_servo")
 """The tables a preset may fill."""
 
 

@@ -176,6 +176,8 @@ class PythonGlue:
             "base_position_m": self._base_position(state),
             "base_quaternion_xyzw": state[0][:, 3:7],
             "q_arm_rad": self._q_arm(state, inputs),
+            "q_arm_ref_rad": _rows(inputs.arm[0, : self.robot.n_arm], state[0].shape[0]),
+            "arm_torque_n_m": self._arm_torques(state),
             "rotor_thrust_n": inputs.thrust[0],
             "rotor_thrust_cmd_n": as_thrusts(u, self.n_rotors),
             "rotor_effectiveness": _rows(inputs.effectiveness[0], state[0].shape[0]),

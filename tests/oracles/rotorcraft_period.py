@@ -166,12 +166,18 @@ class PythonPeriod:
     def _base_position(self, state: RotorcraftState) -> np.ndarray:
         return state[0][:, :3]
 
+    def _arm_torques(self, state: RotorcraftState) -> np.ndarray:
+        """The servo's first-stage torques (N, n_arm): zero on a rigid body."""
+        return np.zeros((state[0].shape[0], self.robot.n_arm))
+
     def log_extra(self, state: RotorcraftState, k: int, u: np.ndarray) -> dict[str, np.ndarray]:
         inputs, a1 = self._first_stage(state, k, u)
         return {
             "base_position_m": self._base_position(state),
             "base_quaternion_xyzw": state[0][:, 3:7],
             "q_arm_rad": self._q_arm(state, inputs),
+            "q_arm_ref_rad": _rows(inputs.arm[0, : self.robot.n_arm], state[0].shape[0]),
+            "arm_torque_n_m": self._arm_torques(state),
             "rotor_thrust_n": inputs.thrust[0],
             "rotor_thrust_cmd_n": as_thrusts(u, self.n_rotors),
             "rotor_effectiveness": _rows(inputs.effectiveness[0], state[0].shape[0]),
@@ -248,6 +254,7 @@ class MultibodyPeriod(PythonPeriod):
         self._arm_q_array = np.asarray(self.robot.arm_q_idx, dtype=np.int64)
         self._arm_v_array = np.asarray(self.robot.arm_v_idx, dtype=np.int64)
         self._no_extra = np.zeros(6)
+        self._stage0_tau: dict[int, np.ndarray] = {}
 
     def _position_point_accel(self, state: RotorcraftState, a1) -> np.ndarray:
         """World acceleration of the system CoM at the first-stage accelerations."""
@@ -262,16 +269,21 @@ class MultibodyPeriod(PythonPeriod):
         a0 = pin.aba(model, data, q, v, inputs.wrench[b][j], pin.Convention.WORLD)
         minv = pin.computeMinverse(model, data)
         extra, servo = inputs.extra, inputs.servo
-        out = np.empty(model.nv)
+        out, tau = np.empty(model.nv), np.empty(len(self._arm_v_array))
         servo_accel(
             a0, minv, q, v, servo[j], self._arm_q_array, self._arm_v_array, self.kp, self.kd,
             self._no_extra if extra is None else extra[b][j], extra is not None,
-            self._closed_form, out,
+            self._closed_form, 0.0, tau, out,
         )  # fmt: skip
+        if j == 0:  # the first stage's torques are the logged ones
+            self._stage0_tau[b] = tau
         return out
 
     def _q_arm(self, state: RotorcraftState, inputs: StepInputs) -> np.ndarray:
         return state[0][:, self._aq]
+
+    def _arm_torques(self, state: RotorcraftState) -> np.ndarray:
+        return np.array([self._stage0_tau[b] for b in range(state[0].shape[0])])
 
     def _arm_wrench(self, state, inputs, a1):
         Q, V = state
