@@ -56,8 +56,6 @@ CASES: tuple[tuple[Lag, float], ...] = (
 """The cases flown: the rotor time constants and the sensing delay [s]. 50 ms is about
 PX4's SIH simulator's motor time constant (its ``SIH_T_TAU`` default), 72 ms a small
 quadrotor's; 50 ms with a 10 ms delay is a PX4-like vehicle."""
-LAGS_S = tuple(lag for lag, delay in CASES if delay == 0.0)
-"""The rotor time constants flown without delay."""
 
 WINDOWS_S = {"hover-swing": (5.0, 10.0), "paper-exp1": (4.0, 8.0)}
 """The window [s] of each scenario's pitch peak to peak."""

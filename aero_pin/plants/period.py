@@ -112,7 +112,7 @@ class Chunks:
     no servo, a noiseless sensor)."""
 
     def __init__(self, plant, n_batch: int) -> None:
-        self.tables = plant.stage_tables()
+        self.tables = {"sensor": None, "wind": None, **plant.stage_tables()}
         self.size = self.tables["arm"].chunk_steps
         if any(t is not None and t.chunk_steps != self.size for t in self.tables.values()):
             raise ValueError("the plant's stage tables have different chunk sizes")
@@ -136,7 +136,7 @@ class Chunks:
         return self._chunk(lambda table: table.stages(k)[None], 1)
 
     def _chunk(self, read, size: int) -> kernels.LoopChunk:
-        tables = {"sensor": None, "wind": None, **self.tables}
+        tables = self.tables
         out = {"arm": read(tables["arm"])}
         for name, stand_in in self._stand_ins.items():
             table = tables[name]

@@ -80,14 +80,6 @@ Treat a state as immutable: ``step`` returns a new one, and the per-state caches
 channels, first RK stage) are keyed on the tuple's identity."""
 
 
-def contiguous_index(indices: np.ndarray) -> slice | np.ndarray:
-    """A slice for contiguous indices (a view, cheaper than fancy indexing), else the indices."""
-    idx = np.asarray(indices, dtype=int)
-    if idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
-        return slice(int(idx[0]), int(idx[0]) + idx.size)
-    return idx
-
-
 class RotorcraftPlant(Plant[RotorcraftState]):
     """Common machinery of the plants driven by n rotor thrusts (see the module docstring).
 

@@ -62,13 +62,9 @@ class Wind:
         if norm == 0.0:
             raise ConfigError("[wind] gust_direction = [0, 0, 0] has no direction")
         object.__setattr__(self, "gust_direction", tuple(float(d) for d in direction / norm))
-        for name, low in (("gust_amplitude_m_s", 0.0), ("gust_start_s", 0.0)):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= low):
-                raise ConfigError(f"[wind] {name} = {value!r} is not allowed: it must be >= 0")
-        length = self.gust_length_s
-        if not (isinstance(length, int | float) and math.isfinite(length) and length > 0):
-            raise ConfigError(f"[wind] gust_length_s = {length!r} is not allowed: it must be > 0")
+        for name in ("gust_amplitude_m_s", "gust_start_s"):
+            tables.require_number("wind", name, getattr(self, name), positive=False)
+        tables.require_number("wind", "gust_length_s", self.gust_length_s, positive=True)
 
     @classmethod
     def from_table(cls, table: Mapping[str, Any]) -> Wind:

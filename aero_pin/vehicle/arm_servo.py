@@ -16,12 +16,10 @@ reference angles (``q_arm_ref_rad``), the actual ones (``q_arm_rad``) and the to
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from aero_pin.exceptions import ConfigError
 from aero_pin.vehicle import tables
 
 DEFAULT_BANDWIDTH_RAD_S = 50.0
@@ -47,10 +45,7 @@ class ArmServo:
             value = getattr(self, name)
             if name == "torque_max_n_m" and value is None:
                 continue
-            if isinstance(value, bool) or not (
-                isinstance(value, int | float) and math.isfinite(value) and value > 0
-            ):
-                raise ConfigError(f"[arm_servo] {name} = {value!r} is not allowed: it must be > 0")
+            tables.require_number("arm_servo", name, value, positive=True)
 
     @classmethod
     def from_table(cls, table: Mapping[str, Any]) -> ArmServo:

@@ -24,7 +24,6 @@ A linearised rotor's thrust error decays with the same ``tau`` as its speed
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -62,8 +61,8 @@ class RotorDynamics:
 
     def __post_init__(self) -> None:
         for name in ("time_constant_up_s", "time_constant_down_s", "speed_max_rad_s"):
-            _require(name, getattr(self, name), positive=True)
-        _require("speed_min_rad_s", self.speed_min_rad_s, positive=False)
+            tables.require_number("rotor_dynamics", name, getattr(self, name), positive=True)
+        tables.require_number("rotor_dynamics", "speed_min_rad_s", self.speed_min_rad_s, False)
         if not self.speed_min_rad_s < self.speed_max_rad_s:
             raise ConfigError(
                 f"[rotor_dynamics] speed_min_rad_s = {self.speed_min_rad_s!r} must be below "
@@ -72,7 +71,7 @@ class RotorDynamics:
         for name in ("thrust_coeff_n_s2", "slew_rad_s2"):
             value = getattr(self, name)
             if value is not None:
-                _require(name, value, positive=True)
+                tables.require_number("rotor_dynamics", name, value, positive=True)
 
     @classmethod
     def from_table(cls, table: Mapping[str, Any]) -> RotorDynamics:
@@ -102,15 +101,3 @@ class RotorDynamics:
         k_f = self.thrust_coeffs(thrust_max_n)
         speed = np.sqrt(np.maximum(np.asarray(thrust_n, dtype=float), 0.0) / k_f)
         return np.clip(speed, self.speed_min_rad_s, self.speed_max_rad_s)
-
-
-def _require(name: str, value: Any, positive: bool) -> None:
-    ok = (
-        not isinstance(value, bool)
-        and isinstance(value, int | float)
-        and math.isfinite(value)
-        and (value > 0 if positive else value >= 0)
-    )
-    if not ok:
-        bound = "> 0" if positive else ">= 0"
-        raise ConfigError(f"[rotor_dynamics] {name} = {value!r} is not allowed: it must be {bound}")

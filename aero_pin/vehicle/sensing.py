@@ -66,18 +66,7 @@ class Sensing:
             value = getattr(self, f.name)
             if f.name == "sample_rate_hz" and value is None:
                 continue
-            positive = f.name == "sample_rate_hz"
-            ok = (
-                not isinstance(value, bool)
-                and isinstance(value, int | float)
-                and math.isfinite(value)
-                and (value > 0 if positive else value >= 0)
-            )
-            if not ok:
-                bound = "> 0" if positive else ">= 0"
-                raise ConfigError(
-                    f"[sensing] {f.name} = {value!r} is not allowed: it must be {bound}"
-                )
+            tables.require_number("sensing", f.name, value, positive=f.name == "sample_rate_hz")
 
     @classmethod
     def from_table(cls, table: Mapping[str, Any]) -> Sensing:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import fields
 from typing import Any, TypeVar
@@ -9,6 +10,23 @@ from typing import Any, TypeVar
 from aero_pin.exceptions import ConfigError
 
 T = TypeVar("T")
+
+
+def require_number(table: str, name: str, value: Any, positive: bool) -> None:
+    """Refuse ``value`` unless it is a finite number ``> 0`` (``positive``) or ``>= 0``.
+
+    Raises:
+        ConfigError: "[table] name = value is not allowed: it must be > 0".
+    """
+    ok = (
+        not isinstance(value, bool)
+        and isinstance(value, int | float)
+        and math.isfinite(value)
+        and (value > 0 if positive else value >= 0)
+    )
+    if not ok:
+        bound = "> 0" if positive else ">= 0"
+        raise ConfigError(f"[{table}] {name} = {value!r} is not allowed: it must be {bound}")
 
 
 def from_table(cls: type[T], name: str, table: Mapping[str, Any], needs: Sequence[str] = ()) -> T:
