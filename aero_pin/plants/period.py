@@ -112,7 +112,7 @@ class Chunks:
     no servo, a noiseless sensor)."""
 
     def __init__(self, plant, n_batch: int) -> None:
-        self.tables = {"sensor": None, "wind": None, **plant.stage_tables()}
+        self.tables: dict[str, Any] = {"sensor": None, "wind": None, **plant.stage_tables()}
         self.size = self.tables["arm"].chunk_steps
         if any(t is not None and t.chunk_steps != self.size for t in self.tables.values()):
             raise ValueError("the plant's stage tables have different chunk sizes")
