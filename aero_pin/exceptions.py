@@ -68,6 +68,11 @@ class AeroPinWarning(UserWarning):
     """Warnings the package itself emits (tests turn them into errors)."""
 
 
+class VehicleMarginWarning(AeroPinWarning):
+    """A controller keeps less phase margin on its vehicle than the cascade's rule asks for
+    (:mod:`aero_pin.control.vehicle_model`)."""
+
+
 class FileAccessError(AeroPinError, OSError):
     """A file or folder cannot be read or written: permission, I/O error, a full disk, a
     read-only file system, a name too long. ``errno`` and ``filename`` are set when known."""

@@ -63,6 +63,7 @@ from aero_pin.control.base import Controller
 from aero_pin.control.feedforward import FeedForward
 from aero_pin.control.gains import NFTSMCGains
 from aero_pin.control.law import ControlLaw, has_kernel_law, inner_timings
+from aero_pin.control.vehicle_model import VehicleModel
 from aero_pin.exceptions import ConfigError, DimensionError
 from aero_pin.kernels import cascade as kernels
 from aero_pin.timing import Timing, require_timing
@@ -182,17 +183,24 @@ class CascadeState:
     ref_rate: np.ndarray
     ref_accel: np.ndarray
     k: int = 0
+    told: np.ndarray | None = None
+    """With a vehicle model: the told-input record (:func:`aero_pin.kernels.cascade.told_into`)
+    and, in ``told_u``, what the last sample told the observer (N, 6)."""
+    told_u: np.ndarray | None = None
 
 
 class CascadeKernel(NamedTuple):
     """A cascade's compiled form: the channel law's kernel code and packed state (N, rows,
     6), the cascade's constant block (:mod:`aero_pin.kernels.cascade`) and the reference
-    filter's start (3, N, 2): value, rate, acceleration [rad, rad/s, rad/s^2]."""
+    filter's start (3, N, 2): value, rate, acceleration [rad, rad/s, rad/s^2], and the
+    told-input record's start (:func:`aero_pin.kernels.cascade.told_into`; one row of zeros
+    without a vehicle model)."""
 
     law_code: int
     params: np.ndarray
     constants: np.ndarray
     reference: np.ndarray
+    told: np.ndarray
 
 
 class CascadeLaw(ControlLaw):
@@ -209,6 +217,8 @@ class CascadeLaw(ControlLaw):
         timing: the run's timing (the reference filter is discretised at its ``dt_s``; the
             loop refuses to run the law at another period).
         settings: the cascade's own choices.
+        vehicle: the vehicle's timing the cascade knows (:mod:`aero_pin.control.vehicle_model`),
+            or None for an ideal vehicle: the observer is told the commanded thrusts.
     """
 
     def __init__(
@@ -221,6 +231,7 @@ class CascadeLaw(ControlLaw):
         input_gain: np.ndarray | None = None,
         gravity_m_s2: float | None = None,
         feedforward: FeedForward | None = None,
+        vehicle: VehicleModel | None = None,
     ) -> None:
         overridden = [
             name
@@ -261,6 +272,12 @@ class CascadeLaw(ControlLaw):
                 self.allocation, thrust_limits_n, input_gain, gravity_m_s2
             )
         self._accel_limit = self.tilt_accel_limit_rad_s2
+        self.vehicle = None if vehicle is None or vehicle.is_ideal else vehicle
+        row = None
+        if self.vehicle is not None:
+            row = kernels.vehicle_row(
+                self.vehicle.actuator_time_constant_s, self.vehicle.delay_periods(self.timing), dt_s
+            )
         self._constants = kernels.pack_constants(
             self._pinv,
             self._input_rows,
@@ -270,6 +287,7 @@ class CascadeLaw(ControlLaw):
             self._dt,
             self.settings.max_tilt_rad,
             self._accel_limit,
+            row,
         )
 
     def part_timings(self) -> dict[str, Timing | None]:
@@ -286,7 +304,15 @@ class CascadeLaw(ControlLaw):
         zero = np.zeros_like(ref)
         seed = CascadeState(None, ref, zero, zero)
         e, e_dot, _ = self._errors(seed, x1, x2, target)
-        return CascadeState(self.controller.init_state(e, e_dot), ref, zero, zero)
+        told = None
+        if self.vehicle is not None:
+            told = np.zeros((kernels.told_slots(self._constants), x1.shape[0], 6))
+        return CascadeState(self.controller.init_state(e, e_dot), ref, zero, zero, told=told)
+
+    def observer_input(self, state: CascadeState, u_virtual: np.ndarray) -> np.ndarray:
+        """With a vehicle model, the modelled input the next measurement reflects (module
+        :mod:`aero_pin.kernels.cascade`); else ``u_virtual``."""
+        return u_virtual if state.told_u is None else state.told_u
 
     def kernel_form(self, state: CascadeState) -> CascadeKernel | None:
         """The compiled form from the start ``state`` (:class:`CascadeKernel`), or None when
@@ -296,11 +322,13 @@ class CascadeLaw(ControlLaw):
         if not has_kernel_law(self.controller):
             return None
         reference = np.stack((state.ref, state.ref_rate, state.ref_accel))
+        told = state.told if state.told is not None else np.zeros((1, state.ref.shape[0], 6))
         return CascadeKernel(
             self.controller.law_code,
             state.controller.packed,
             self._constants,
             np.ascontiguousarray(reference, dtype=float),
+            np.array(told, dtype=float),
         )
 
     def log_extra(self, state: CascadeState, target: np.ndarray) -> dict[str, np.ndarray]:
@@ -370,7 +398,16 @@ class CascadeLaw(ControlLaw):
                 state.ref,
                 state.ref_rate,
             )
-        next_state = CascadeState(state.controller, ref, ref_rate, ref_accel, state.k + 1)
+        told, told_u = None, None
+        if state.told is not None:
+            told, told_u = state.told.copy(), np.empty_like(u_virtual)
+            kernels.told_into(
+                self._constants, state.k, w is not None, x1 if w is None else w, x1, thrusts,
+                told, told_u,
+            )  # fmt: skip
+        next_state = CascadeState(
+            state.controller, ref, ref_rate, ref_accel, state.k + 1, told, told_u
+        )
         return next_state, thrusts, u_virtual, s
 
 

@@ -61,6 +61,11 @@ class ControlLaw(ABC):
         ``state``: name -> (N, m) array. The default logs nothing."""
         return {}
 
+    def observer_input(self, state: Any, u_virtual: np.ndarray) -> np.ndarray:
+        """What the observer is told the plant's input was, after the sample that returned
+        ``state`` and ``u_virtual`` (N, 6). The default: ``u_virtual`` itself."""
+        return u_virtual
+
     def kernel_form(self, state: Any) -> Any:
         """How the compiled loops run this law from its start ``state``, or None when they
         call it (the default: a user's law needs nothing more)."""

@@ -33,6 +33,7 @@ vehicle the model is Table 1's and every gain Table 2's, bit for bit.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,7 +41,8 @@ import pinocchio as pin
 
 from aero_pin.control.base import Controller
 from aero_pin.control.gains import NFTSMCGains, SMCGains
-from aero_pin.exceptions import ConfigError
+from aero_pin.control.vehicle_model import VehicleModel, margin_report, vehicle_margin
+from aero_pin.exceptions import ConfigError, VehicleMarginWarning
 from aero_pin.params import CHANNELS, NominalVehicle, VehicleParams
 from aero_pin.robot.loader import AerialRobot, require_robot
 
@@ -160,14 +162,48 @@ class GainSizing:
         return self.smc(gains)
 
 
-def sized_controller(name: str, robot: AerialRobot) -> Controller:
+def sized_controller(
+    name: str, robot: AerialRobot, vehicle: VehicleModel | None = None, dt_s: float = 0.001
+) -> Controller:
     """The shipped controller called ``name`` (:func:`aero_pin.control.make_controller`) with
     its default gains sized for ``robot`` by the rule (the defaults themselves on the paper's
-    vehicle)."""
+    vehicle) and, on a ``vehicle`` whose rotors lag or whose state arrives late, for its
+    timing at the control period ``dt_s`` [s] (:func:`vehicle_sized`)."""
     from aero_pin.control import make_controller
 
     controller = make_controller(name)
-    return make_controller(name, GainSizing.of(robot).sized(controller.gains))
+    gains = GainSizing.of(robot).sized(controller.gains)
+    if vehicle is not None:
+        gains = vehicle_sized(gains, vehicle, dt_s)
+    return make_controller(name, gains)
+
+
+def vehicle_sized(
+    gains: NFTSMCGains | SMCGains, vehicle: VehicleModel, dt_s: float
+) -> NFTSMCGains | SMCGains:
+    """``gains`` with the attitude channels slowed by the vehicle rule's ``lambda``
+    (:mod:`aero_pin.control.vehicle_model`); ``gains`` itself when they keep the margin.
+    Warns (:class:`~aero_pin.exceptions.VehicleMarginWarning`) when even the slowest scaling
+    the rule allows does not keep it."""
+    margin = vehicle_margin(gains, vehicle, dt_s, resize=True)
+    if margin is None or vehicle.is_ideal:
+        return gains
+    if not margin.holds:
+        warnings.warn(margin_report(margin, vehicle), VehicleMarginWarning, stacklevel=3)
+    if margin.time_scale == 1.0:
+        return gains
+    scales = np.ones(len(CHANNELS))
+    scales[list(ATTITUDE)] = margin.time_scale
+    return gains.time_scaled(scales)
+
+
+def check_vehicle_margin(gains: object, vehicle: VehicleModel, dt_s: float) -> None:
+    """Warn (:class:`~aero_pin.exceptions.VehicleMarginWarning`, with the numbers) when a
+    controller given with its own ``gains`` keeps less margin on ``vehicle`` than the rule
+    asks for; nothing for gains the rule does not know."""
+    margin = vehicle_margin(gains, vehicle, dt_s, resize=False)
+    if margin is not None and not vehicle.is_ideal and not margin.holds:
+        warnings.warn(margin_report(margin, vehicle), VehicleMarginWarning, stacklevel=3)
 
 
 def sized_gains(robot: AerialRobot) -> NFTSMCGains:

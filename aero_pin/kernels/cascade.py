@@ -37,7 +37,16 @@ allocation's rows of the paper's inputs (thrusts -> U_z along body z, and the bo
 for tilted rotors U_z is the thrusts' body-z component), :data:`T_MIN` and :data:`T_MAX` the rotor
 limits (each in the first n columns), row :data:`SCALARS` the filter's designed frequency, the
 control period, the tilt limit, a flag for the tilt-acceleration limit and its roll and pitch
-values, and row :data:`COUNT` the rotor count n (checked against the thrust arrays).
+values, row :data:`COUNT` the rotor count n (checked against the thrust arrays), and row
+:data:`VEHICLE` the vehicle model the cascade tells its observer through
+(:func:`told_into`; all zero when it has none).
+
+What the observer is told (:mod:`aero_pin.control.vehicle_model` states the model): with no
+vehicle model, the virtual inputs of the commanded thrusts (step 3 above); with one, those of
+the thrusts the rotors are modelled to make over the period (a first-order lag from the
+command, with its up and down time constants, averaged over the period), ``d`` periods back
+(the sensing delay), so that the input the observer integrates is the one the measurement it
+is given reflects.
 """
 
 from __future__ import annotations
@@ -56,7 +65,8 @@ T_MIN = 8
 T_MAX = 9
 SCALARS = 10
 COUNT = 11
-CONSTANT_ROWS = 12
+VEHICLE = 12
+CONSTANT_ROWS = 13
 """Rows of the constant block (module docstring)."""
 
 OMEGA = 0
@@ -66,6 +76,22 @@ HAS_LIMIT = 3
 LIMIT = 4
 """Columns of the scalar row: filter_rad_s, dt_s, max_tilt_rad, 1.0 if the tilt-acceleration
 limit applies (else 0.0), then its roll and pitch values [rad/s^2]."""
+
+MODEL_ON = 0
+DECAY = 1
+DELAY = 2
+"""Columns of the vehicle row: 1.0 when the cascade has a vehicle model (else 0.0), the
+modelled input's decay over one period ``exp(-dt / tau)`` (0: no lag), and the sensing delay
+in periods ``d``."""
+
+
+def vehicle_row(time_constant_s: float, delay_periods: int, dt_s: float) -> np.ndarray:
+    """The vehicle row's values (:data:`MODEL_ON` ..) for an actuator time constant [s]
+    (0: the input as commanded) and a delay of ``delay_periods`` control periods."""
+    row = np.zeros(3)
+    row[MODEL_ON], row[DELAY] = 1.0, float(delay_periods)
+    row[DECAY] = math.exp(-dt_s / time_constant_s) if time_constant_s > 0 else 0.0
+    return row
 
 
 def pack_constants(
@@ -77,6 +103,7 @@ def pack_constants(
     dt_s: float,
     max_tilt_rad: float,
     accel_limit: np.ndarray | None,
+    vehicle: np.ndarray | None = None,
 ) -> np.ndarray:
     """The constant block (module docstring) of a cascade, read-only.
 
@@ -86,6 +113,7 @@ def pack_constants(
         t_min, t_max: (n,) rotor limits [N] (or one number each).
         filter_rad_s, dt_s, max_tilt_rad: the filter's frequency, the period, the tilt limit.
         accel_limit: (2,) roll and pitch reference-acceleration limits, or None.
+        vehicle: the vehicle row (:func:`vehicle_row`), or None for no vehicle model.
     """
     pinv = np.asarray(pinv, dtype=float)
     n = pinv.shape[0]
@@ -106,6 +134,8 @@ def pack_constants(
     if accel_limit is not None:
         block[SCALARS, HAS_LIMIT] = 1.0
         block[SCALARS, LIMIT : LIMIT + 2] = accel_limit
+    if vehicle is not None:
+        block[VEHICLE, : len(vehicle)] = vehicle
     block.setflags(write=False)
     return block
 
@@ -281,21 +311,78 @@ def finish_into(c, has_w, w, x1, u, ref, ref_rate, ref_accel, thrusts, u_virtual
             ref_accel[b, j] = reference_accel_at(omega, has_limit, limit, r, rd, command)
             ref[b, j] = r
             ref_rate[b, j] = rd
-        ax, ay, az = thrust_axis_at(x1[b, 3], x1[b, 4], x1[b, 5])
-        u_z = 0.0  # matvec(the U_z row, thrusts)
+        virtual_input_at(c, b, has_w, w, x1, thrusts, u_virtual[b])
+
+
+@njit(cache=True, inline="always")
+def virtual_input_at(c, b, has_w, w, x1, thrusts, out):
+    """Member ``b``'s virtual inputs (6,) of its ``thrusts`` row at its measured attitude
+    ``x1[b]``, plus ``w[b]`` when ``has_w``: the U_z row's force along the thrust axis, and
+    the torque rows."""
+    n_rotors = rotor_count(c)
+    ax, ay, az = thrust_axis_at(x1[b, 3], x1[b, 4], x1[b, 5])
+    u_z = 0.0  # matvec(the U_z row, thrusts)
+    for i in range(n_rotors):
+        u_z += thrusts[b, i] * c[INPUTS, i]
+    out[0] = u_z * ax
+    out[1] = u_z * ay
+    out[2] = u_z * az
+    for k in range(3):  # matvec(torque rows, thrusts)
+        total = 0.0
         for i in range(n_rotors):
-            u_z += thrusts[b, i] * c[INPUTS, i]
-        u_virtual[b, 0] = u_z * ax
-        u_virtual[b, 1] = u_z * ay
-        u_virtual[b, 2] = u_z * az
-        for k in range(3):  # matvec(torque rows, thrusts)
-            total = 0.0
-            for i in range(n_rotors):
-                total += thrusts[b, i] * c[INPUTS + 1 + k, i]
-            u_virtual[b, 3 + k] = total
-        if has_w:
-            for i in range(6):
-                u_virtual[b, i] = u_virtual[b, i] + w[b, i]
+            total += thrusts[b, i] * c[INPUTS + 1 + k, i]
+        out[3 + k] = total
+    if has_w:
+        for i in range(6):
+            out[i] = out[i] + w[b, i]
+
+
+def told_slots(c: np.ndarray) -> int:
+    """Rows of a cascade's told-input record (:func:`told_into`): one for the modelled input,
+    then ``d + 1`` for the delay line."""
+    return 2 + int(c[VEHICLE, DELAY])
+
+
+@njit(cache=True)
+def told_into(c, k, has_w, w, x1, thrusts, told, out):
+    """What the observer is told after sample ``k`` (module docstring), into ``out`` (N, 6).
+
+    The virtual inputs of the commanded ``thrusts`` (N, n) [N] (plus the feed-forward ``w``
+    (N, 6) when ``has_w``) pass a first-order lag per channel, exact over the period with the
+    command held (``y <- u + (y - u) exp(-dt / tau)``, its value at the period's end, started
+    at the command at ``k == 0``), then a delay line of ``d`` periods.
+
+    Args:
+        c: the constant block, its :data:`VEHICLE` row set.
+        told: the record (:func:`told_slots`, N, 6), advanced in place: row 0 the modelled
+            input, rows 1 .. d + 1 the delay line, sample ``j`` in row ``1 + j mod (d + 1)``
+            (all of it filled with sample 0's at ``k == 0``).
+    """
+    n = x1.shape[0]
+    check_rows(thrusts, n, rotor_count(c))
+    check_rows(out, n, 6)
+    delay = int(c[VEHICLE, DELAY])
+    slots = delay + 1
+    if told.shape[0] != 1 + slots or told.shape[1] != n or told.shape[2] != 6:
+        raise DimensionError("the told-input record must be (d + 2, N, 6)")
+    decay = c[VEHICLE, DECAY]
+    command = np.empty(6)
+    for b in range(n):
+        virtual_input_at(c, b, has_w, w, x1, thrusts, command)
+        model = told[0, b]
+        for i in range(6):
+            old = command[i] if k == 0 else model[i]
+            model[i] = command[i] + (old - command[i]) * decay
+        row = told[1 + k % slots, b]
+        for i in range(6):
+            row[i] = model[i]
+        if k == 0:
+            for j in range(slots):
+                for i in range(6):
+                    told[1 + j, b, i] = model[i]
+        oldest = told[1 + (k + 1) % slots, b]  # sample k - d (the row just written if d = 0)
+        for i in range(6):
+            out[b, i] = oldest[i]
 
 
 @njit(cache=True)

@@ -69,7 +69,7 @@ from numba import njit
 from aero_pin.kernels import lie_group
 from aero_pin.kernels.air import drag_accel
 from aero_pin.kernels.borrowed import borrowed
-from aero_pin.kernels.cascade import cascade_into
+from aero_pin.kernels.cascade import MODEL_ON, VEHICLE, cascade_into, told_into
 from aero_pin.kernels.lie_group import ACC, V_NEXT, VEL, stage
 from aero_pin.kernels.observers import observer_into
 from aero_pin.kernels.paper_loop import drift_batch
@@ -87,8 +87,8 @@ from aero_pin.kernels.rotorcraft import (
     twist_at_base,
 )
 
-X1, X2, F, GAMMA_HAT, U, S, TARGET, W_FF, ARM_WRENCH, MX1, MX2 = range(11)
-SIGNALS = 11
+X1, X2, F, GAMMA_HAT, U, S, TARGET, W_FF, ARM_WRENCH, MX1, MX2, TOLD = range(12)
+SIGNALS = 12
 
 (OBS_CODE, LAW_CODE, FOLD, COM_IS_ORIGIN, BASE_OFFSET, ARM_FROM_STATE, N_ARM, KIND) = range(8)
 (HAS_EXTRA, CLOSED_FORM, COM_OFFSET, HAS_FF, FF_ON, N_ROTORS) = range(8, 14)
@@ -244,8 +244,9 @@ wrench the stage's ABA is given (:data:`TOTAL`)."""
 
 @njit(cache=True, inline="always")
 def sample_observe(
-    k, i, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_state, ring, sensor, log_extra
-):
+    k, i, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_state, ring, sensor, log_extra,
+    told_row,
+):  # fmt: skip
     """Sample ``k`` up to the control law: the true channels into ``sig`` (and, with sensing,
     the measured ones: the true ones of ``ring`` ``delay`` samples back, plus the sensor row
     ``sensor[i]``, held between sensor samples), the drift f of the measured rates, the
@@ -258,6 +259,8 @@ def sample_observe(
             the channel point's world position and velocity (the point moves on the
             airframe).
         poses: out, (N, 13). obs_c, obs_state: the observer's constants and packed state.
+        told_row: the ``sig`` row of the input the observer is told (:data:`U`, or
+            :data:`TOLD` when the cascade models its vehicle).
     """
     n = Q.shape[0]
     x1, x2, f, gamma_hat = sig[X1], sig[X2], sig[F], sig[GAMMA_HAT]
@@ -273,7 +276,7 @@ def sample_observe(
     drift_batch(pc[GYRO : GYRO + 6], pc[GRAVITY], x2, f)
     if k > 0:
         gain = pc[GAIN : GAIN + 6]
-        observer_into(ic[OBS_CODE], obs_c, obs_state, x2, sig[U], f, gain, gamma_hat)
+        observer_into(ic[OBS_CODE], obs_c, obs_state, x2, sig[told_row], f, gain, gamma_hat)
     if row >= 0 and ic[LAW_CODE] != GIVEN_COMMAND:
         aref = ic[COL_AREF]
         for b in range(n):
@@ -305,8 +308,9 @@ def _measure(k, i, ic, sig, ring, sensor):
 
 @njit(cache=True, inline="always")
 def sample_command(
-    i, row, ic, pc, Q, sig, command, ref, poses, law_p, cascade_c, allocation_t, inertia, rho,
+    k, i, row, ic, pc, Q, sig, command, ref, poses, law_p, cascade_c, allocation_t, inertia, rho,
     additive, torque, arm, has_w, stage_cmd, rotor_w, thrust, wrench, extra, log, log_extra,
+    models_vehicle, told,
 ):  # fmt: skip
     """The control law of a sample (after :func:`sample_observe`): the cascade (with the
     feed-forward in ``sig[W_FF]`` when ``has_w``), the period's applied thrusts and stage
@@ -323,6 +327,8 @@ def sample_command(
         rotor_w: the lagged rotors' speeds (N, n) [rad/s], advanced to the period's end.
         allocation_t, inertia: the plant's thrust-to-force map (n, nv) and rigid inertia.
         thrust, wrench, extra: out, as :func:`aero_pin.kernels.rotorcraft.prepare_batch`.
+        models_vehicle, told: whether the cascade models its vehicle, and its told-input
+            record (:func:`aero_pin.kernels.cascade.told_into`, into ``sig[TOLD]``).
     """
     x1, x2, n_rotors = sig[ic[MEAS]], sig[ic[MEAS] + 1], ic[N_ROTORS]
     if ic[LAW_CODE] != GIVEN_COMMAND:
@@ -331,6 +337,8 @@ def sample_command(
             sig[TARGET], ref[0], ref[1], ref[2], sig[F], pc[GAIN : GAIN + 6], sig[GAMMA_HAT],
             command, sig[U], sig[S],
         )  # fmt: skip
+        if models_vehicle:
+            told_into(cascade_c, k, has_w, sig[W_FF] if has_w else x1, x1, command, told, sig[TOLD])
     if ic[ROTOR_LAG] != 0:
         n_r = ic[N_ROTORS]
         per_rotor = LIMITS + 2 * n_r
@@ -565,6 +573,7 @@ class LoopData(NamedTuple):
     poses: np.ndarray
     obs_state: np.ndarray
     law_p: np.ndarray
+    told: np.ndarray
     stage_cmd: np.ndarray
     rotor_w: np.ndarray
     thrust: np.ndarray
@@ -640,27 +649,30 @@ def run_chunk(k_first, k_stop, n, every, first_row, check_every, constants, data
     """
     ic, pc, obs_c, cascade_c, allocation_t, inertia, input_rows = borrowed(constants)
     (
-        Q, V, sig, command, ref, poses, obs_state, law_p, stage_cmd, rotor_w, thrust, wrench,
-        extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, ring, arm_tau, log,
+        Q, V, sig, command, ref, poses, obs_state, law_p, told, stage_cmd, rotor_w, thrust,
+        wrench, extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, ring, arm_tau, log,
         log_extra,
     ) = borrowed(data)  # fmt: skip
     rho, additive, torque, arm, servo, sensor, wind = borrowed(chunk)
     kind = ic[KIND]
+    told_row = U  # what the observer is told: the commanded input, or the cascade's model
+    if ic[LAW_CODE] != GIVEN_COMMAND and cascade_c[VEHICLE, MODEL_ON] != 0.0:
+        told_row = TOLD
     for k in range(k_first, k_stop):
         i = k - k_first
         row = k // every - first_row if every > 0 and k % every == 0 else -1
         sample_observe(
             k, i, row, ic, pc, Q, V, sig, com, vcom, ref, poses, obs_c, obs_state, ring, sensor,
-            log_extra,
+            log_extra, told_row,
         )  # fmt: skip
         if k > 0 and (k - 1) % check_every == 0:
             yield CHECK
         if ic[HAS_FF] != 0:
             yield FEEDFORWARD
         sample_command(
-            i, row, ic, pc, Q, sig, command, ref, poses, law_p, cascade_c, allocation_t, inertia,
-            rho, additive, torque, arm, ic[HAS_FF] != 0 and ic[FF_ON] != 0, stage_cmd, rotor_w,
-            thrust, wrench, extra, log, log_extra,
+            k, i, row, ic, pc, Q, sig, command, ref, poses, law_p, cascade_c, allocation_t,
+            inertia, rho, additive, torque, arm, ic[HAS_FF] != 0 and ic[FF_ON] != 0, stage_cmd,
+            rotor_w, thrust, wrench, extra, log, log_extra, told_row == TOLD, told,
         )  # fmt: skip
         if k == n and row < 0:
             return  # the last sample is only sampled, and this one is not logged

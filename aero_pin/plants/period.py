@@ -49,6 +49,8 @@ class LawBlock(NamedTuple):
         reference: the attitude-reference filter's initial value, rate and acceleration
             (3, N, 2) [rad, rad/s, rad/s^2].
         has_feedforward: the law has a feed-forward to call at every sample.
+        told: the cascade's told-input record (:func:`aero_pin.kernels.cascade.told_into`),
+            (1, N, 6) of zeros when it has no vehicle model.
     """
 
     code: int
@@ -56,13 +58,14 @@ class LawBlock(NamedTuple):
     cascade_constants: np.ndarray
     reference: np.ndarray
     has_feedforward: bool
+    told: np.ndarray
 
     @classmethod
     def given(cls, n_batch: int) -> LawBlock:
         """The block of a period whose command is given (no law runs)."""
         return cls(
             GIVEN_COMMAND, np.zeros((n_batch, 1, 6)), np.zeros((1, 1)),
-            np.zeros((3, n_batch, 2)), False,
+            np.zeros((3, n_batch, 2)), False, np.zeros((1, n_batch, 6)),
         )  # fmt: skip
 
 
@@ -299,8 +302,9 @@ class PeriodRunner:
             Q, np.zeros((n_batch, nv)), np.zeros((kernels.SIGNALS, n_batch, 6)),
             np.zeros((n_batch, model.n_rotors)), np.array(law.reference, dtype=float),
             np.empty((n_batch, POSE_SIZE)), observer.state, law.params,
-            np.empty((n_batch, 3, model.n_rotors)), np.zeros((n_batch, model.n_rotors)),
-            np.empty((n_batch, 3, model.n_rotors)), np.empty((n_batch, 3, nv)),
+            np.array(law.told, dtype=float), np.empty((n_batch, 3, model.n_rotors)),
+            np.zeros((n_batch, model.n_rotors)), np.empty((n_batch, 3, model.n_rotors)),
+            np.empty((n_batch, 3, nv)),
             np.zeros((n_batch, 3, 6)), np.zeros((n_batch, kernels.WORK_ROWS, nv)),
             results["ddq"], results["Minv"], Q.copy(), np.zeros((n_batch, n_full)),
             np.zeros((n_batch, n_full)),

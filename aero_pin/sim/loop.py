@@ -294,7 +294,7 @@ def _python_loop(
                 if status != "ok":
                     break
             f = drift(x2)
-            u_prev = u
+            u_prev = law.observer_input(law_state, u)
     return status
 
 

@@ -41,6 +41,7 @@ class RotorcraftParts:
     law_params: np.ndarray
     cascade_constants: np.ndarray
     reference: np.ndarray
+    told: np.ndarray
     obs_code: int
     obs_constants: np.ndarray
     obs_state: np.ndarray
@@ -65,8 +66,8 @@ def rotorcraft_parts(plant, law, observer, law_state, obs_state, timing: Timing)
         return None
     obs_code, obs_constants, obs_packed = obs
     return RotorcraftParts(
-        form.law_code, form.params, form.constants, form.reference, obs_code, obs_constants,
-        obs_packed, law.feedforward,
+        form.law_code, form.params, form.constants, form.reference, form.told, obs_code,
+        obs_constants, obs_packed, law.feedforward,
     )  # fmt: skip
 
 
@@ -88,7 +89,7 @@ def run_rotorcraft(
     n, every = timing.n_steps, timing.log_every
     law = LawBlock(
         parts.law_code, parts.law_params, parts.cascade_constants, parts.reference,
-        not parts.feedforward.adds_nothing,
+        not parts.feedforward.adds_nothing, parts.told,
     )  # fmt: skip
     observer = ObserverBlock(parts.obs_code, parts.obs_constants, parts.obs_state)
     runner = PeriodRunner(plant, n_batch, law, observer, log.buffer)

@@ -20,6 +20,7 @@ from aero_pin.control import Controller
 from aero_pin.control.cascade import CascadeLaw
 from aero_pin.control.feedforward import FeedForward, FeedForwardContext, make_feedforward
 from aero_pin.control.law import ChannelLaw, ControlLaw
+from aero_pin.control.vehicle_model import VehicleModel
 from aero_pin.exceptions import ConfigError
 from aero_pin.observers import Observer
 from aero_pin.params import NominalVehicle, VehicleParams
@@ -84,6 +85,7 @@ def make_law(
         input_gain=plant.nominal.input_gain,
         gravity_m_s2=plant.nominal.gravity_m_s2,
         feedforward=feedforward,
+        vehicle=VehicleModel.of(plant),
     )
 
 

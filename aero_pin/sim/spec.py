@@ -53,7 +53,8 @@ import tomli_w
 
 from aero_pin.control import Controller
 from aero_pin.control.feedforward import FEEDFORWARDS
-from aero_pin.control.sizing import sized_controller
+from aero_pin.control.sizing import check_vehicle_margin, sized_controller
+from aero_pin.control.vehicle_model import VehicleModel
 from aero_pin.exceptions import ConfigError
 from aero_pin.io import load_toml
 from aero_pin.observers import Observer
@@ -361,7 +362,9 @@ def run_spec(
             are recorded; a user's own by its import path and dataclass fields, see
             :mod:`aero_pin.sim.components`). A controller named on a rotorcraft plant gets
             its default gains sized for the robot (:mod:`aero_pin.control.sizing`; the
-            paper's Table 2 on the paper's vehicle); the ``paper`` plant flies the paper's
+            paper's Table 2 on the paper's vehicle; on the ``vehicle`` plant also for its rotor
+            lag and sensing delay, :mod:`aero_pin.control.vehicle_model`, and a controller
+            given built is checked against that rule); the ``paper`` plant flies the paper's
             vehicle and gains.
         robot: a loaded robot or its record (default: the toolkit's hexarotor).
         seeds: noise seeds, one per batch member (default: the scenario's).
@@ -373,9 +376,12 @@ def run_spec(
 
         robot = load_robot()
     source = robot if isinstance(robot, RobotSource) else RobotSource.of(robot)
+    vehicle = VehicleModel.of(scenario) if plant == "vehicle" else None
     if isinstance(controller, str) and plant != "paper":
         loaded = robot if isinstance(robot, AerialRobot) else robot_from_source(robot)
-        controller = sized_controller(controller, loaded)
+        controller = sized_controller(controller, loaded, vehicle, scenario.timing.dt_s)
+    elif vehicle is not None and isinstance(controller, Controller):
+        check_vehicle_margin(getattr(controller, "gains", None), vehicle, scenario.timing.dt_s)
     return RunSpec(
         scenario=scenario,
         plant=plant,
