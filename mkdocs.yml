@@ -17,6 +17,7 @@ nav:
       - Your controller on a real vehicle: tutorials/real-vehicle.md
   - Model conventions: conventions.md
   - Design notes: design.md
+  - Rotor loss and allocation: allocation.md
   - CLI reference: cli.md
   - API reference: api.md
   - Trust boundaries: trust.md

@@ -91,7 +91,9 @@ def test_reachable_demands_are_met_exactly_with_the_least_norm_commands(alloc):
                 lambda x: x @ x,
                 c0,
                 jac=lambda x: 2 * x,
-                constraints=[{"type": "eq", "fun": lambda x: B @ x - v, "jac": lambda x: B}],
+                constraints=[
+                    {"type": "eq", "fun": lambda x, B=B, v=v: B @ x - v, "jac": lambda x, B=B: B}
+                ],
                 bounds=list(zip(lo, hi, strict=True)),
                 method="SLSQP",
                 options={"ftol": 1e-14, "maxiter": 500},
@@ -165,7 +167,7 @@ def test_the_kernel_runs_inside_other_compiled_code():
 
 
 def test_bench_script_writes_its_timings(tmp_path):
-    from analysis import allocation_bench
+    from aero_pin.analysis import allocation_bench
 
     allocation_bench.main(["--out", str(tmp_path), "--calls", "200"])
     data = json.loads((tmp_path / "allocation_bench.json").read_text())
