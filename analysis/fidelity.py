@@ -1,9 +1,10 @@
 """``aero-pin fidelity``: the same controller and observer on plants of rising fidelity.
 
 For ``paper-exp1`` and ``paper-exp2`` (faults, arm motion, noise) and for NFTSMC + FTO and
-SMC without observer, runs the four plants (``paper``, ``rigid-lumped``, ``rigid-exact``,
-``multibody``) and writes ``fidelity.json`` (per plant: the tracking metrics, the observer's
-error against the plant's true gamma, rotor saturation; and the fidelity gaps, lumped minus
+SMC without observer, runs the five plants (``paper``, ``rigid-lumped``, ``rigid-exact``,
+``multibody``, and ``vehicle`` with the preset :data:`VEHICLE_PRESET`) and writes
+``fidelity.json`` (per plant: the tracking metrics, the observer's error against the plant's
+true gamma, rotor saturation; and the fidelity gaps, lumped minus multibody and vehicle minus
 multibody, for every metric) and figures (trajectories overlaid, rotor thrusts, observer
 error).
 """
@@ -36,13 +37,17 @@ from aero_pin.sim.parallel import iter_runs
 from aero_pin.sim.spec import PAPER_MODEL_NOTE, RunKey, run_label, run_spec
 from aero_pin.studies import require_arm_motion_fits, require_flyable
 from aero_pin.sweep.runner import local_client
+from aero_pin.vehicle.presets import PRESETS, preset_tables, with_vehicle_preset
 
-PLANTS = ("paper", "rigid-lumped", "rigid-exact", "multibody")
+PLANTS = ("paper", "rigid-lumped", "rigid-exact", "multibody", "vehicle")
+VEHICLE_PRESET = "px4-sih"
+"""The vehicle rung's preset (:mod:`aero_pin.vehicle.presets`): the scenario's own tables over
+it; PX4 SIH's 50 ms thrust time constant, the default of a widely flown simulator."""
 SCENARIOS = ("paper-exp1", "paper-exp2")
 PAIRS = (("nftsmc", "fto"), ("smc", "none"))
 EXTRA_PAIRS = {"paper-exp1": (("nftsmc-printed", "fto"),)}
 """The printed law (27) runs on experiment 1 only: is it usable in the cascade?"""
-TRUTH, LUMPED = "multibody", "rigid-lumped"
+TRUTH, LUMPED, VEHICLE = "multibody", "rigid-lumped", "vehicle"
 SHOWN = ("x", "y", "z", "theta")
 GAP_METRICS = (
     "settling_time_s",
@@ -83,12 +88,15 @@ def _plant_entry(plant: str, result, wall_s: float, robot: AerialRobot) -> dict:
 
 
 def gaps(by_plant: dict) -> dict:
-    """Per channel and metric: rigid-lumped minus multibody, and paper minus multibody."""
+    """Per channel and metric: rigid-lumped minus multibody, paper minus multibody, and what
+    the vehicle adds (vehicle minus multibody)."""
     truth = by_plant[TRUTH]["metrics"]["channels"]
     out = {}
     for reference in (LUMPED, "paper"):
         other = by_plant[reference]["metrics"]["channels"]
         out[f"{reference}_minus_{TRUTH}"] = metric_gaps(other, truth, SHOWN, GAP_METRICS)
+    vehicle = by_plant[VEHICLE]["metrics"]["channels"]
+    out[f"{VEHICLE}_minus_{TRUTH}"] = metric_gaps(vehicle, truth, SHOWN, GAP_METRICS)
     return out
 
 
@@ -104,7 +112,7 @@ def _mark_onset(ax, onset_s: float | None) -> None:
 
 
 def plot_overlay(by_plant: dict, path: Path, title: str) -> Path:
-    """x, y, z, pitch of the four plants overlaid, the set-point and the fault onset marked."""
+    """x, y, z, pitch of the five plants overlaid, the set-point and the fault onset marked."""
     fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
     onset = next(iter(by_plant.values()))["metrics"]["onset_s"]
     for ax, ch in zip(axes.ravel(), SHOWN, strict=True):
@@ -216,8 +224,15 @@ def _study(robot: AerialRobot, scenarios: tuple[str, ...], duration_s: float | N
         for name in loaded
         for controller, observer in PAIRS + EXTRA_PAIRS.get(name, ())
     ]
+    on_vehicle = {name: with_vehicle_preset(s, VEHICLE_PRESET) for name, s in loaded.items()}
     specs = [
-        run_spec(loaded[name], plant, controller, observer, robot)
+        run_spec(
+            on_vehicle[name] if plant == VEHICLE else loaded[name],
+            plant,
+            controller,
+            observer,
+            robot,
+        )  # fmt: skip
         for name, controller, observer in cases
         for plant in PLANTS
     ]
@@ -276,6 +291,11 @@ def write_fidelity(
         "paper_plant": PAPER_MODEL_NOTE,
         "scenarios": {name: scenario_document(s) for name, s in loaded.items()},
         "plants": list(PLANTS),
+        "vehicle_preset": {
+            "name": VEHICLE_PRESET,
+            "description": PRESETS[VEHICLE_PRESET]["description"],
+            "tables": preset_tables(VEHICLE_PRESET),
+        },
         "figures": figures,
         "runs": {
             key: {
@@ -330,7 +350,8 @@ def _run(args: argparse.Namespace) -> int:
 
 COMMAND = Command(
     name="fidelity",
-    help="the controller on plants of rising fidelity: paper, rigid-lumped, rigid-exact, multibody",
+    help="the controller on plants of rising fidelity: paper, rigid-lumped, rigid-exact, "
+    "multibody, vehicle",
     add_arguments=_add_arguments,
     run=_run,
 )

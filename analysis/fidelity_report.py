@@ -22,6 +22,7 @@ PAIRS = (("nftsmc", "fto", "NFTSMC + FTO"), ("smc", "none", "the SMC baseline"))
 """The (controller, observer) pairs the conclusion compares, with their names in prose."""
 
 POSITION = ("x", "y", "z")
+VEHICLE = "vehicle"
 
 
 def _f(x, unit: str, scale: float = 1.0, digits: int = 3) -> str:
@@ -188,14 +189,40 @@ def _printed_law_sentence(runs: dict) -> str | None:
     return sentence + "."
 
 
+def _vehicle_clause(runs: dict, scenarios: list[str], label: str, name: str, preset: str) -> str:
+    """What one pair does on the vehicle rung (preset ``preset``) against the multibody plant:
+    lost runs named, else the worst final position error of each."""
+    if not all(VEHICLE in runs[f"{s}/{label}"]["plants"] for s in scenarios):
+        return ""
+    on = {s: runs[f"{s}/{label}"]["plants"][VEHICLE] for s in scenarios}
+    lost = [s for s in scenarios if is_lost(on[s])]
+    head = f"On the vehicle rung (preset `{preset}`), {name}"
+    if lost:
+        where = "; ".join(f"in {s} {lost_text(on[s])}" for s in lost)
+        return f"{head} is **lost** {where}."
+    vehicle = _final_errors(runs, scenarios, label, VEHICLE)
+    worst = max(vehicle, key=vehicle.get)
+    truth = _final_errors(runs, scenarios, label, "multibody")
+    holds = "holds" if vehicle[worst] < HOLD_M else "does not hold"
+    return (
+        f"{head} {holds} position within {HOLD_M * 100:.0f} cm (worst final error "
+        f"{_mm(vehicle[worst])} on {worst}, {_mm(truth[worst])} on the multibody plant)."
+    )
+
+
 def pair_clauses(document: dict) -> list[str]:
     """Per pair of :data:`PAIRS`, what it does on the multibody plant over the scenarios and
     what the rigid-lumped plant predicts (lost runs named)."""
     runs, scenarios = document["runs"], list(document["scenarios"])
-    return [
-        _pair_clause(runs, scenarios, run_label(controller, observer), name)
-        for controller, observer, name in PAIRS
-    ]
+    preset = (document.get("vehicle_preset") or {}).get("name", "")
+    clauses = []
+    for controller, observer, name in PAIRS:
+        label = run_label(controller, observer)
+        clauses.append(_pair_clause(runs, scenarios, label, name))
+        on_vehicle = _vehicle_clause(runs, scenarios, label, name, preset)
+        if on_vehicle:
+            clauses.append(on_vehicle)
+    return clauses
 
 
 def fidelity_conclusion(document: dict, coupling: dict | None = None) -> str:
@@ -324,17 +351,18 @@ def variants_table(variants: Mapping) -> str:
     return VARIANTS_HEADER + "\n" + "\n".join(rows)
 
 
-FIDELITY_INTRO = """Four plants: `paper` ({paper_plant}), `rigid-lumped` (one rigid body with the
+FIDELITY_INTRO = """Five plants: `paper` ({paper_plant}), `rigid-lumped` (one rigid body with the
 robot's total mass and airframe inertia, its rotor thrusts with their limits, the lumped
 d_tau), `rigid-exact` (the airframe with the exact arm wrench of the scripted motion on all
 six axes), `multibody` (Pinocchio: the free-flying airframe and the arm joints, rotor forces
-at the rotor frames, the arm joints driven by computed torque along the cycloid). On the
-three rotorcraft plants the controller runs as a cascade (position control -> thrust and
+at the rotor frames, the arm joints driven by computed torque along the cycloid), `vehicle`
+(the multibody plant with the effects of preset {preset}). On the
+four rotorcraft plants the controller runs as a cascade (position control -> thrust and
 attitude references through a filter -> attitude control -> allocation); their attitude
 metrics are measured against the commanded attitude. A run that diverged is **lost** from the
 time it left the envelope; its row says when and why, and none of its numbers is quoted.
 Every number is in `{folder}fidelity.json`, with the fidelity gap (rigid-lumped minus
-multibody, paper minus multibody) for each metric."""
+multibody, paper minus multibody, vehicle minus multibody) for each metric."""
 
 
 def fidelity_body(
@@ -344,7 +372,12 @@ def fidelity_body(
     table, ``replays`` (Markdown, before the figures) and the figures (their paths prefixed
     with ``folder``, e.g. ``"fidelity/"``)."""
     figures = "\n".join(f"![{n}]({folder}{n})" for n in document["figures"])
-    intro = FIDELITY_INTRO.format(paper_plant=document["paper_plant"], folder=folder)
+    preset = document.get("vehicle_preset") or {"name": "none", "description": "none"}
+    intro = FIDELITY_INTRO.format(
+        paper_plant=document["paper_plant"],
+        folder=folder,
+        preset=f"`{preset['name']}`: {preset['description']}",
+    )
     robot = f"**{document['robot']}** ({document['robot_origin']})"
     return f"""Robot: {robot}. The scenarios, as the runs read them:
 

@@ -95,6 +95,21 @@ def with_preset(document: Mapping[str, Any]) -> dict[str, Any]:
     return merged
 
 
+def with_vehicle_preset(scenario: Any, name: str) -> Any:
+    """``scenario`` (a :class:`~aero_pin.scenarios.Scenario`) with preset ``name``'s tables
+    under its own (the scenario's keys win, key by key, as in a scenario file).
+
+    Raises:
+        UnknownNameError: an unknown preset (its one-line message lists the valid ones).
+    """
+    from aero_pin.scenarios.document import scenario_document
+    from aero_pin.scenarios.loader import parse_scenario
+
+    preset_tables(name)  # refuse an unknown name with the presets' own message
+    document = scenario_document(scenario) | {"preset": name}
+    return parse_scenario(document, source=f"{scenario.name} with preset {name!r}")
+
+
 def describe() -> str:
     """Every preset with its tables, one block each."""
     blocks = []
