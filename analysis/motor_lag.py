@@ -22,13 +22,18 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from aero_pin.analysis.progress import Progress
 from aero_pin.cli import Command
+from aero_pin.control.sizing import sized_controller
+from aero_pin.control.vehicle_model import VehicleModel, vehicle_margin
 from aero_pin.disturbances import NoFault
+from aero_pin.exceptions import VehicleMarginWarning
 from aero_pin.io import atomic_write_json, atomic_write_text
 from aero_pin.scenarios import Scenario, load_scenario
 from aero_pin.sim.parallel import run_specs
@@ -49,9 +54,12 @@ CASES: tuple[tuple[Lag, float], ...] = (
     ((0.04, 0.04), 0.0),
     ((0.05, 0.05), 0.0),
     ((0.072, 0.072), 0.0),
+    ((0.1, 0.1), 0.0),
+    ((0.15, 0.15), 0.0),
     (None, 0.01),
     (None, 0.02),
     ((0.05, 0.05), 0.01),
+    ((0.05, 0.05), 0.02),
 )
 """The cases flown: the rotor time constants and the sensing delay [s]. 50 ms is about
 PX4's SIH simulator's motor time constant (its ``SIH_T_TAU`` default), 72 ms a small
@@ -90,7 +98,8 @@ def lag_label(lag: Lag, delay_s: float = 0.0) -> str:
 
 
 def study_specs(robot=None) -> list[tuple[str, Lag, float, RunSpec]]:
-    """``(scenario, lag, delay, spec)`` of every run."""
+    """``(scenario, lag, delay, spec)`` of every run (the vehicle rule's warnings, for the
+    lags it cannot keep its margin on, are :func:`rule_of`'s to report)."""
     out = []
     for name, scenario in scenarios().items():
         for lag, delay in CASES:
@@ -99,9 +108,31 @@ def study_specs(robot=None) -> list[tuple[str, Lag, float, RunSpec]]:
                 rotor_dynamics=None if lag is None else RotorDynamics(*lag),
                 sensing=Sensing(delay_s=delay) if delay else None,
             )
-            spec = run_spec(flown, "vehicle", "nftsmc", "fto", robot=robot)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", VehicleMarginWarning)
+                spec = run_spec(flown, "vehicle", "nftsmc", "fto", robot=robot)
             out.append((name, lag, delay, spec))
     return out
+
+
+def rule_of(spec: RunSpec, robot=None) -> dict:
+    """What the cascade's vehicle rule (:mod:`aero_pin.control.vehicle_model`) made of a
+    run's vehicle: the shipped gains' attitude rate, the phase margin they keep as they are
+    and as the rule runs them (its time scale), and whether that meets the rule."""
+    vehicle = VehicleModel.of(spec.scenario)
+    if vehicle is None:
+        return {"time_scale": 1.0, "phase_margin_deg": 90.0, "holds": True}
+    loaded = robot or spec.make_robot()
+    margin = vehicle_margin(
+        sized_controller("nftsmc", loaded).gains, vehicle, spec.timing.dt_s, resize=True
+    )
+    assert margin is not None  # the NFTSMC's gains are the rule's
+    return {
+        "time_scale": margin.time_scale,
+        "phase_margin_deg": math.degrees(margin.scaled_phase_margin_rad),
+        "unscaled_phase_margin_deg": math.degrees(margin.phase_margin_rad),
+        "holds": margin.holds,
+    }
 
 
 def measure(result: SimResult, window_s: tuple[float, float]) -> dict:
@@ -129,12 +160,21 @@ def _cell(entry: dict) -> str:
     return f"{entry['pitch_p2p_mrad']:.3g}"
 
 
+def _rule_cell(rule: dict | None) -> str:
+    """``1x, 90 deg``; ``0.85x, 45 deg``; a margin the rule cannot keep is marked."""
+    if rule is None:
+        return "n/a"
+    text = f"{rule['time_scale']:.2g}x, {rule['phase_margin_deg']:.3g} deg"
+    return text if rule["holds"] else f"{text} (**below the rule's 45 deg**, warned)"
+
+
 def table_markdown(rows: list[dict]) -> str:
     """The study's table: one row per lag, a pitch peak to peak (or "lost at") per scenario."""
     lines = [
-        "| rotor time constant, sensing delay | hover after an arm swing: pitch p2p, 5-10 s (mrad) "
+        "| rotor time constant, sensing delay | the cascade's rule: attitude speed, phase margin "
+        "| hover after an arm swing: pitch p2p, 5-10 s (mrad) "
         "| paper-exp1: pitch p2p, 4-8 s (mrad) | paper-exp1: position error at 8 s (mm) |",
-        "|---|---|---|---|",
+        "|---|---|---|---|---|",
     ]
     for row in rows:
         exp1 = row["paper-exp1"]
@@ -143,7 +183,10 @@ def table_markdown(rows: list[dict]) -> str:
             if exp1["complete"]
             else f"lost at {exp1['lost_at_s']:.2f} s"
         )
-        lines.append(f"| {row['lag']} | {_cell(row['hover-swing'])} | {_cell(exp1)} | {peak} |")
+        lines.append(
+            f"| {row['lag']} | {_rule_cell(row.get('rule'))} | {_cell(row['hover-swing'])} "
+            f"| {_cell(exp1)} | {peak} |"
+        )
     return "\n".join(lines)
 
 
@@ -206,10 +249,17 @@ def conclusion(rows: list[dict]) -> str:
         if row["delay_s"]:
             parts.append(f"With {row['lag']}: {_outcome(row)}.")
     parts.append(
-        "The cascade's bandwidth rule (docs/design.md 4.9) looks at the control period only, "
-        "not at the actuator or the sensor: these numbers are what that rule gives on a vehicle "
-        "whose rotors lag and whose state arrives late."
+        "The cascade knows its vehicle's rotor time constant and sensing delay: its observer is "
+        "told the input the rotors are modelled to make, as late as the measurement, and its "
+        "attitude channels run as fast as a 45 deg phase margin against the lag and the delay "
+        "allows (docs/design.md 4.14)."
     )
+    warned = [r["lag"] for r in rows if r.get("rule") and not r["rule"]["holds"]]
+    if warned:
+        parts.append(
+            f"The rule cannot keep its margin at {', '.join(warned)} and said so when the run "
+            "was specified."
+        )
     return " ".join(parts)
 
 
@@ -219,10 +269,11 @@ def write_motor_lag(out_dir: Path, progress=None, robot=None, client=None) -> di
     planned = study_specs(robot)
     results = run_specs([spec for *_, spec in planned], robot, client, progress)
     by_lag: dict[str, dict] = {}
-    for (name, lag, delay, _), (result, _) in zip(planned, results, strict=True):
+    for (name, lag, delay, spec), (result, _) in zip(planned, results, strict=True):
         label = lag_label(lag, delay)
         row = by_lag.setdefault(label, {"lag": label, "lag_s": lag, "delay_s": delay})
         row[name] = measure(result, WINDOWS_S[name])
+        row.setdefault("rule", rule_of(spec, robot))
     rows = list(by_lag.values())
     document = {
         "controller": "cascade NFTSMC + FTO (gains sized for the robot)",

@@ -5,12 +5,15 @@ from __future__ import annotations
 
 import re
 
+import pytest
+
 from aero_pin.analysis.motor_lag import (
     CASES,
     HELD_MRAD,
     WINDOWS_S,
     conclusion,
     lag_label,
+    rule_of,
     study_specs,
     table_markdown,
     verdict,
@@ -63,7 +66,7 @@ def test_the_conclusion_names_the_longest_held_lag_and_the_first_lost_one():
 def test_a_lost_run_shows_when_it_was_lost_and_no_number():
     table = table_markdown(ROWS)
     last = table.splitlines()[-2]
-    assert last == "| 50 ms | lost at 7.00 s | lost at 3.90 s | lost at 3.90 s |"
+    assert last == "| 50 ms | n/a | lost at 7.00 s | lost at 3.90 s | lost at 3.90 s |"
     assert not re.search(r"\| *\|", table)  # no empty cell
     assert "None" not in table and "nan" not in table
 
@@ -76,3 +79,18 @@ def test_the_study_flies_every_lag_in_both_scenarios_on_the_vehicle():
     assert flown[(None, 0.0)].rotor_dynamics is None and flown[(None, 0.0)].sensing is None
     assert flown[((0.0125, 0.025), 0.0)].rotor_dynamics.time_constant_down_s == 0.025
     assert flown[((0.05, 0.05), 0.01)].sensing.delay_s == 0.01
+
+
+def test_each_case_carries_what_the_vehicle_rule_made_of_it(robot):
+    planned = {(lag, delay): spec for name, lag, delay, spec in study_specs(robot)}
+    ideal = rule_of(planned[(None, 0.0)], robot)
+    assert ideal == {"time_scale": 1.0, "phase_margin_deg": 90.0, "holds": True}
+    px4_like = rule_of(planned[((0.05, 0.05), 0.01)], robot)
+    assert px4_like["holds"] and 0.5 < px4_like["time_scale"] < 1.0
+    assert px4_like["phase_margin_deg"] == pytest.approx(45.0, abs=1e-6)
+    assert px4_like["unscaled_phase_margin_deg"] < 45.0
+    slowest = rule_of(planned[((0.15, 0.15), 0.0)], robot)
+    assert not slowest["holds"] and slowest["time_scale"] == 0.5
+    row = _row((0.15, 0.15), _entry(4.0), _entry(6.0)) | {"rule": slowest}
+    assert "below the rule's 45 deg" in table_markdown([row])
+    assert "cannot keep its margin at 150 ms" in conclusion([ROWS[0], row])
