@@ -67,7 +67,16 @@ import numpy as np
 from numba import njit
 
 from aero_pin.kernels import lie_group
-from aero_pin.kernels.air import drag_accel
+from aero_pin.kernels.air import (
+    add_base_force,
+    body_drag,
+    body_to_world,
+    ground_extra,
+    ground_gain,
+    rotor_drag,
+    rotor_height,
+    wind_in_body,
+)
 from aero_pin.kernels.borrowed import borrowed
 from aero_pin.kernels.cascade import cascade_into
 from aero_pin.kernels.lie_group import ACC, V_NEXT, VEL, stage
@@ -95,7 +104,8 @@ SIGNALS = 11
 (COL_BASE, COL_QUAT, COL_Q_ARM, COL_THRUST, COL_RHO, COL_WRENCH, COL_AREF) = range(14, 21)
 (ROTOR_LAG, COL_THRUST_CMD) = range(21, 23)
 (SENSING, SENSE_DELAY, SENSE_EVERY, MEAS, COL_MEAS, AERO, COL_Q_REF, COL_TAU) = range(23, 31)
-ARM_Q = 31
+(BODY_DRAG, ROTOR_DRAG, GROUND_EFFECT) = range(31, 34)
+ARM_Q = 34
 """Integer constants: the observer's and the law's codes, the fold mode, whether the channel
 point is the base origin, whether the logged base position is ``Q - R c_airframe`` (rigid
 bodies with an offset CoM), whether the logged arm angles come from the state (else from the
@@ -109,10 +119,11 @@ schema :mod:`aero_pin.plants.signals`); whether the rotors lag their command (th
 plant's rotor dynamics) and the column of the commanded thrusts; whether the parts see a
 measured state (the vehicle plant's sensing), its delay and interval in samples, the ``sig``
 row of the measured positions (:data:`MX1`, or :data:`X1` itself without sensing; the rates
-the next row) and the measured channels' log column; whether the body drags in the air
-(the vehicle plant's ``[aero]``), the columns of the arm's reference angles and its servo's
-torques; from :data:`ARM_Q` the arm's q indices
-(n_arm), then its v indices (n_arm)."""
+the next row) and the measured channels' log column; whether the air acts on the vehicle
+(the vehicle plant's ``[aero]``: any of the three forces next), the columns of the arm's
+reference angles and its servo's torques; whether the body drags, the rotors drag and the
+ground lifts the rotors; from :data:`ARM_Q` the arm's q indices (n_arm), then its v indices
+(n_arm)."""
 
 GIVEN_COMMAND = -1
 """The law code of a period whose commanded thrusts are given in ``command`` (no cascade
@@ -137,28 +148,35 @@ FLOAT_LAYOUT = (
     ("rotor_tau_down_s", 1),
     ("rotor_slew_rad_s2", 1),
     ("body_drag_coeff", 3),
+    ("rotor_drag_coeff", 1),
+    ("ground_height_m", 1),
     ("thrust_min_n", -1),
     ("thrust_max_n", -1),
     ("rotor_thrust_coeff", -1),
     ("rotor_speed_min_rad_s", -1),
     ("rotor_speed_max_rad_s", -1),
+    ("rotor_radius_m", -1),
+    ("rotor_position_m", -3),
+    ("rotor_axis", -3),
 )
 """``pc``: the float fields of :class:`aero_pin.plants.loop_model.RotorcraftModel` the
-kernels read, in order, with their widths (-1: one per rotor, last; a field the plant does
+kernels read, in order, with their widths (-k: k per rotor, last; a field the plant does
 not have is zeros): gravity [m/s^2], the rigid body's mass [kg], the servo's k_p [1/s^2],
 k_d [1/s] and torque limit [N m] (0: none), the nominal input gains and Euler coefficients,
 the channel point and the rigid body's base offset in the base frame [m], the CF4
 constants, the rigid-exact twist map and the arm reaction's wrench map (6 x 6 each,
 row-major), the rotor lag's time constants up and down [s] and slew limit [rad/s^2] (0:
-none), the body drag coefficients per body axis [N s^2/m^2], the rotor limits [N], and the
-lagged rotors' thrust coefficients [N s^2/rad^2] and speed limits [rad/s]."""
+none), the body drag coefficients per body axis [N s^2/m^2], the rotor drag coefficient
+[N s^2/m], the ground plane's height [m], the rotor limits [N], the rotors' thrust
+coefficients [N s^2/rad^2] (the lagged rotors', or the rotor drag's), speed limits [rad/s]
+and radii [m], and their centres [m] and thrust axes in the base frame (3 each, row-major)."""
 
 
 def _float_slices(n_rotors: int) -> dict[str, slice]:
     """Each field of :data:`FLOAT_LAYOUT` in ``pc`` for ``n_rotors`` rotors."""
     out, start = {}, 0
     for name, width in FLOAT_LAYOUT:
-        width = n_rotors if width < 0 else width
+        width = -width * n_rotors if width < 0 else width
         out[name] = slice(start, start + width)
         start += width
     return out
@@ -173,9 +191,21 @@ C4, TO_BASE = _OFFSETS["cf4_constants"], _OFFSETS["twist_to_base"]
 TO_COM = _OFFSETS["reaction_to_com"]
 TAU_UP, TAU_DOWN = _OFFSETS["rotor_tau_up_s"], _OFFSETS["rotor_tau_down_s"]
 SLEW, DRAG = _OFFSETS["rotor_slew_rad_s2"], _OFFSETS["body_drag_coeff"]
+ROTOR_DRAG_C, GROUND = _OFFSETS["rotor_drag_coeff"], _OFFSETS["ground_height_m"]
 LIMITS = _OFFSETS["thrust_min_n"]
-"""Offsets into ``pc`` (:data:`FLOAT_LAYOUT`); from LIMITS the per-rotor fields, n each: the
-minimum and maximum thrusts, the thrust coefficients, the minimum and maximum speeds."""
+"""Offsets into ``pc`` (:data:`FLOAT_LAYOUT`); from LIMITS the per-rotor fields: the minimum
+and maximum thrusts, the thrust coefficients, the minimum and maximum speeds, the radii (n
+each), the centres and the axes (3 n each)."""
+_PER_ROTOR = dict(
+    zip(
+        [name for name, width in FLOAT_LAYOUT if width < 0],
+        np.cumsum([0] + [-width for _, width in FLOAT_LAYOUT if width < 0]).tolist(),
+        strict=False,
+    )
+)
+KF_AT, RADIUS_AT = _PER_ROTOR["rotor_thrust_coeff"], _PER_ROTOR["rotor_radius_m"]
+POSITION_AT, AXIS_AT = _PER_ROTOR["rotor_position_m"], _PER_ROTOR["rotor_axis"]
+"""Where each per-rotor field starts in ``pc``, in rotors from LIMITS: at ``LIMITS + AT n``."""
 
 
 def float_count(n_rotors: int) -> int:
@@ -223,7 +253,9 @@ def pack_model(
     ic[SENSE_DELAY], ic[SENSE_EVERY] = model.sense_delay_steps, model.sense_every_steps
     ic[MEAS] = MX1 if model.sensing else X1
     ic[COL_MEAS] = columns["measured_channels"].start
-    ic[AERO] = model.aero
+    ic[AERO] = model.body_drag or model.rotor_drag or model.ground_effect
+    ic[BODY_DRAG], ic[ROTOR_DRAG] = model.body_drag, model.rotor_drag
+    ic[GROUND_EFFECT] = model.ground_effect
     ic[COL_Q_REF] = columns["q_arm_ref_rad"].start
     ic[COL_TAU] = columns["arm_torque_n_m"].start
     ic[ARM_Q : ARM_Q + n_arm] = model.arm_q_idx
@@ -399,10 +431,26 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, command, thrust, log, lo
         for c in range(ic[N_ROTORS]):
             log_extra[row, b, rotor + c] = thrust[b, 0, c]
             log_extra[row, b, cmd_at + c] = command[b, c]
+        if ic[GROUND_EFFECT] != 0:
+            _log_ground_thrust(row, b, ic, pc, Q[b], thrust[b, 0], log_extra)
             log_extra[row, b, rho_at + c] = rho[i, 0, c]
         for c in range(6):
             log_extra[row, b, meas_at + c] = sig[seen, b, c]
             log_extra[row, b, meas_at + 6 + c] = sig[seen + 1, b, c]
+
+
+@njit(cache=True, inline="always")
+def _log_ground_thrust(row, b, ic, pc, q, thrust, log_extra):
+    """The logged thrusts of member ``b`` with the ground effect's gain at the sample's
+    configuration ``q`` (what the rotors make: :func:`aero_pin.kernels.air.ground_gain`)."""
+    n = ic[N_ROTORS]
+    r = np.empty((3, 3))
+    body_to_world(q, r)
+    positions = pc[LIMITS + POSITION_AT * n : LIMITS + (POSITION_AT + 3) * n]
+    radius = pc[LIMITS + RADIUS_AT * n : LIMITS + (RADIUS_AT + 1) * n]
+    for c in range(n):
+        height = rotor_height(q, r, positions[3 * c : 3 * c + 3], pc[GROUND])
+        log_extra[row, b, ic[COL_THRUST] + c] = thrust[c] * ground_gain(height / radius[c])
 
 
 @njit(cache=True, inline="always")
@@ -468,11 +516,45 @@ STAGE_TIME = (0, 1, 1, 2)
 
 
 @njit(cache=True, inline="always")
-def _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, wind, arm_tau):
+def _air_accel(b, i, tj, ic, pc, q, v, wind, stage_cmd, thrust, a0, minv, out):
+    """``out = a0 + Minv[:, :6] tau``: member ``b``'s stage acceleration with the air's
+    generalised force on the base (:mod:`aero_pin.kernels.air`): the body drag, the rotor
+    drag and the ground effect that are on, in the wind of stage time ``tj`` (one row, or one
+    per member). The rotor drag's speeds are the lagged rotors' ``sqrt(T / k_f)`` of their
+    stage thrust, or, on ideal rotors, of the command within the thrust limits."""
+    n = ic[N_ROTORS]
+    r = np.empty((3, 3))
+    body_to_world(q, r)
+    air = np.empty(3)
+    wind_in_body(r, wind[i, tj, b if wind.shape[2] > 1 else 0], air)
+    tau = np.zeros(6)
+    if ic[BODY_DRAG] != 0:
+        body_drag(v, pc[COM : COM + 3], pc[DRAG : DRAG + 3], air, tau)
+    positions = pc[LIMITS + POSITION_AT * n : LIMITS + (POSITION_AT + 3) * n]
+    axes = pc[LIMITS + AXIS_AT * n : LIMITS + (AXIS_AT + 3) * n]
+    if ic[ROTOR_DRAG] != 0:
+        kf = pc[LIMITS + KF_AT * n : LIMITS + (KF_AT + 1) * n]
+        speeds = np.empty(n)
+        for c in range(n):
+            made = stage_cmd[b, tj, c]
+            if ic[ROTOR_LAG] == 0:
+                made = min(max(made, pc[LIMITS + c]), pc[LIMITS + n + c])
+            speeds[c] = np.sqrt(max(made, 0.0) / kf[c])
+        rotor_drag(v, positions, axes, pc[ROTOR_DRAG_C], speeds, air, tau)
+    if ic[GROUND_EFFECT] != 0:
+        radius = pc[LIMITS + RADIUS_AT * n : LIMITS + (RADIUS_AT + 1) * n]
+        ground_extra(q, r, positions, axes, radius, pc[GROUND], thrust[b, tj], tau)
+    add_base_force(a0, minv, tau, out)
+
+
+@njit(cache=True, inline="always")
+def _stage_accel(
+    s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, wind, stage_cmd, thrust, arm_tau
+):
     """The acceleration of stage ``s`` of each member from what Pinocchio returned into
     ``raw`` (and ``minv``), stored by :func:`aero_pin.kernels.lie_group.stage`; on the
-    multibody plant with ``[aero]``, the body drag in the stage's ``wind`` first
-    (:func:`aero_pin.kernels.air.drag_accel`)."""
+    multibody plant with ``[aero]``, the air's force in the stage's ``wind`` first
+    (:func:`_air_accel`)."""
     tj = STAGE_TIME[s]
     n_arm = ic[N_ARM]
     arm_q = ic[ARM_Q : ARM_Q + n_arm]
@@ -482,11 +564,9 @@ def _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, wind, arm_t
         if ic[KIND] == MULTIBODY:
             q = Q[b] if s == 0 else qs[b]
             v = V[b] if s == 0 else W[b, VEL + s]
-            if (
-                ic[AERO] != 0
-            ):  # the drag first, into the row (servo_accel reads a0[i] before out[i])
-                drag_accel(
-                    raw[b], minv[b], q, v, pc[COM : COM + 3], pc[DRAG : DRAG + 3], wind[i, tj],
+            if ic[AERO] != 0:  # the air first, into the row (servo_accel reads a0[i] first)
+                _air_accel(
+                    b, i, tj, ic, pc, q, v, wind, stage_cmd, thrust, raw[b], minv[b],
                     W[b, ACC + s],
                 )  # fmt: skip
                 a0 = W[b, ACC + s]
@@ -589,9 +669,10 @@ class LoopData(NamedTuple):
 
 class LoopChunk(NamedTuple):
     """The time-only stage tables of one chunk of samples: effectiveness ``rho`` (C, 3, n),
-    ``additive`` (C, 3, M, 6), the rigid body's ``torque`` (C, 3), the scripted ``arm``
-    (C, 3, 3 n_arm), the ``servo`` reference (C, 3, n_arm), the ``sensor`` noise and bias of
-    each sample (C, M, 12) and the ``wind`` at the stage times (C, 3, 3) [m/s]."""
+        ``additive`` (C, 3, M, 6), the rigid body's ``torque`` (C, 3), the scripted ``arm``
+        (C, 3, 3 n_arm), the ``servo`` reference (C, 3, n_arm), the ``sensor`` noise and bias of
+        each sample (C, M, 12) and the ``wind`` at the stage times (C, 3, M, 3) [m/s], world frame
+    (M = 1: one wind for every member; else one per member, the turbulence's)."""
 
     rho: np.ndarray
     additive: np.ndarray
@@ -670,7 +751,10 @@ def run_chunk(k_first, k_stop, n, every, first_row, check_every, constants, data
                 yield RNEA + s
                 _stage_wrench(s, ic, pc, wrench, rf, W, sig)
             yield s
-            _stage_accel(s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, wind, arm_tau)
+            _stage_accel(
+                s, i, ic, pc, Q, V, W, raw, minv, qs, servo, extra, wind, stage_cmd, thrust,
+                arm_tau,
+            )  # fmt: skip
             if s == 0:
                 if row >= 0:
                     if kind == MULTIBODY:

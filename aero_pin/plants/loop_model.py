@@ -68,9 +68,16 @@ class RotorcraftModel:
         sensing: the controller and observer see a measured state (the vehicle plant's
             ``[sensing]``, :mod:`aero_pin.vehicle.sensing`), delayed by
             ``sense_delay_steps`` samples and updated every ``sense_every_steps``.
-        aero: the body drags in the wind (the vehicle plant's ``[aero]``,
+        body_drag: the body drags in the wind (the vehicle plant's ``[aero]``,
             :mod:`aero_pin.vehicle.air`), with ``body_drag_coeff`` per body axis (3,)
             [N s^2/m^2], at ``channel_point_m``.
+        rotor_drag: each rotor drags in the wind, ``rotor_drag_coeff`` [N s^2/m] times its
+            speed (from ``rotor_thrust_coeff``, which it then needs) times its centre's
+            air-relative velocity off its axis.
+        ground_effect: the rotors' thrusts grow near the ground plane at ``ground_height_m``
+            [m] (world z), by rotor radius ``rotor_radius_m`` (n,) [m].
+        rotor_position_m, rotor_axis: the rotor centres [m] and thrust axes in the base frame
+            (n, 3), with the rotor drag or the ground effect.
     """
 
     kind: int
@@ -108,8 +115,15 @@ class RotorcraftModel:
     sensing: bool = False
     sense_delay_steps: int = 0
     sense_every_steps: int = 1
-    aero: bool = False
+    body_drag: bool = False
     body_drag_coeff: np.ndarray | None = None
+    rotor_drag: bool = False
+    rotor_drag_coeff: float = 0.0
+    ground_effect: bool = False
+    ground_height_m: float = 0.0
+    rotor_radius_m: np.ndarray | None = None
+    rotor_position_m: np.ndarray | None = None
+    rotor_axis: np.ndarray | None = None
 
     @property
     def n_arm(self) -> int:

@@ -123,7 +123,7 @@ class Chunks:
             "torque": np.zeros((self.size, 3)),
             "servo": np.zeros((self.size, 3, 0)),
             "sensor": np.zeros((self.size, 1, 12)),
-            "wind": np.zeros((self.size, 3, 3)),
+            "wind": np.zeros((self.size, 3, 1, 3)),
         }
         self._no_additive = np.zeros((self.size, 0, 1, 6))
 
@@ -141,6 +141,12 @@ class Chunks:
         for name, stand_in in self._stand_ins.items():
             table = tables[name]
             out[name] = stand_in[:size] if table is None else read(table)
+        for name, axis in (("sensor", 1), ("wind", 2)):  # one row for all, or one per member
+            if out[name].shape[axis] not in (1, self.n_batch):
+                raise DimensionError(
+                    f"the {name} table has {out[name].shape[axis]} members but the state has "
+                    f"{self.n_batch}; give one seed per member"
+                )
         if tables["additive"] is None:
             out["additive"] = self._no_additive[:size]
         else:

@@ -8,8 +8,9 @@ with the effects a scenario switches on, each in the compiled period (one kernel
 * sensing (``[sensing]``, :mod:`aero_pin.vehicle.sensing`): the controller and the observer
   see the state delayed, sampled, noisy and with a walking gyro bias (the log's ``x`` and
   ``v`` stay the truth, ``measured_channels`` is what they saw);
-* air (``[wind]``, ``[aero]``, :mod:`aero_pin.vehicle.air`): a mean wind and a 1 - cos gust,
-  and the body's drag in it;
+* air (``[wind]``, ``[aero]``, :mod:`aero_pin.vehicle.air`): a mean wind, a 1 - cos gust and
+  Dryden turbulence (one field per member), and the body's and the rotors' drag in it and the
+  ground effect under the rotors;
 * the arm servo (``[arm_servo]``, :mod:`aero_pin.vehicle.arm_servo`): its bandwidth, damping
   and torque limit.
 
@@ -28,6 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from aero_pin.exceptions import ConfigError
+from aero_pin.kernels.air import body_to_world
 from aero_pin.params import ChannelVehicle
 from aero_pin.plants.loop_model import read_only
 from aero_pin.plants.multibody import MultibodyPlant
@@ -35,7 +38,7 @@ from aero_pin.plants.time_table import StageTable
 from aero_pin.robot.loader import AerialRobot
 from aero_pin.vehicle.air import Aero, Wind
 from aero_pin.vehicle.arm_servo import ArmServo
-from aero_pin.vehicle.rotor_dynamics import RotorDynamics
+from aero_pin.vehicle.rotor_dynamics import DEFAULT_SPEED_MAX_RAD_S, RotorDynamics
 from aero_pin.vehicle.sensing import Sensing, SensorNoise
 
 
@@ -51,14 +54,15 @@ class VehiclePlant(MultibodyPlant):
         arm_servo: the arm servo's bandwidth, damping and torque limit, or None for the
             multibody plant's ideal servo.
         aero: the body's drag, or None for none (the wind then acts on nothing).
-        sensor_seeds: one seed per batch member for the sensor's noise (default: 0 for
-            every member, as many as the run has members).
+        sensor_seeds: one seed per batch member for the sensor's noise and the turbulence
+            (default: 0, for a single member).
         **options: the multibody plant's other options (``fault``, ``noise``,
             ``arm_motion``, ``dt_s``, ``duration_s``, ``servo_bandwidth_rad_s``).
 
     Raises:
         ConfigError: the sensing does not fit the run's timing
-            (:meth:`aero_pin.vehicle.sensing.Sensing.steps`).
+            (:meth:`aero_pin.vehicle.sensing.Sensing.steps`), or the ground effect is asked
+            for and a rotor of the sidecar has no ``radius_m``.
     """
 
     name = "vehicle"
@@ -90,7 +94,15 @@ class VehiclePlant(MultibodyPlant):
         self._wind = None
         if wind is not None:
             wind.check_run(self.timing.duration_s)
-            self._wind = StageTable(wind.velocity, self.dt_s, self.timing.n_steps)
+            velocity = wind.stage_velocity(sensor_seeds, self.dt_s)
+            self._wind = StageTable(velocity, self.dt_s, self.timing.n_steps)
+        if aero is not None and aero.ground_effect:
+            missing = [r.frame for r in robot.sidecar.rotors if r.radius_m is None]
+            if missing:
+                raise ConfigError(
+                    f"[aero] ground_height_m needs each rotor's radius_m in the rotor sidecar; "
+                    f"robot {robot.name!r} gives none for {', '.join(missing)}"
+                )
         self._sensor: SensorNoise | None = None
         if sensing is not None and sensing.noisy:
             self._sensor = SensorNoise(sensing, sensor_seeds, self.dt_s)
@@ -114,9 +126,27 @@ class VehiclePlant(MultibodyPlant):
         return self.rotor_dynamics.hover_speeds(thrust, t_max)
 
     def initial_state(self, x1: np.ndarray, x2: np.ndarray):
-        """``(Q, V, W)``: the multibody state and the rotors at their hover speeds."""
+        """``(Q, V, W)``: the multibody state and the rotors at their hover speeds.
+
+        Raises:
+            ConfigError: with a ground plane, a rotor centre that starts on or under it.
+        """
         Q, V = super().initial_state(x1, x2)
+        if self.aero is not None and self.aero.ground_height_m is not None:
+            self._check_above_ground(Q, self.aero.ground_height_m)
         return Q, V, np.tile(self.hover_rotor_speeds(), (Q.shape[0], 1))
+
+    def _check_above_ground(self, Q: np.ndarray, ground_m: float) -> None:
+        for q in Q:
+            rotation = np.empty((3, 3))
+            body_to_world(q, rotation)
+            heights = q[2] + self.robot.rotor_positions_m @ rotation[2] - ground_m
+            if heights.min() <= 0.0:
+                k = int(np.argmin(heights))
+                raise ConfigError(
+                    f"[aero] ground_height_m = {ground_m!r}: rotor {k + 1}'s centre starts "
+                    f"{-heights[k]:.4g} m under the ground plane; the vehicle must start above it"
+                )
 
     def _model_fields(self) -> dict[str, Any]:
         fields = super()._model_fields()
@@ -125,9 +155,7 @@ class VehiclePlant(MultibodyPlant):
             fields |= {"sensing": True, "sense_delay_steps": delay, "sense_every_steps": every}
         if self.arm_servo is not None and self.arm_servo.torque_max_n_m is not None:
             fields["servo_torque_max_n_m"] = float(self.arm_servo.torque_max_n_m)
-        if self.aero is not None and any(self.aero.body_drag_coeff_n_s2_m2):
-            drag = read_only(self.aero.body_drag_coeff_n_s2_m2)
-            fields |= {"aero": True, "body_drag_coeff": drag}
+        fields |= self._air_fields()
         lag = self.rotor_dynamics
         if lag is None:
             return fields
@@ -143,3 +171,35 @@ class VehiclePlant(MultibodyPlant):
             "rotor_speed_min_rad_s": read_only(np.full(n, lag.speed_min_rad_s)),
             "rotor_speed_max_rad_s": read_only(np.full(n, lag.speed_max_rad_s)),
         }
+
+    def _air_fields(self) -> dict[str, Any]:
+        """The loop model's fields of ``[aero]``: the forces that are on and what they read
+        (the rotor drag's ``k_f`` without rotor dynamics: the default top speed's, at which
+        the sidecar's ``thrust_max_n`` is made)."""
+        aero, robot = self.aero, self.robot
+        if aero is None:
+            return {}
+        fields: dict[str, Any] = {}
+        if aero.body_drag:
+            drag = read_only(aero.body_drag_coeff_n_s2_m2)
+            fields |= {"body_drag": True, "body_drag_coeff": drag}
+        if aero.rotor_drag:
+            k_f = robot.thrust_limits_n[1] / DEFAULT_SPEED_MAX_RAD_S**2
+            fields |= {
+                "rotor_drag": True,
+                "rotor_drag_coeff": float(aero.rotor_drag_coeff_n_s2_m),
+                "rotor_thrust_coeff": read_only(k_f),
+            }
+        if aero.ground_height_m is not None:
+            radius = [r.radius_m for r in robot.sidecar.rotors]
+            fields |= {
+                "ground_effect": True,
+                "ground_height_m": float(aero.ground_height_m),
+                "rotor_radius_m": read_only(radius),
+            }
+        if aero.rotor_drag or aero.ground_effect:
+            fields |= {
+                "rotor_position_m": read_only(robot.rotor_positions_m),
+                "rotor_axis": read_only(robot.rotor_axes),
+            }
+        return fields

@@ -14,6 +14,7 @@ A sidecar is a small TOML file next to the URDF::
     spin = 1                        # its +z the thrust axis. Q_k = spin k_m T_k about +z.
     thrust_min_n = 0.0
     thrust_max_n = 15.0
+    radius_m = 0.127                # optional: the propeller's radius (the ground effect's)
 
 A rotor whose URDF has no frame for it gives ``parent_link``, ``xyz_m`` (and optionally
 ``rpy_rad``); the loader then adds the frame ``frame`` to the model at that placement.
@@ -46,7 +47,16 @@ _TOP_KEYS = {
     "source",
     "rotors",
 }
-_ROTOR_KEYS = {"frame", "spin", "thrust_min_n", "thrust_max_n", "parent_link", "xyz_m", "rpy_rad"}
+_ROTOR_KEYS = {
+    "frame",
+    "spin",
+    "thrust_min_n",
+    "thrust_max_n",
+    "parent_link",
+    "xyz_m",
+    "rpy_rad",
+    "radius_m",
+}
 
 
 @dataclass(frozen=True)
@@ -60,6 +70,8 @@ class RotorSpec:
         parent_link: when the URDF lacks ``frame``: the link it is fixed to.
         xyz_m: its position in ``parent_link`` [m] (with ``parent_link``).
         rpy_rad: its orientation in ``parent_link`` [rad] (with ``parent_link``).
+        radius_m: the propeller's radius [m], > 0, or None when not given (the vehicle
+            plant's ground effect needs it).
     """
 
     frame: str
@@ -69,6 +81,7 @@ class RotorSpec:
     parent_link: str | None = None
     xyz_m: tuple[float, float, float] | None = None
     rpy_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    radius_m: float | None = None
 
     def __post_init__(self) -> None:
         if self.spin not in (1, -1):
@@ -85,6 +98,16 @@ class RotorSpec:
         for name, vec in (("xyz_m", self.xyz_m), ("rpy_rad", self.rpy_rad)):
             if vec is not None and len(vec) != 3:
                 raise RobotModelError(f"rotor {self.frame!r}: {name} = {vec!r}; need 3 numbers")
+        radius = self.radius_m
+        if radius is not None and not (
+            isinstance(radius, int | float)
+            and not isinstance(radius, bool)
+            and math.isfinite(radius)
+            and radius > 0
+        ):
+            raise RobotModelError(
+                f"rotor {self.frame!r}: radius_m = {radius!r}; need a finite number > 0 [m]"
+            )
 
 
 @dataclass(frozen=True)
@@ -204,6 +227,9 @@ def parse_sidecar(text: str, path: str | Path) -> RotorSidecar:
             raise RobotModelError(f"{path}: {where} must be a table ([[rotors]])")
         _check_keys(table, _ROTOR_KEYS, where, path)
         xyz = _numbers(table, "xyz_m", where, path)
+        radius = table.get("radius_m")
+        if radius is not None and (not isinstance(radius, int | float) or isinstance(radius, bool)):
+            raise RobotModelError(f"{path}: {where}.radius_m = {radius!r} has the wrong type")
         rpy = _numbers(table, "rpy_rad", where, path)
         rotors.append(
             RotorSpec(
@@ -214,6 +240,7 @@ def parse_sidecar(text: str, path: str | Path) -> RotorSidecar:
                 parent_link=_optional_str(table, "parent_link", where, path),
                 xyz_m=xyz,
                 rpy_rad=(0.0, 0.0, 0.0) if rpy is None else rpy,
+                radius_m=None if radius is None else float(radius),
             )
         )
     return RotorSidecar(
@@ -263,4 +290,6 @@ def format_sidecar(sidecar: RotorSidecar) -> str:
             lines += [f"parent_link = {_toml_value(r.parent_link)}"]
             lines += [f"xyz_m = {_toml_value([float(v) for v in r.xyz_m])}"]
             lines += [f"rpy_rad = {_toml_value([float(v) for v in r.rpy_rad])}"]
+        if r.radius_m is not None:
+            lines += [f"radius_m = {_toml_value(float(r.radius_m))}"]
     return "\n".join(lines) + "\n"

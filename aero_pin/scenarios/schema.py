@@ -157,8 +157,10 @@ class Scenario:
             self.wind.check_run(self.duration_s)
         if self.arm_servo is not None and not isinstance(self.arm_servo, ArmServo):
             raise ConfigError(f"Scenario.arm_servo = {self.arm_servo!r} is not an ArmServo")
-        if self.aero is not None and not isinstance(self.aero, Aero):
-            raise ConfigError(f"Scenario.aero = {self.aero!r} is not an Aero")
+        if self.aero is not None:
+            if not isinstance(self.aero, Aero):
+                raise ConfigError(f"Scenario.aero = {self.aero!r} is not an Aero")
+            self.aero.check_start(float(self.x0[2]))
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"Scenario.seed = {self.seed!r} is not allowed: need an int >= 0")
 

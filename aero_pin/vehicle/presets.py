@@ -19,7 +19,8 @@ Presets:
   model (``gazebo_imu_plugin.h``): gyro
   noise density 2 x 35 deg/h/sqrt(Hz) = 3.394e-4 rad/s/sqrt(Hz), i.e. 0.0107 rad/s per sample
   at a 1 kHz control rate, and its gyro random walk 2 x 4 deg/h/sqrt(Hz) = 3.879e-5
-  rad/s/sqrt(s) as the bias walk.
+  rad/s/sqrt(s) as the bias walk; its rotor drag, ``rotor_drag_coefficient`` = 8.06428e-05
+  N s^2/m (``firefly.xacro``, applied as ``-|w| c v_perp`` in ``gazebo_motor_model.cpp``).
 
 A Borinot-like preset is not shipped: no sourced motor time constant or sensor model of that
 robot was at hand; give its values in a scenario's tables.
@@ -52,7 +53,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         },
     },
     "rotors-firefly": {
-        "description": "RotorS Firefly hexarotor: its motor model and ADIS16448 gyro",
+        "description": "RotorS Firefly hexarotor: its motor model, rotor drag and ADIS16448 gyro",
         "tables": {
             "rotor_dynamics": {
                 "time_constant_up_s": 0.0125,
@@ -63,6 +64,8 @@ PRESETS: dict[str, dict[str, Any]] = {
                 "rate_noise_rad_s": _ADIS_GYRO_NOISE_DENSITY * math.sqrt(_RATE_HZ),
                 "gyro_bias_walk_rad_s_sqrt_s": _ADIS_GYRO_RANDOM_WALK,
             },
+            # rotors_simulator firefly.xacro rotor_drag_coefficient [N s^2/m]
+            "aero": {"rotor_drag_coeff_n_s2_m": 8.06428e-05},
         },
     },
 }
