@@ -431,9 +431,9 @@ def _log_start(i, row, ic, pc, Q, sig, poses, rho, arm, command, thrust, log, lo
         for c in range(ic[N_ROTORS]):
             log_extra[row, b, rotor + c] = thrust[b, 0, c]
             log_extra[row, b, cmd_at + c] = command[b, c]
+            log_extra[row, b, rho_at + c] = rho[i, 0, c]
         if ic[GROUND_EFFECT] != 0:
             _log_ground_thrust(row, b, ic, pc, Q[b], thrust[b, 0], log_extra)
-            log_extra[row, b, rho_at + c] = rho[i, 0, c]
         for c in range(6):
             log_extra[row, b, meas_at + c] = sig[seen, b, c]
             log_extra[row, b, meas_at + 6 + c] = sig[seen + 1, b, c]
