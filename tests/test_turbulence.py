@@ -13,7 +13,7 @@ import tomllib
 
 import numpy as np
 import pytest
-from scipy.linalg import solve_continuous_lyapunov
+from scipy.linalg import expm, solve_continuous_lyapunov
 from scipy.signal import welch
 
 from aero_pin.exceptions import ScenarioError
@@ -26,6 +26,7 @@ from aero_pin.vehicle.air import Aero, Wind
 from aero_pin.vehicle.dryden import (
     DrydenSeries,
     dryden_intensities,
+    exact_steps,
     one_sided_psd,
     shaping_filters,
 )
@@ -58,6 +59,28 @@ def test_the_filters_variances_are_sigma_squared():
         omega = np.geomspace(1e-6, 1e6, 400_001)
         psd = one_sided_psd(sigma[component], length[component], AIRSPEED, component, omega)
         assert np.trapezoid(psd, omega) == pytest.approx(sigma[component] ** 2, rel=1e-3)
+
+
+@pytest.mark.parametrize(
+    ("altitude_m", "airspeed_m_s", "step_s"),
+    [(5.0, 10.0, 0.0005), (5.0, 10.0, 0.005), (300.0, 0.5, 0.0005), (2.0, 40.0, 0.05)],
+)
+def test_the_closed_form_steps_are_van_loans_exponential(altitude_m, airspeed_m_s, step_s):
+    # the second algorithm: exp([[-A, B B^T], [0, A^T]] h) gives Ad and Qd (Van Loan 1978)
+    sigma, length = dryden_intensities(W20, altitude_m)
+    A, B, _ = shaping_filters(sigma, length, airspeed_m_s)
+    n = A.shape[0]
+    block = np.zeros((2 * n, 2 * n))
+    block[:n, :n], block[:n, n:], block[n:, n:] = -A, B @ B.T, A.T
+    E = expm(block * step_s)
+    Ad, Qd = E[n:, n:].T, E[n:, n:].T @ E[:n, n:]
+    ad, root_q, root_p, _ = exact_steps(sigma, length, airspeed_m_s, step_s)
+    np.testing.assert_allclose(ad, Ad, rtol=1e-10, atol=1e-14)
+    scale = np.sqrt(np.outer(np.diag(Qd), np.diag(Qd)))  # each entry against its own size
+    np.testing.assert_allclose((root_q @ root_q.T) / scale, Qd / scale, rtol=0, atol=1e-8)
+    stationary = solve_continuous_lyapunov(A, -B @ B.T)
+    scale = np.sqrt(np.outer(np.diag(stationary), np.diag(stationary)))
+    np.testing.assert_allclose((root_p @ root_p.T) / scale, stationary / scale, atol=1e-9)
 
 
 @pytest.fixture(scope="module")

@@ -20,10 +20,11 @@ over ``omega`` in [0, inf) to sigma^2 (:func:`one_sided_psd`).
 The filters are realised as ``dx = A x dt + B dW`` with W a unit Wiener process (the spec's
 white noise of unit one-sided spectrum is ``sqrt(pi)`` times this), ``y = C x``, and
 discretised exactly on a uniform grid of step ``h_s``: ``x_{n+1} = Ad x_n + e_n`` with
-``Ad = exp(A h_s)`` and ``e_n ~ N(0, Qd)``, ``Qd = int_0^h exp(A s) B B^T exp(A^T s) ds``
-(Van Loan's matrix exponential). So the series at the grid times is a sample of the
-continuous process itself, not of an approximation. The state starts in its stationary
-distribution (the Lyapunov covariance), so the series is stationary from t = 0.
+``Ad = exp(A h_s)`` and ``e_n ~ N(0, Qd)``, ``Qd = int_0^h exp(A s) B B^T exp(A^T s) ds``, in
+closed form (:func:`exact_steps`; the tests check it against Van Loan's matrix exponential).
+So the series at the grid times is a sample of the continuous process itself, not of an
+approximation. The state starts in its stationary distribution (the Lyapunov covariance,
+also in closed form), so the series is stationary from t = 0.
 
 The linear turbulence only (u, v, w); the angular components (p, q, r) are not modelled:
 the scale lengths are metres to hundreds of metres, far larger than the vehicle.
@@ -35,7 +36,6 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.linalg import cholesky, expm, solve_continuous_lyapunov
 
 from aero_pin.kernels.air import filter_series
 
@@ -98,27 +98,58 @@ def shaping_filters(
     return A, B, C
 
 
-def discretise(A: np.ndarray, B: np.ndarray, step_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """``(Ad, Qd)``: the exact transition and noise covariance over ``step_s`` [s] of ``dx = A
-    x dt + B dW`` (Van Loan: the exponential of ``[[-A, B B^T], [0, A^T]] h``)."""
-    n = A.shape[0]
-    block = np.zeros((2 * n, 2 * n))
-    block[:n, :n], block[:n, n:], block[n:, n:] = -A, B @ B.T, A.T
-    E = expm(block * step_s)
-    Ad = E[n:, n:].T
-    Qd = Ad @ E[:n, n:]
-    return Ad, 0.5 * (Qd + Qd.T)
+def _integrals(b: float, h: float) -> tuple[float, float, float]:
+    """``I_n = int_0^h s^n exp(-b s) ds`` for n = 0, 1, 2 (a series below ``b h = 1``, where
+    the closed forms would cancel)."""
+    x = b * h
+    if x < 1.0:
+        terms = [(-x) ** k / math.factorial(k) for k in range(30)]
+        return tuple(  # type: ignore[return-value]
+            h ** (n + 1) * sum(t / (n + k + 1) for k, t in enumerate(terms)) for n in range(3)
+        )
+    e = math.exp(-x)
+    return (1.0 - e) / b, (1.0 - e * (1.0 + x)) / b**2, (2.0 - e * (2.0 + 2.0 * x + x * x)) / b**3
 
 
-def _root(covariance: np.ndarray) -> np.ndarray:
-    """A lower-triangular L with ``L L^T`` = the block-diagonal ``covariance`` (its u, v, w
-    blocks factored apart, so a zero intensity's block stays zero)."""
-    out = np.zeros_like(covariance)
-    for start, stop in ((0, 1), (1, 3), (3, 5)):
-        part = covariance[start:stop, start:stop]
-        if np.any(part):
-            out[start:stop, start:stop] = cholesky(part, lower=True)
-    return out
+def _root2(q00: float, q01: float, q11: float) -> np.ndarray:
+    """The lower Cholesky factor of the 2 x 2 covariance ``[[q00, q01], [q01, q11]]``."""
+    l00 = math.sqrt(q00)
+    l10 = q01 / l00
+    return np.array([[l00, 0.0], [l10, math.sqrt(max(q11 - l10 * l10, 0.0))]])
+
+
+def exact_steps(
+    sigma: np.ndarray, length_m: np.ndarray, airspeed_m_s: float, step_s: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(Ad, L_q, L_p, C)``: the filters of :func:`shaping_filters` over one step ``step_s``
+    [s] in closed form: the transition ``Ad = exp(A h)`` (5, 5), a factor ``L_q`` of the
+    step's noise covariance ``Qd`` (``L_q L_q^T = Qd``), one ``L_p`` of the stationary
+    covariance, and the output map C (3, 5) [m/s].
+
+    First order (u, ``a = 1/T``): ``Ad = exp(-a h)``, ``Qd = (1 - exp(-2 a h)) / (2 a)``,
+    ``P = 1 / (2 a)``. Second order (v, w): ``exp(A t) = exp(-a t) [[1 + a t, t], [-a^2 t,
+    1 - a t]]``, so with ``I_n = int_0^h s^n exp(-2 a s) ds``, ``Qd = [[I2, I1 - a I2],
+    [., I0 - 2 a I1 + a^2 I2]]``, and ``P = diag(1 / (4 a^3), 1 / (4 a))``."""
+    _, _, C = shaping_filters(sigma, length_m, airspeed_m_s)
+    tau = np.asarray(length_m, dtype=float) / airspeed_m_s
+    h = step_s
+    Ad, L_q, L_p = (
+        np.zeros((STATES, STATES)),
+        np.zeros((STATES, STATES)),
+        np.zeros((STATES, STATES)),
+    )
+    a = 1.0 / tau[0]
+    Ad[0, 0] = math.exp(-a * h)
+    L_q[0, 0] = math.sqrt(-math.expm1(-2.0 * a * h) / (2.0 * a))
+    L_p[0, 0] = math.sqrt(1.0 / (2.0 * a))
+    for component, i in ((1, 1), (2, 3)):
+        a = 1.0 / tau[component]
+        e = math.exp(-a * h)
+        Ad[i : i + 2, i : i + 2] = e * np.array([[1.0 + a * h, h], [-a * a * h, 1.0 - a * h]])
+        i0, i1, i2 = _integrals(2.0 * a, h)
+        L_q[i : i + 2, i : i + 2] = _root2(i2, i1 - a * i2, i0 - 2.0 * a * i1 + a * a * i2)
+        L_p[i, i], L_p[i + 1, i + 1] = math.sqrt(0.25 / a**3), math.sqrt(0.25 / a)
+    return Ad, L_q, L_p, C
 
 
 class DrydenSeries:
@@ -147,27 +178,23 @@ class DrydenSeries:
         step_s: float,
         block_nodes: int = 1000,
     ) -> None:
-        A, B, C = shaping_filters(sigma, length_m, airspeed_m_s)
-        Ad, Qd = discretise(A, B, step_s)
-        stationary = solve_continuous_lyapunov(A, -B @ B.T)
+        Ad, root_q, root_p, C = exact_steps(sigma, length_m, airspeed_m_s, step_s)
         self.step_s = step_s
         self.block_nodes = block_nodes
-        self._ad, self._root_q = Ad, _root(Qd)
+        self._ad, self._root_q = Ad, root_q
         self._c_world = np.asarray(axes, dtype=float) @ C  # (3, 5): state -> world velocity
         self._streams = [(int(s), TURBULENCE_STREAM, int(seed)) for s in seeds]
         start = np.empty((len(self._streams), STATES))
-        root_p = _root(0.5 * (stationary + stationary.T))
         for m, stream in enumerate(self._streams):
             start[m] = root_p @ np.random.default_rng([*stream, 0]).standard_normal(STATES)
-        self._state_at: dict[int, np.ndarray] = {0: start}
+        self._state_at = [start]  # at the start of block 0, 1, ...
         self._blocks: dict[int, np.ndarray] = {}
 
     def _block(self, j: int) -> np.ndarray:
         """The values at nodes ``j B .. (j + 1) B`` (B + 1, M, 3) [m/s] (two blocks kept)."""
         if j in self._blocks:
             return self._blocks[j]
-        known = max(b for b in self._state_at if b <= j)
-        for b in range(known, j + 1):
+        for b in range(min(j, len(self._state_at) - 1), j + 1):
             values = np.empty((self.block_nodes + 1, len(self._streams), 3))
             state = self._state_at[b].copy()
             for m, stream in enumerate(self._streams):
@@ -175,7 +202,8 @@ class DrydenSeries:
                     (self.block_nodes, STATES)
                 )
                 filter_series(self._ad, self._root_q, self._c_world, state[m], draws, values[:, m])
-            self._state_at[b + 1] = state
+            if b + 1 == len(self._state_at):
+                self._state_at.append(state)
             if b >= j - 1:
                 self._blocks[b] = values
         for old in [b for b in self._blocks if b < j - 1]:
@@ -188,13 +216,15 @@ class DrydenSeries:
         out = np.empty((nodes.shape[0], len(self._streams), 3))
         if nodes.size == 0:
             return out
-        blocks = nodes // self.block_nodes
-        order = np.argsort(blocks, kind="stable")
-        ordered = blocks[order]
-        starts = np.flatnonzero(np.r_[True, ordered[1:] != ordered[:-1]])
-        for start, stop in zip(starts, np.r_[starts[1:], len(order)], strict=True):
-            j, where = int(ordered[start]), order[start:stop]
-            out[where] = self._block(j)[nodes[where] - j * self.block_nodes]
+        ascending = bool(np.all(nodes[1:] >= nodes[:-1]))  # a stage table's times are
+        order = np.arange(nodes.size) if ascending else np.argsort(nodes, kind="stable")
+        blocks = nodes[order] // self.block_nodes
+        first, last = int(blocks[0]), int(blocks[-1])
+        edges = np.searchsorted(blocks, np.arange(first, last + 2))
+        for j in range(first, last + 1):
+            where = order[edges[j - first] : edges[j - first + 1]]
+            if where.size:
+                out[where] = self._block(j)[nodes[where] - j * self.block_nodes]
         return out
 
     def velocity(self, t_s: np.ndarray) -> np.ndarray:
