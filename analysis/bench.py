@@ -49,6 +49,9 @@ from aero_pin.plants.factory import PLANT_NAMES
 from aero_pin.plants.multibody import bare_loop_seconds
 from aero_pin.scenarios import load_scenario
 from aero_pin.sim.runner import run_scenario
+from aero_pin.vehicle.air import Aero, Wind
+from aero_pin.vehicle.arm_servo import ArmServo
+from aero_pin.vehicle.presets import with_vehicle_preset
 from aero_pin.vehicle.rotor_dynamics import RotorDynamics
 
 SCENARIO = "paper-exp1"
@@ -78,15 +81,44 @@ def _scenario(duration_s: float | None):
 
 
 VEHICLE_LAG = RotorDynamics(0.0125, 0.025)
-"""The vehicle plant is benched with its rotors lagging: the RotorS Firefly hexarotor's time
-constants, 12.5 ms up and 25 ms down (rotors_simulator, ``firefly.xacro``)."""
+"""The vehicle plant's rotors in the bench: the RotorS Firefly hexarotor's time constants,
+12.5 ms up and 25 ms down (rotors_simulator, ``firefly.xacro``)."""
+
+
+def vehicle_effects(scenario):
+    """``scenario`` with every effect of the vehicle plant on that the default robot can
+    have (its sidecar gives no rotor radius, so no ground effect): the Firefly's rotor lag, a
+    10 ms delay at 250 Hz with the Firefly's gyro noise and bias walk (preset
+    ``rotors-firefly``), a mean wind with a gust and Dryden turbulence, body and rotor drag
+    (the Firefly's coefficient), and the arm servo with a torque limit. The values are a
+    load, not a vehicle: the bench measures cost."""
+    return dataclasses.replace(
+        with_vehicle_preset(scenario, "rotors-firefly"),
+        rotor_dynamics=VEHICLE_LAG,
+        sensing=dataclasses.replace(
+            with_vehicle_preset(scenario, "rotors-firefly").sensing,
+            delay_s=0.01,
+            sample_rate_hz=250.0,
+            position_noise_m=0.001,
+        ),
+        wind=Wind(
+            mean_m_s=(2.0, 0.0, 0.0),
+            gust_amplitude_m_s=2.0,
+            gust_start_s=1.0,
+            turbulence_w20_m_s=5.0,
+            turbulence_altitude_m=10.0,
+        ),  # fmt: skip
+        aero=Aero(body_drag_coeff_n_s2_m2=(0.2, 0.2, 0.4), rotor_drag_coeff_n_s2_m=8.06428e-05),
+        arm_servo=ArmServo(bandwidth_rad_s=30.0, damping=0.7, torque_max_n_m=5.0),
+    )
 
 
 def _plant_scenario(plant: str, duration_s: float | None):
-    """The bench scenario of ``plant``: the vehicle's with its effects on."""
+    """The bench scenario of ``plant``: the vehicle's with its effects on
+    (:func:`vehicle_effects`)."""
     scenario = _scenario(duration_s)
     if plant == "vehicle":
-        return dataclasses.replace(scenario, rotor_dynamics=VEHICLE_LAG)
+        return vehicle_effects(scenario)
     return scenario
 
 

@@ -616,3 +616,40 @@ def test_view_command_writes_a_page(tmp_path, capsys):
     assert view_main([str(result), "--html", str(out), "--robot", "default"]) == 0
     assert capsys.readouterr().out.strip() == f"aero-pin view: wrote {out}"
     assert len(animation_tracks(page_commands(out.read_text(encoding="utf-8")))) > 20
+
+
+def test_the_wind_arrow_follows_the_wind_the_vehicle_flew_in(robot):
+    # a mean wind and a 1 - cos gust across it: the arrow's length is the wind speed times
+    # the style's scale and it points along the wind, frame by frame
+    from aero_pin.sim.runner import run_scenario
+    from aero_pin.vehicle.air import Wind
+
+    wind = Wind(
+        mean_m_s=(2.0, 0.0, 0.0), gust_amplitude_m_s=3.0, gust_direction=(0.0, 1.0, 0.0),
+        gust_start_s=0.2, gust_length_s=0.5,
+    )  # fmt: skip
+    scenario = dataclasses.replace(load_scenario("paper-exp1"), duration_s=1.0, wind=wind)
+    result = run_scenario(scenario, plant="vehicle", robot=robot).result
+    traj = trajectory_from_result(result, robot)
+    np.testing.assert_allclose(traj.wind_m_s, wind.velocity(traj.t_s), rtol=0, atol=1e-12)
+    style = ViewStyle(fps=20.0, wind_scale_m_per_m_s=0.2)
+    page, info = recorded_page(robot, traj, style=style)
+    tracks = animation_tracks(page_commands(page))
+    expected = wind.velocity(info.frame_times_s)
+    lengths = np.array(tracks["/meshcat/aero_pin/wind/arrow", "scale"]["values"])[:, 1]
+    np.testing.assert_allclose(lengths, 0.2 * np.linalg.norm(expected, axis=1), rtol=1e-9)
+    turns = tracks["/meshcat/aero_pin/wind", "quaternion"]["values"]
+    for quat, vec in zip(turns, expected, strict=True):
+        np.testing.assert_allclose(as_matrix(quat)[:, 1], vec / np.linalg.norm(vec), atol=1e-9)
+    assert "wind, above the airframe" in write_page_legend(traj, style)
+    calm = trajectory_from_result(
+        run_scenario(dataclasses.replace(scenario, wind=None), plant="vehicle", robot=robot).result,
+        robot,
+    )
+    assert calm.wind_m_s is None  # still air: no arrow, no legend line
+
+
+def write_page_legend(traj, style) -> str:
+    from aero_pin.viewer.page import legend_html
+
+    return legend_html(traj, None, style, "run")

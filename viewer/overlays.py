@@ -26,6 +26,7 @@ FAULT_RGB = (1.0, 0.0, 1.0)
 """Thrust arrows and hubs of rotors with effectiveness < ``fault_below`` (magenta: no other
 part of the scene has this hue)."""
 ARM_FORCE_RGB = (1.0, 0.9, 0.0)
+WIND_RGB = (0.35, 0.75, 1.0)
 ARM_MOMENT_RGB = (0.0, 0.95, 0.95)
 TARGET_RGB = (1.0, 0.15, 0.15)
 TRAIL_RGB = (1.0, 1.0, 1.0)
@@ -49,6 +50,7 @@ class ViewStyle:
             0 < fault_below <= 1.
         ghost_opacity: opacity of the compare ghost, 0 < ghost_opacity < 1.
         arrow_radius_m: shaft radius of every arrow [m].
+        wind_scale_m_per_m_s: wind arrow length per metre per second [m/(m/s)].
     """
 
     fps: float = 30.0
@@ -58,6 +60,7 @@ class ViewStyle:
     fault_below: float = 0.999
     ghost_opacity: float = 0.35
     arrow_radius_m: float = 0.012
+    wind_scale_m_per_m_s: float = 0.1
 
     def __post_init__(self) -> None:
         for name in (
@@ -66,6 +69,7 @@ class ViewStyle:
             "force_scale_m_per_n",
             "moment_scale_m_per_n_m",
             "arrow_radius_m",
+            "wind_scale_m_per_m_s",
         ):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):

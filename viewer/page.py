@@ -22,6 +22,7 @@ from aero_pin.viewer.overlays import (
     HEALTHY_RGB,
     TARGET_RGB,
     TRAIL_RGB,
+    WIND_RGB,
     ViewStyle,
 )
 from aero_pin.viewer.plots import plots_html
@@ -49,6 +50,14 @@ def legend_html(primary: Trajectory, ghost: Trajectory | None, style: ViewStyle,
         f"{_swatch(ARM_FORCE_RGB)} arm force ({style.force_scale_m_per_n:g} m/N), "
         f"{_swatch(ARM_MOMENT_RGB)} arm moment ({style.moment_scale_m_per_n_m:g} m/(N m)) "
         "on the airframe",
+        *(
+            [
+                f"{_swatch(WIND_RGB)} wind, above the airframe "
+                f"({style.wind_scale_m_per_m_s:g} m per m/s)"
+            ]
+            if primary.wind_m_s is not None
+            else []
+        ),
         f"{_swatch(TARGET_RGB)} target, {_swatch(TRAIL_RGB)} airframe path; "
         "play / pause / time: Open Controls &gt; Animations",
     ]

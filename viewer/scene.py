@@ -10,6 +10,7 @@ Scene tree (under meshcat's ``/meshcat``)::
             healthy/, fault/   green or magenta arrow, one visible at a time
           hub/healthy, hub/fault
         arm_force/arrow, arm_moment/arrow   the arm's reaction at the airframe CoM
+      wind/arrow               the wind, above the airframe (vehicle plant, in wind)
       target                   set-point marker
       trail                    the airframe CoM path
       ghost/robot/visuals/*, ghost/trail    the compare run, translucent
@@ -40,6 +41,7 @@ from aero_pin.viewer.overlays import (
     HEALTHY_RGB,
     TARGET_RGB,
     TRAIL_RGB,
+    WIND_RGB,
     ViewStyle,
     arrow_lengths_m,
     draw_unit_arrow,
@@ -194,6 +196,26 @@ def _draw_wrench(vis, clips: _Clips, robot: AerialRobot, traj: Trajectory, idx, 
         clips.add(f"{node}/arrow", "scale", "vector3", np.column_stack([ones, length, ones]))
 
 
+WIND_ABOVE_M = 0.45
+"""How far above the airframe's path the wind arrow flies [m]: clear of the rotors' arrows."""
+
+
+def _draw_wind(vis, clips: _Clips, traj: Trajectory, idx, com_path: np.ndarray, style):
+    """The wind the vehicle flies in: an arrow above the airframe, along the wind (world
+    frame), ``style.wind_scale_m_per_m_s`` long per m/s; nothing in still air."""
+    if traj.wind_m_s is None:
+        return
+    wind = traj.wind_m_s[idx]
+    node = f"{ROOT}/wind"
+    draw_unit_arrow(vis[f"{node}/arrow"], WIND_RGB, style.arrow_radius_m)
+    length = np.maximum(
+        arrow_lengths_m(np.linalg.norm(wind, axis=1), style.wind_scale_m_per_m_s), _MIN_SCALE
+    )
+    clips.add_pose(node, com_path + [0.0, 0.0, WIND_ABOVE_M], quaternion_xyzw_from_y_to(wind))
+    ones = np.ones(len(idx))
+    clips.add(f"{node}/arrow", "scale", "vector3", np.column_stack([ones, length, ones]))
+
+
 def _frame_times(trajs: list[Trajectory], fps: float) -> np.ndarray:
     start = min(t.t_s[0] for t in trajs)
     end = max(t.end_s for t in trajs)
@@ -248,6 +270,7 @@ def draw_replay(
     clips.add_pose(BODY, primary.base_position_m[idx], primary.base_quaternion_xyzw[idx])
     _draw_rotors(vis, clips, robot, primary, idx, style)
     _draw_wrench(vis, clips, robot, primary, idx, style)
+    _draw_wind(vis, clips, primary, idx, com_paths[0][idx], style)
     target = vis[f"{ROOT}/target"]
     target.set_object(mg.Sphere(0.035), material(TARGET_RGB, opacity=0.7))
     target.set_transform(_transform(primary.target_position_m))

@@ -136,6 +136,9 @@ class Trajectory:
         arm_wrench_body: the arm's reaction on the airframe, body frame, about the airframe
             CoM (n, 6) [N, N m].
         target_position_m: the position set-point (3,) [m].
+        wind_m_s: the wind the vehicle flew in, world frame (n, 3) [m/s], or None for still
+            air (recomputed from the run spec's ``[wind]``: the mean, the gust and the
+            member's seeded turbulence, as the plant read them).
         label: a name for legends ("multibody", a file name).
         sources: for each drawn quantity, where it came from (logged, or how derived).
     """
@@ -148,6 +151,7 @@ class Trajectory:
     rotor_effectiveness: np.ndarray
     arm_wrench_body: np.ndarray
     target_position_m: np.ndarray
+    wind_m_s: np.ndarray | None = None
     label: str = ""
     sources: dict = field(default_factory=dict)
 
@@ -336,9 +340,23 @@ def trajectory_from_result(
         rotor_effectiveness=rho_rotors,
         arm_wrench_body=wrench,
         target_position_m=result.target[member, :3],
+        wind_m_s=_wind(spec, member, t, sources),
         label=label,
         sources=sources,
     )
+
+
+def _wind(spec, member: int, t: np.ndarray, sources: dict) -> np.ndarray | None:
+    """The wind member ``member`` flew in at the times ``t`` (n, 3) [m/s], or None (still
+    air, or a plant that has no air): the run spec's ``[wind]`` read as the vehicle plant
+    reads it (:meth:`aero_pin.vehicle.air.Wind.stage_velocity`, its seeds the spec's)."""
+    wind = spec.scenario.wind
+    if wind is None or spec.plant != "vehicle":
+        return None
+    seed = spec.seeds[member] if member < len(spec.seeds) else spec.seeds[0]
+    field_at = wind.stage_velocity([seed], spec.timing.dt_s)
+    sources["wind"] = "the run spec's [wind], recomputed (mean, gust, seeded turbulence)"
+    return np.asarray(field_at(t)[:, 0, :], dtype=float)
 
 
 def read_result(path: str | Path) -> SimResult:
