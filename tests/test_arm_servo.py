@@ -87,3 +87,23 @@ def test_the_arm_servo_table_round_trips_and_bad_values_are_refused():
     ):
         with pytest.raises(ScenarioError, match=message):
             parse_scenario(tomllib.loads(base + f"\n[arm_servo]\n{bad}\n"), "bad")
+
+
+def test_the_metrics_say_when_the_torque_limit_was_hit_and_how_far_the_arm_fell_behind(robot):
+    from aero_pin.metrics import result_metrics
+
+    scenario = dataclasses.replace(load_scenario("paper-exp1"), duration_s=11.0)
+    free = run_scenario(scenario, plant="vehicle", robot=robot).result
+    limit = 0.5 * float(np.abs(free.extra["arm_torque_n_m"][:, 0]).max())
+    limited = dataclasses.replace(scenario, arm_servo=ArmServo(torque_max_n_m=limit))
+    result = run_scenario(limited, plant="vehicle", robot=robot).result
+    servo = result_metrics(result)["arm_servo"]
+    torque = result.extra["arm_torque_n_m"][:, 0]
+    hit = (np.abs(torque) >= limit * (1 - 1e-9)).any(axis=1)
+    assert servo["torque_limit_n_m"] == limit
+    assert servo["fraction_at_torque_limit"] == pytest.approx(hit.mean()) and hit.mean() > 0
+    lag = np.abs(result.extra["q_arm_rad"] - result.extra["q_arm_ref_rad"])[:, 0].max(axis=0)
+    np.testing.assert_allclose(servo["tracking_error_max_rad"], lag)
+    assert servo["longest_at_torque_limit_s"] > 0
+    free_servo = result_metrics(free)["arm_servo"]
+    assert free_servo["torque_limit_n_m"] is None and free_servo["fraction_at_torque_limit"] == 0

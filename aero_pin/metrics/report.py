@@ -32,6 +32,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from aero_pin.control import CONTROLLER_NAMES, SlidingModeController
+from aero_pin.metrics.arm_servo import arm_servo_metrics
 from aero_pin.metrics.estimation import estimation_metrics
 from aero_pin.metrics.signals import chattering_rms, oscillation, reaching_time
 from aero_pin.metrics.tracking import ChannelTracking, channel_tracking
@@ -105,6 +106,8 @@ class RunMetrics:
         label: ``"<controller> + <observer>"``.
         channels: by channel name.
         metadata: the result's metadata.
+        arm_servo: the arm servo's tracking and torque-limit metrics
+            (:mod:`aero_pin.metrics.arm_servo`), None when the run logs no servo torques.
     """
 
     complete: bool
@@ -114,6 +117,7 @@ class RunMetrics:
     label: str
     channels: dict[str, ChannelMetrics]
     metadata: dict
+    arm_servo: dict | None = None
 
     def as_dict(self) -> dict:
         """The ``metrics.json`` document."""
@@ -143,6 +147,7 @@ def run_metrics(result: SimResult, member: int = 0) -> RunMetrics:
         )
         formula = np.asarray(controller.reaching_time_formula(state))[0]
     changes = change_times(scenario)
+    servo = arm_servo_metrics(result, member)
     commanded = result.extra.get(ATTITUDE_REFERENCE)
     has_observer = spec.observer.name != "none"
     channels = {}
@@ -204,6 +209,7 @@ def run_metrics(result: SimResult, member: int = 0) -> RunMetrics:
         label=spec.label,
         channels=channels,
         metadata=result.metadata,
+        arm_servo=None if servo is None else servo.as_dict(),
     )
 
 
