@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from aero_pin.disturbances import NoFault
-from aero_pin.exceptions import ScenarioError
+from aero_pin.exceptions import ConfigError, ScenarioError
 from aero_pin.plants.factory import make_plant
 from aero_pin.scenarios import load_scenario
 from aero_pin.scenarios.document import scenario_toml
@@ -107,3 +107,23 @@ def test_the_metrics_say_when_the_torque_limit_was_hit_and_how_far_the_arm_fell_
     assert servo["longest_at_torque_limit_s"] > 0
     free_servo = result_metrics(free)["arm_servo"]
     assert free_servo["torque_limit_n_m"] is None and free_servo["fraction_at_torque_limit"] == 0
+
+
+def test_a_speed_limit_holds_and_the_joint_nears_it_as_a_first_order_lag(robot):
+    # the swing's joints run faster than the limit: the joint speed (finite differences of
+    # the logged angles) stays under it, gets within a few per cent of it, and the arm lags
+    scenario = dataclasses.replace(load_scenario("paper-exp1"), duration_s=11.0)
+    free = run_scenario(scenario, plant="vehicle", robot=robot).result
+    t = free.t_s
+    speed_free = np.abs(np.diff(free.extra["q_arm_rad"][:, 0], axis=0)) / np.diff(t)[:, None]
+    limit = 0.5 * float(speed_free.max())
+    limited = dataclasses.replace(scenario, arm_servo=ArmServo(speed_max_rad_s=limit))
+    result = run_scenario(limited, plant="vehicle", robot=robot).result
+    speed = np.abs(np.diff(result.extra["q_arm_rad"][:, 0], axis=0)) / np.diff(t)[:, None]
+    assert speed.max() <= limit * (1 + 1e-3)
+    assert speed.max() >= 0.97 * limit
+    lag = np.abs(result.extra["q_arm_rad"] - result.extra["q_arm_ref_rad"]).max()
+    free_lag = np.abs(free.extra["q_arm_rad"] - free.extra["q_arm_ref_rad"]).max()
+    assert lag > 10 * free_lag
+    with pytest.raises(ConfigError, match="speed_max_rad_s = -1.0 is not allowed"):
+        ArmServo(speed_max_rad_s=-1.0)

@@ -225,8 +225,8 @@ def true_gamma_batch(
 
 @njit(cache=True)
 def servo_accel(
-    a0, minv, q, v, servo, arm_q, arm_v, kp, kd, extra, has_extra, closed_form, torque_max, tau_out,
-    out,
+    a0, minv, q, v, servo, arm_q, arm_v, kp, kd, extra, has_extra, closed_form, torque_max,
+    speed_max, tau_out, out,
 ):  # fmt: skip
     """The multibody plant's servoed acceleration (nv,) from one ABA and its Minv.
 
@@ -238,12 +238,18 @@ def servo_accel(
     With ``closed_form``, one and two joints are solved in closed form; otherwise (and for
     more joints) by ``np.linalg.solve``. With ``torque_max`` > 0 each joint's torque is
     clipped to ``+-torque_max`` [N m] (then the arm falls behind ``a_cmd``); the torques go
-    to ``tau_out`` (n_arm,).
+    to ``tau_out`` (n_arm,). With ``speed_max`` > 0 [rad/s] each ``a_cmd`` is first clipped to
+    ``[k_d (-speed_max - v), k_d (speed_max - v)]``: a joint nearing the limit approaches it as
+    a first-order lag and does not pass it.
     """
     n = arm_v.shape[0]
     r = np.empty(n)
     for j in range(n):
-        r[j] = servo[j] - kp * q[arm_q[j]] - kd * v[arm_v[j]] - a0[arm_v[j]]
+        vj = v[arm_v[j]]
+        a_cmd = servo[j] - kp * q[arm_q[j]] - kd * vj
+        if speed_max > 0.0:
+            a_cmd = min(max(a_cmd, kd * (-speed_max - vj)), kd * (speed_max - vj))
+        r[j] = a_cmd - a0[arm_v[j]]
     tau = np.empty(n)
     if closed_form and n == 1:
         tau[0] = r[0] / minv[arm_v[0], arm_v[0]]

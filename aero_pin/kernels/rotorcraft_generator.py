@@ -137,6 +137,7 @@ FLOAT_LAYOUT = (
     ("servo_kp", 1),
     ("servo_kd", 1),
     ("servo_torque_max_n_m", 1),
+    ("servo_speed_max_rad_s", 1),
     ("input_gain", 6),
     ("gyro_coeff", 6),
     ("channel_point_m", 3),
@@ -185,6 +186,7 @@ def _float_slices(n_rotors: int) -> dict[str, slice]:
 _OFFSETS = {name: where.start for name, where in _float_slices(0).items()}
 GRAVITY, MASS = _OFFSETS["gravity_m_s2"], _OFFSETS["mass_kg"]
 KP, KD, TAU_MAX = _OFFSETS["servo_kp"], _OFFSETS["servo_kd"], _OFFSETS["servo_torque_max_n_m"]
+SPEED_MAX = _OFFSETS["servo_speed_max_rad_s"]
 GAIN, GYRO = _OFFSETS["input_gain"], _OFFSETS["gyro_coeff"]
 COM, AIRFRAME_COM = _OFFSETS["channel_point_m"], _OFFSETS["base_offset_m"]
 C4, TO_BASE = _OFFSETS["cf4_constants"], _OFFSETS["twist_to_base"]
@@ -583,7 +585,7 @@ def _stage_accel(
             servo_accel(
                 a0, minv[b], q, v, servo[i, tj], arm_q, arm_v, pc[KP], pc[KD],
                 extra[b, tj], ic[HAS_EXTRA] != 0, ic[CLOSED_FORM] != 0, pc[TAU_MAX],
-                arm_tau[b], W[b, ACC + s],
+                pc[SPEED_MAX], arm_tau[b], W[b, ACC + s],
             )  # fmt: skip
             stage(s, c4, V[b], W[b, ACC + s], W[b])  # the row is already in place
         else:

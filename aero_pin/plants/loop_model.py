@@ -57,6 +57,7 @@ class RotorcraftModel:
         servo_kp, servo_kd: the multibody arm servo's gains [1/s^2], [1/s].
         servo_closed_form: solve the servo for one or two joints in closed form.
         servo_torque_max_n_m: the servo's joint torque limit [N m] (0: none).
+        servo_speed_max_rad_s: the servo's joint speed limit [rad/s] (0: none).
         twist_to_base: rigid-exact: the airframe twist at its CoM -> at the base-link
             origin (6, 6), else None.
         reaction: the arm's reaction wrench model (rigid-exact, multibody), else None.
@@ -103,6 +104,7 @@ class RotorcraftModel:
     servo_kd: float = 0.0
     servo_closed_form: bool = True
     servo_torque_max_n_m: float = 0.0
+    servo_speed_max_rad_s: float = 0.0
     twist_to_base: np.ndarray | None = None
     reaction: ArmReaction | None = None
     rotor_lag: bool = False

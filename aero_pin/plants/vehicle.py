@@ -155,6 +155,8 @@ class VehiclePlant(MultibodyPlant):
             fields |= {"sensing": True, "sense_delay_steps": delay, "sense_every_steps": every}
         if self.arm_servo is not None and self.arm_servo.torque_max_n_m is not None:
             fields["servo_torque_max_n_m"] = float(self.arm_servo.torque_max_n_m)
+        if self.arm_servo is not None and self.arm_servo.speed_max_rad_s is not None:
+            fields["servo_speed_max_rad_s"] = float(self.arm_servo.speed_max_rad_s)
         fields |= self._air_fields()
         lag = self.rotor_dynamics
         if lag is None:

@@ -273,7 +273,7 @@ class MultibodyPeriod(PythonPeriod):
         servo_accel(
             a0, minv, q, v, servo[j], self._arm_q_array, self._arm_v_array, self.kp, self.kd,
             self._no_extra if extra is None else extra[b][j], extra is not None,
-            self._closed_form, 0.0, tau, out,
+            self._closed_form, 0.0, 0.0, tau, out,
         )  # fmt: skip
         if j == 0:  # the first stage's torques are the logged ones
             self._stage0_tau[b] = tau
