@@ -104,7 +104,8 @@ def vehicle_effects(scenario):
         wind=Wind(
             mean_m_s=(2.0, 0.0, 0.0),
             gust_amplitude_m_s=2.0,
-            gust_start_s=1.0,
+            gust_start_s=0.25 * scenario.duration_s,
+            gust_length_s=0.25 * scenario.duration_s,
             turbulence_w20_m_s=5.0,
             turbulence_altitude_m=10.0,
         ),  # fmt: skip
