@@ -10,6 +10,7 @@ import warnings
 import numpy as np
 import pytest
 
+from aero_pin.analysis.motor_lag import scenarios
 from aero_pin.control import make_controller
 from aero_pin.control.gains import NFTSMCGains, SMCGains
 from aero_pin.control.sizing import sized_controller
@@ -23,7 +24,6 @@ from aero_pin.control.vehicle_model import (
     vehicle_margin,
     vehicle_time_scale,
 )
-from aero_pin.disturbances import NoFault
 from aero_pin.exceptions import ConfigError, SimulationDiverged, VehicleMarginWarning
 from aero_pin.kernels import cascade as kernels
 from aero_pin.observers import FiniteTimeObserver
@@ -151,17 +151,10 @@ def test_bad_vehicle_values_are_refused():
 
 
 def _hover_swing(lag_s: float, delay_s: float):
-    """paper-exp1's set-point held from rest, one arm swing at 1 s, no fault or noise, 4 s."""
-    exp1 = load_scenario("paper-exp1")
+    """The motor-lag study's hover after an arm swing at 1 s (no fault or noise), 4 s."""
     return dataclasses.replace(
-        exp1,
+        scenarios()["hover-swing"],
         duration_s=4.0,
-        x0=exp1.xd,
-        v0=(0.0,) * 6,
-        fault_schedule=NoFault(),
-        arm_term=None,
-        noise_bound=(0.0,) * 6,
-        arm_motion=dataclasses.replace(exp1.arm_motion, start_s=1.0),
         rotor_dynamics=RotorDynamics(lag_s, lag_s),
         sensing=Sensing(delay_s=delay_s),
     )
