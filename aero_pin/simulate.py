@@ -18,6 +18,8 @@ from pathlib import Path
 
 from aero_pin.cli import Command
 from aero_pin.control import CONTROLLER_NAMES
+from aero_pin.control.allocation import ALLOCATIONS
+from aero_pin.control.fault_detection import DEFAULT_FAULT_DETECTION_DELAY_S
 from aero_pin.control.feedforward import FEEDFORWARD_NAMES
 from aero_pin.exceptions import ConfigError, SimulationDiverged
 from aero_pin.io import atomic_write_json, atomic_write_text, finite_or_null, read_text
@@ -66,6 +68,22 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
         "exact (Pinocchio's prediction for the planned motion); the observer sees the residual",
     )
     parser.add_argument(
+        "--allocation",
+        default=None,
+        choices=ALLOCATIONS,
+        help="the cascade's allocation: pinv (default, the paper's least-norm, blind to faults) "
+        "or fault-aware (constrained least squares knowing the rotors' effectiveness, thrust "
+        "and roll/pitch before yaw; docs/allocation.md)",
+    )
+    parser.add_argument(
+        "--fault-detection-delay-s",
+        type=float,
+        default=None,
+        metavar="S",
+        help="how late the fault-aware allocation learns a rotor's effectiveness, a whole "
+        f"number of control periods (default {DEFAULT_FAULT_DETECTION_DELAY_S:g} s)",
+    )
+    parser.add_argument(
         "--allow-import",
         action="append",
         default=[],
@@ -82,12 +100,20 @@ def _spec_from_args(args: argparse.Namespace) -> RunSpec:
     if args.spec is not None:
         named = [
             f"--{key}"
-            for key in ("plant", "controller", "observer", "feedforward")
+            for key in (
+                "plant",
+                "controller",
+                "observer",
+                "feedforward",
+                "allocation",
+                "fault_detection_delay_s",
+            )  # fmt: skip
             if getattr(args, key) is not None
         ]
         named += ["SCENARIO"] if args.scenario is not None else []
         named += ["--seed"] if args.seed is not None else []
         named += ["--robot/--urdf/--rotors"] if robot_given(args) else []
+        named = [name.replace("_", "-") for name in named]
         if named:
             raise ConfigError(f"--spec reruns a spec as it is; drop {', '.join(named)}")
         text = read_text(args.spec, "run spec")
@@ -107,6 +133,12 @@ def _spec_from_args(args: argparse.Namespace) -> RunSpec:
         robot,
         seeds,
         feedforward=args.feedforward or "none",
+        allocation=args.allocation or "pinv",
+        fault_detection_delay_s=(
+            DEFAULT_FAULT_DETECTION_DELAY_S
+            if args.fault_detection_delay_s is None
+            else args.fault_detection_delay_s
+        ),
     )
 
 

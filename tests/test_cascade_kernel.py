@@ -341,8 +341,8 @@ def oracle_laws():
     """Runs build the oracle of the law they would build; yields the laws built."""
     original, built = runner.make_law, []
 
-    def make_law(plant, controller, timing, feedforward=None):
-        law = original(plant, controller, timing, feedforward)
+    def make_law(plant, controller, timing, feedforward=None, *allocation):
+        law = original(plant, controller, timing, feedforward, *allocation)
         built.append(CascadeLawOracle.of(law, oracle_controller(law.controller)))
         return built[-1]
 

@@ -28,6 +28,24 @@ from aero_pin.exceptions import ConfigError, DimensionError
 from aero_pin.kernels import allocation as kernels
 from aero_pin.robot.allocation import PAPER_ROWS
 
+ALLOCATIONS = ("pinv", "fault-aware")
+"""The cascade's allocations (a run's ``allocation``): ``pinv``, the paper's least-norm
+pseudo-inverse clipped to the rotor limits, blind to faults; ``fault-aware``, this module's,
+with the rotors' effectiveness as the flight controller knows it
+(:mod:`aero_pin.control.fault_detection`)."""
+
+
+def check_allocation(name: object) -> str:
+    """``name`` if it is one of :data:`ALLOCATIONS`.
+
+    Raises:
+        ConfigError: it is not (the message lists them).
+    """
+    if not (isinstance(name, str) and name in ALLOCATIONS):
+        raise ConfigError(f"allocation = {name!r}; allowed: {', '.join(ALLOCATIONS)}")
+    return name
+
+
 DEFAULT_LEVELS = (0, 0, 0, 1)
 """Priority level of U_z, tau_x, tau_y, tau_z: thrust, roll and pitch first, yaw last."""
 

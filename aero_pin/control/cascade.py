@@ -14,10 +14,19 @@ multibody plants one sample of control is:
    and their first and second derivatives for the next sample (natural frequency
    ``filter_rad_s``), integrated exactly over the sample.
 4. Allocation: the least-norm rotor thrusts for (U_z, torques) through the allocation matrix,
-   clipped to the rotor limits (the plant applies faults and clips again).
+   clipped to the rotor limits (the plant applies faults and clips again): the paper's,
+   ``pinv``. Or, given the rotors' effectiveness as the flight controller knows it
+   (:class:`~aero_pin.control.fault_detection.KnownEffectiveness`), the fault-aware
+   allocation (docs/allocation.md): bounded least squares on the allocation scaled by that
+   effectiveness, thrust, roll and pitch before yaw, inside the loop's compiled kernels
+   (:func:`aero_pin.kernels.cascade.allocate_at`).
 
 The observer is told the virtual inputs the commanded thrusts amount to at the measured
-attitude (``virtual_input``), so it estimates the same lumped gamma as on the paper plant.
+attitude (``virtual_input``), so it estimates the same lumped gamma as on the paper plant;
+with the fault-aware allocation, those of the thrusts it counts on (each command times its
+known effectiveness), the input the controller believes it applied: told the commands, the
+observer would estimate the known loss as a disturbance that the allocation already makes up
+for, and the two would compensate it twice.
 
 How it runs. The cascade's maths is compiled, in :mod:`aero_pin.kernels.cascade` (its one
 implementation), as two halves around the channel law: the errors (step 1's inputs), then
@@ -59,7 +68,9 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from aero_pin.compiled_form import overrides
+from aero_pin.control.allocation import FaultAwareAllocation
 from aero_pin.control.base import Controller
+from aero_pin.control.fault_detection import KnownEffectiveness
 from aero_pin.control.feedforward import FeedForward
 from aero_pin.control.gains import NFTSMCGains
 from aero_pin.control.law import ControlLaw, has_kernel_law, inner_timings
@@ -192,15 +203,17 @@ class CascadeState:
 class CascadeKernel(NamedTuple):
     """A cascade's compiled form: the channel law's kernel code and packed state (N, rows,
     6), the cascade's constant block (:mod:`aero_pin.kernels.cascade`) and the reference
-    filter's start (3, N, 2): value, rate, acceleration [rad, rad/s, rad/s^2], and the
+    filter's start (3, N, 2): value, rate, acceleration [rad, rad/s, rad/s^2], the
     told-input record's start (:func:`aero_pin.kernels.cascade.told_into`; one row of zeros
-    without a vehicle model)."""
+    without a vehicle model), and the rotors' effectiveness the fault-aware allocation knows
+    (None for the least-norm allocation; the loop tabulates it per chunk)."""
 
     law_code: int
     params: np.ndarray
     constants: np.ndarray
     reference: np.ndarray
     told: np.ndarray
+    known: KnownEffectiveness | None = None
 
 
 class CascadeLaw(ControlLaw):
@@ -219,6 +232,11 @@ class CascadeLaw(ControlLaw):
         settings: the cascade's own choices.
         vehicle: the vehicle's timing the cascade knows (:mod:`aero_pin.control.vehicle_model`),
             or None for an ideal vehicle: the observer is told the commanded thrusts.
+        known_effectiveness: the rotors' effectiveness as the flight controller knows it
+            (:class:`~aero_pin.control.fault_detection.KnownEffectiveness`): the cascade then
+            allocates fault-aware (:class:`~aero_pin.control.allocation.FaultAwareAllocation`'s
+            default levels and weights, the commands in the rotor limits); None (the
+            default): the paper's least-norm allocation clipped to the limits.
     """
 
     def __init__(
@@ -232,6 +250,7 @@ class CascadeLaw(ControlLaw):
         gravity_m_s2: float | None = None,
         feedforward: FeedForward | None = None,
         vehicle: VehicleModel | None = None,
+        known_effectiveness: KnownEffectiveness | None = None,
     ) -> None:
         overridden = [
             name
@@ -278,6 +297,23 @@ class CascadeLaw(ControlLaw):
             row = kernels.vehicle_row(
                 self.vehicle.actuator_time_constant_s, self.vehicle.delay_periods(self.timing), dt_s
             )
+        n = self.allocation.shape[1]
+        self.known_effectiveness = known_effectiveness
+        fault_aware = None
+        if known_effectiveness is not None:
+            if known_effectiveness.n_rotors != n:
+                raise DimensionError(
+                    f"the known effectiveness has {known_effectiveness.n_rotors} rotors; the "
+                    f"allocation has {n}"
+                )
+            allocator = FaultAwareAllocation(
+                self.allocation,
+                (np.broadcast_to(self._t_min, (n,)), np.broadcast_to(self._t_max, (n,))),
+            )
+            fault_aware = (allocator.weights, allocator.levels.astype(float))
+        self._healthy = np.ones(n)
+        """What the kernels are given as the known effectiveness with the least-norm
+        allocation (they do not read it)."""
         self._constants = kernels.pack_constants(
             self._pinv,
             self._input_rows,
@@ -288,6 +324,7 @@ class CascadeLaw(ControlLaw):
             self.settings.max_tilt_rad,
             self._accel_limit,
             row,
+            fault_aware,
         )
 
     def part_timings(self) -> dict[str, Timing | None]:
@@ -329,6 +366,7 @@ class CascadeLaw(ControlLaw):
             self._constants,
             np.ascontiguousarray(reference, dtype=float),
             np.array(told, dtype=float),
+            self.known_effectiveness,
         )
 
     def log_extra(self, state: CascadeState, target: np.ndarray) -> dict[str, np.ndarray]:
@@ -365,7 +403,14 @@ class CascadeLaw(ControlLaw):
         ``omega^2 (command - ref) - 2 omega ref_rate``."""
         return kernels.reference_accel_batch(self._constants, *_as_pairs(ref, ref_rate, command))
 
+    def known_at(self, k: int) -> np.ndarray:
+        """The rotors' effectiveness the allocation knows at sample ``k`` (n,) (ones with the
+        least-norm allocation, which does not read it)."""
+        known = self.known_effectiveness
+        return self._healthy if known is None else known.at(k)
+
     def __call__(self, state: CascadeState, x1, x2, target, f, g, gamma_hat):
+        known = self.known_at(state.k)
         if has_kernel_law(self.controller):  # else it runs between the cascade's two halves
             w = self.feedforward(state.k, x1, x2)
             thrusts, u_virtual, s, ref, ref_rate, ref_accel = kernels.cascade_batch(
@@ -383,6 +428,7 @@ class CascadeLaw(ControlLaw):
                 f,
                 g,
                 gamma_hat,
+                known,
             )
         else:
             e, e_dot, xdd_ref = self._errors(state, x1, x2, target)
@@ -397,13 +443,14 @@ class CascadeLaw(ControlLaw):
                 u,
                 state.ref,
                 state.ref_rate,
+                known,
             )
         told, told_u = None, None
         if state.told is not None:
             told, told_u = state.told.copy(), np.empty_like(u_virtual)
             kernels.told_into(
                 self._constants, state.k, w is not None, x1 if w is None else w, x1, thrusts,
-                told, told_u,
+                told, told_u, known,
             )  # fmt: skip
         next_state = CascadeState(
             state.controller, ref, ref_rate, ref_accel, state.k + 1, told, told_u

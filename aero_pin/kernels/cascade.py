@@ -9,7 +9,8 @@ their only implementation. One sample is two halves around the inner channel law
 2. the channel law ``(u, s)``: :func:`aero_pin.kernels.channel_laws.law_batch` for the NFTSMC
    and the SMC, or a user's ``Controller.compute`` in Python;
 3. :func:`finish_batch`: ``u - w`` (the feed-forward), the inversion to the thrust and the
-   tilt commands, the least-norm allocation clipped to the rotor limits, the reference
+   tilt commands, the allocation (the least-norm one clipped to the rotor limits, or the
+   fault-aware one: :func:`allocate_at`), the reference
    filter's exact step and its acceleration, and the virtual inputs the thrusts amount to at
    the measured attitude, plus ``w`` (what the observer is told).
 
@@ -39,7 +40,9 @@ limits (each in the first n columns), row :data:`SCALARS` the filter's designed 
 control period, the tilt limit, a flag for the tilt-acceleration limit and its roll and pitch
 values, row :data:`COUNT` the rotor count n (checked against the thrust arrays), and row
 :data:`VEHICLE` the vehicle model the cascade tells its observer through
-(:func:`told_into`; all zero when it has none).
+(:func:`told_into`; all zero when it has none), rows :data:`ALLOCATION` and :data:`LEVELS`
+the fault-aware allocation's switch, row weights and priority levels (all zero: the
+least-norm allocation).
 
 What the observer is told (:mod:`aero_pin.control.vehicle_model` states the model): with no
 vehicle model, the virtual inputs of the commanded thrusts (step 3 above); with one, those of
@@ -57,6 +60,7 @@ import numpy as np
 from numba import njit
 
 from aero_pin.exceptions import DimensionError
+from aero_pin.kernels import allocation
 from aero_pin.kernels.channel_laws import law_into, maximum, minimum
 
 PINV = 0
@@ -66,7 +70,9 @@ T_MAX = 9
 SCALARS = 10
 COUNT = 11
 VEHICLE = 12
-CONSTANT_ROWS = 13
+ALLOCATION = 13
+LEVELS = 14
+CONSTANT_ROWS = 15
 """Rows of the constant block (module docstring)."""
 
 OMEGA = 0
@@ -83,6 +89,13 @@ DELAY = 2
 """Columns of the vehicle row: 1.0 when the cascade has a vehicle model (else 0.0), the
 modelled input's decay over one period ``exp(-dt / tau)`` (0: no lag), and the sensing delay
 in periods ``d``."""
+
+
+FAULT_AWARE = 0
+WEIGHTS = 1
+"""Columns of the allocation row: 1.0 for the fault-aware allocation (else 0.0), then the
+weights of U_z, tau_x, tau_y, tau_z inside a level; the levels row holds their priority
+levels (:mod:`aero_pin.kernels.allocation`)."""
 
 
 def vehicle_row(time_constant_s: float, delay_periods: int, dt_s: float) -> np.ndarray:
@@ -104,6 +117,7 @@ def pack_constants(
     max_tilt_rad: float,
     accel_limit: np.ndarray | None,
     vehicle: np.ndarray | None = None,
+    fault_aware: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """The constant block (module docstring) of a cascade, read-only.
 
@@ -114,6 +128,8 @@ def pack_constants(
         filter_rad_s, dt_s, max_tilt_rad: the filter's frequency, the period, the tilt limit.
         accel_limit: (2,) roll and pitch reference-acceleration limits, or None.
         vehicle: the vehicle row (:func:`vehicle_row`), or None for no vehicle model.
+        fault_aware: the fault-aware allocation's row weights (4,) and priority levels (4,),
+            or None for the least-norm allocation.
     """
     pinv = np.asarray(pinv, dtype=float)
     n = pinv.shape[0]
@@ -136,6 +152,10 @@ def pack_constants(
         block[SCALARS, LIMIT : LIMIT + 2] = accel_limit
     if vehicle is not None:
         block[VEHICLE, : len(vehicle)] = vehicle
+    if fault_aware is not None:
+        block[ALLOCATION, FAULT_AWARE] = 1.0
+        block[ALLOCATION, WEIGHTS : WEIGHTS + 4] = fault_aware[0]
+        block[LEVELS, :4] = fault_aware[1]
     block.setflags(write=False)
     return block
 
@@ -260,10 +280,11 @@ def errors_into(x1, x2, target, ref, ref_rate, ref_accel, e, e_dot, xdd_ref):
 
 
 @njit(cache=True)
-def finish_batch(c, has_w, w, x1, u, ref, ref_rate):
+def finish_batch(c, has_w, w, x1, u, ref, ref_rate, known):
     """From the controller's ``u`` (N, 6), the feed-forward ``w`` (N, 6, read only when
-    ``has_w``), the measured channels and the filter's state (N, 2): ``(thrusts, u_virtual,
-    ref, ref_rate, ref_accel)``, the rotor thrusts (N, n), the virtual inputs the observer is
+    ``has_w``), the measured channels, the filter's state (N, 2) and the rotors' effectiveness
+    the fault-aware allocation knows (n,) (read only by it): ``(thrusts, u_virtual, ref,
+    ref_rate, ref_accel)``, the rotor thrusts (N, n), the virtual inputs the observer is
     told, and the filter's next state (module docstring, step 3)."""
     n = x1.shape[0]
     thrusts = np.empty((n, rotor_count(c)))
@@ -271,12 +292,12 @@ def finish_batch(c, has_w, w, x1, u, ref, ref_rate):
     ref_out = ref.copy()
     rate_out = ref_rate.copy()
     accel_out = np.empty((n, 2))
-    finish_into(c, has_w, w, x1, u, ref_out, rate_out, accel_out, thrusts, u_virtual)
+    finish_into(c, has_w, w, x1, u, ref_out, rate_out, accel_out, thrusts, u_virtual, known)
     return thrusts, u_virtual, ref_out, rate_out, accel_out
 
 
 @njit(cache=True, inline="always")
-def finish_into(c, has_w, w, x1, u, ref, ref_rate, ref_accel, thrusts, u_virtual):
+def finish_into(c, has_w, w, x1, u, ref, ref_rate, ref_accel, thrusts, u_virtual, known):
     """:func:`finish_batch` into the given arrays, the filter's state ``ref``, ``ref_rate``
     advanced in place (each element is read before it is written) and its acceleration into
     ``ref_accel``."""
@@ -291,6 +312,9 @@ def finish_into(c, has_w, w, x1, u, ref, ref_rate, ref_accel, thrusts, u_virtual
     check_rows(ref, n, 2)
     check_rows(ref_rate, n, 2)
     check_rows(ref_accel, n, 2)
+    fault_aware = c[ALLOCATION, FAULT_AWARE] != 0.0
+    if fault_aware and known.shape[0] != n_rotors:
+        raise DimensionError("the known effectiveness must be (n rotors,)")
     v = np.empty(6)  # the member's commanded virtual inputs, u - w
     tilt, omega, dt = c[SCALARS, MAX_TILT], c[SCALARS, OMEGA], c[SCALARS, DT]
     has_limit = c[SCALARS, HAS_LIMIT] != 0.0
@@ -298,12 +322,16 @@ def finish_into(c, has_w, w, x1, u, ref, ref_rate, ref_accel, thrusts, u_virtual
         for i in range(6):
             v[i] = u[b, i] - w[b, i] if has_w else u[b, i]
         thrust, phi_d, theta_d = attitude_command_at(tilt, v[0], v[1], v[2], x1[b, 5])
+        inside = True
         for i in range(n_rotors):  # matvec(pinv, (U_z, tau)), clipped to the rotor limits
             total = 0.0
             total += thrust * c[PINV, i]
             for j in range(3):
                 total += v[3 + j] * c[PINV + 1 + j, i]
             thrusts[b, i] = minimum(maximum(total, c[T_MIN, i]), c[T_MAX, i])
+            inside = inside and c[T_MIN, i] <= total <= c[T_MAX, i]
+        if fault_aware:
+            allocate_at(c, known, thrust, v, inside, thrusts[b])
         for j in range(2):
             command = phi_d if j == 0 else theta_d
             limit = c[SCALARS, LIMIT + j]
@@ -311,30 +339,78 @@ def finish_into(c, has_w, w, x1, u, ref, ref_rate, ref_accel, thrusts, u_virtual
             ref_accel[b, j] = reference_accel_at(omega, has_limit, limit, r, rd, command)
             ref[b, j] = r
             ref_rate[b, j] = rd
-        virtual_input_at(c, b, has_w, w, x1, thrusts, u_virtual[b])
+        virtual_input_at(c, b, has_w, w, x1, thrusts, u_virtual[b], known)
 
 
 @njit(cache=True, inline="always")
-def virtual_input_at(c, b, has_w, w, x1, thrusts, out):
+def counted_thrust(c, known, thrusts, b, i):
+    """The thrust [N] the cascade counts on from rotor ``i`` of member ``b``: its command,
+    times its known effectiveness ``known[i]`` with the fault-aware allocation (``known``
+    None: the command)."""
+    if known is None:
+        return thrusts[b, i]
+    return thrusts[b, i] * known[i] if c[ALLOCATION, FAULT_AWARE] != 0.0 else thrusts[b, i]
+
+
+@njit(cache=True, inline="always")
+def virtual_input_at(c, b, has_w, w, x1, thrusts, out, known=None):
     """Member ``b``'s virtual inputs (6,) of its ``thrusts`` row at its measured attitude
     ``x1[b]``, plus ``w[b]`` when ``has_w``: the U_z row's force along the thrust axis, and
-    the torque rows."""
+    the torque rows; with the fault-aware allocation, of the thrusts it counts on
+    (:func:`counted_thrust`: the commands times the known effectiveness ``known``)."""
     n_rotors = rotor_count(c)
     ax, ay, az = thrust_axis_at(x1[b, 3], x1[b, 4], x1[b, 5])
     u_z = 0.0  # matvec(the U_z row, thrusts)
     for i in range(n_rotors):
-        u_z += thrusts[b, i] * c[INPUTS, i]
+        u_z += counted_thrust(c, known, thrusts, b, i) * c[INPUTS, i]
     out[0] = u_z * ax
     out[1] = u_z * ay
     out[2] = u_z * az
     for k in range(3):  # matvec(torque rows, thrusts)
         total = 0.0
         for i in range(n_rotors):
-            total += thrusts[b, i] * c[INPUTS + 1 + k, i]
+            total += counted_thrust(c, known, thrusts, b, i) * c[INPUTS + 1 + k, i]
         out[3 + k] = total
     if has_w:
         for i in range(6):
             out[i] = out[i] + w[b, i]
+
+
+@njit(cache=True)
+def allocate_at(c, known, thrust, v, inside, out):
+    """The fault-aware allocation of one member into ``out`` (n,) [N], which holds the
+    least-norm commands clipped to the limits (``inside``: no limit clipped them).
+
+    The demand ``(U_z, tau_x, tau_y, tau_z) = (thrust, v[3], v[4], v[5])`` [N, N m] is
+    allocated by :func:`aero_pin.kernels.allocation.allocate_into` on the rows of the
+    allocation (:data:`INPUTS`) scaled by the known effectiveness ``known`` (n,), the
+    commands in the rotor limits: the thrusts the allocation counts on lie in ``known``
+    times the limits. With every rotor known healthy and the least-norm commands inside the
+    limits, those are its answer (docs/allocation.md) and ``out`` is kept as it is, bit for
+    bit; so is it for a demand that is not finite (the loop's envelope check stops the run).
+    Its work arrays are made here, on this path only."""
+    n_rotors = out.shape[0]
+    healthy = inside
+    for i in range(n_rotors):
+        healthy = healthy and known[i] == 1.0
+    finite = math.isfinite(thrust)
+    for j in range(3):
+        finite = finite and math.isfinite(v[3 + j])
+    if healthy or not finite:
+        return
+    demand = np.empty(4)
+    levels = np.empty(4, dtype=np.int64)
+    demand[0] = thrust
+    for j in range(3):
+        demand[1 + j] = v[3 + j]
+    for j in range(4):
+        levels[j] = int(c[LEVELS, j])
+    allocation.allocate_into(
+        c[INPUTS : INPUTS + 4, :n_rotors], known, c[T_MIN, :n_rotors], c[T_MAX, :n_rotors],
+        demand, c[ALLOCATION, WEIGHTS : WEIGHTS + 4], levels, np.zeros(n_rotors), out,
+        np.empty((allocation.work_rows(n_rotors), n_rotors)),
+        np.empty((2, n_rotors), dtype=np.int64),
+    )  # fmt: skip
 
 
 def told_slots(c: np.ndarray) -> int:
@@ -344,13 +420,16 @@ def told_slots(c: np.ndarray) -> int:
 
 
 @njit(cache=True)
-def told_into(c, k, has_w, w, x1, thrusts, told, out):
+def told_into(c, k, has_w, w, x1, thrusts, told, out, known=None):
     """What the observer is told after sample ``k`` (module docstring), into ``out`` (N, 6).
 
     The virtual inputs of the commanded ``thrusts`` (N, n) [N] (plus the feed-forward ``w``
     (N, 6) when ``has_w``) pass a first-order lag per channel, exact over the period with the
     command held (``y <- u + (y - u) exp(-dt / tau)``, its value at the period's end, started
     at the command at ``k == 0``), then a delay line of ``d`` periods.
+
+    With the fault-aware allocation, the thrusts are those it counts on (the commands times
+    the known effectiveness ``known`` (n,), :func:`virtual_input_at`).
 
     Args:
         c: the constant block, its :data:`VEHICLE` row set.
@@ -368,7 +447,7 @@ def told_into(c, k, has_w, w, x1, thrusts, told, out):
     decay = c[VEHICLE, DECAY]
     command = np.empty(6)
     for b in range(n):
-        virtual_input_at(c, b, has_w, w, x1, thrusts, command)
+        virtual_input_at(c, b, has_w, w, x1, thrusts, command, known)
         model = told[0, b]
         for i in range(6):
             old = command[i] if k == 0 else model[i]
@@ -386,10 +465,12 @@ def told_into(c, k, has_w, w, x1, thrusts, told, out):
 
 
 @njit(cache=True)
-def cascade_batch(code, p, c, has_w, w, x1, x2, target, ref, ref_rate, ref_accel, f, g, gamma_hat):
+def cascade_batch(
+    code, p, c, has_w, w, x1, x2, target, ref, ref_rate, ref_accel, f, g, gamma_hat, known
+):  # fmt: skip
     """One sample with the built-in law ``code`` (parameter blocks ``p`` (N, rows, 6), input
-    gains ``g`` (6,)): :func:`errors_batch`, ``law_batch``, :func:`finish_batch`. Returns
-    ``(thrusts, u_virtual, s, ref, ref_rate, ref_accel)``."""
+    gains ``g`` (6,)): :func:`errors_batch`, ``law_batch``, :func:`finish_batch` (``known``:
+    its effectiveness). Returns ``(thrusts, u_virtual, s, ref, ref_rate, ref_accel)``."""
     n = x1.shape[0]
     thrusts = np.empty((n, rotor_count(c)))
     u_virtual = np.empty((n, 6))
@@ -399,7 +480,7 @@ def cascade_batch(code, p, c, has_w, w, x1, x2, target, ref, ref_rate, ref_accel
     accel_out = ref_accel.copy()
     cascade_into(
         code, p, c, has_w, w, x1, x2, target, ref_out, rate_out, accel_out, f, g, gamma_hat,
-        thrusts, u_virtual, s,
+        thrusts, u_virtual, s, known,
     )  # fmt: skip
     return thrusts, u_virtual, s, ref_out, rate_out, accel_out
 
@@ -407,10 +488,11 @@ def cascade_batch(code, p, c, has_w, w, x1, x2, target, ref, ref_rate, ref_accel
 @njit(cache=True)
 def cascade_into(
     code, p, c, has_w, w, x1, x2, target, ref, ref_rate, ref_accel, f, g, gamma_hat, thrusts,
-    u_virtual, s,
+    u_virtual, s, known,
 ):  # fmt: skip
     """:func:`cascade_batch` into the given ``thrusts`` (N, n), ``u_virtual`` and ``s`` (N, 6), the
-    filter's state ``ref``, ``ref_rate``, ``ref_accel`` (N, 2) advanced in place."""
+    filter's state ``ref``, ``ref_rate``, ``ref_accel`` (N, 2) advanced in place, with the
+    known effectiveness ``known`` (n,) (read by the fault-aware allocation only)."""
     n = x1.shape[0]
     e = np.empty((n, 6))
     e_dot = np.empty((n, 6))
@@ -423,7 +505,7 @@ def cascade_into(
         raise DimensionError("the law's parameter blocks must be (N, rows, 6) and g (6,)")
     u = np.empty((n, 6))
     law_into(code, p, e, e_dot, xdd_ref, f, g, gamma_hat, u, s)
-    finish_into(c, has_w, w, x1, u, ref, ref_rate, ref_accel, thrusts, u_virtual)
+    finish_into(c, has_w, w, x1, u, ref, ref_rate, ref_accel, thrusts, u_virtual, known)
 
 
 # -- the cascade's pieces, for its public methods ------------------------------------------

@@ -310,7 +310,7 @@ def _measure(k, i, ic, sig, ring, sensor):
 def sample_command(
     k, i, row, ic, pc, Q, sig, command, ref, poses, law_p, cascade_c, allocation_t, inertia, rho,
     additive, torque, arm, has_w, stage_cmd, rotor_w, thrust, wrench, extra, log, log_extra,
-    models_vehicle, told,
+    models_vehicle, told, known_rho,
 ):  # fmt: skip
     """The control law of a sample (after :func:`sample_observe`): the cascade (with the
     feed-forward in ``sig[W_FF]`` when ``has_w``), the period's applied thrusts and stage
@@ -329,16 +329,20 @@ def sample_command(
         thrust, wrench, extra: out, as :func:`aero_pin.kernels.rotorcraft.prepare_batch`.
         models_vehicle, told: whether the cascade models its vehicle, and its told-input
             record (:func:`aero_pin.kernels.cascade.told_into`, into ``sig[TOLD]``).
+        known_rho: the rotors' effectiveness the cascade's allocation knows (C, n), row i.
     """
     x1, x2, n_rotors = sig[ic[MEAS]], sig[ic[MEAS] + 1], ic[N_ROTORS]
     if ic[LAW_CODE] != GIVEN_COMMAND:
         cascade_into(
             ic[LAW_CODE], law_p, cascade_c, has_w, sig[W_FF] if has_w else x1, x1, x2,
             sig[TARGET], ref[0], ref[1], ref[2], sig[F], pc[GAIN : GAIN + 6], sig[GAMMA_HAT],
-            command, sig[U], sig[S],
+            command, sig[U], sig[S], known_rho[i],
         )  # fmt: skip
         if models_vehicle:
-            told_into(cascade_c, k, has_w, sig[W_FF] if has_w else x1, x1, command, told, sig[TOLD])
+            told_into(
+                cascade_c, k, has_w, sig[W_FF] if has_w else x1, x1, command, told, sig[TOLD],
+                known_rho[i],
+            )  # fmt: skip
     if ic[ROTOR_LAG] != 0:
         n_r = ic[N_ROTORS]
         per_rotor = LIMITS + 2 * n_r
@@ -609,6 +613,9 @@ class LoopChunk(NamedTuple):
     servo: np.ndarray
     sensor: np.ndarray
     wind: np.ndarray
+    known_rho: np.ndarray
+    """The rotors' effectiveness the cascade's fault-aware allocation knows at each sample
+    (C, n) (:class:`aero_pin.control.fault_detection.KnownEffectiveness`; ones without it)."""
 
 
 @njit(cache=True)
@@ -653,7 +660,7 @@ def run_chunk(k_first, k_stop, n, every, first_row, check_every, constants, data
         wrench, extra, W, raw, minv, qs, vf, af, qf, rf, com, vcom, acom, ring, arm_tau, log,
         log_extra,
     ) = borrowed(data)  # fmt: skip
-    rho, additive, torque, arm, servo, sensor, wind = borrowed(chunk)
+    rho, additive, torque, arm, servo, sensor, wind, known_rho = borrowed(chunk)
     kind = ic[KIND]
     told_row = U  # what the observer is told: the commanded input, or the cascade's model
     if ic[LAW_CODE] != GIVEN_COMMAND and cascade_c[VEHICLE, MODEL_ON] != 0.0:
@@ -672,7 +679,7 @@ def run_chunk(k_first, k_stop, n, every, first_row, check_every, constants, data
         sample_command(
             k, i, row, ic, pc, Q, sig, command, ref, poses, law_p, cascade_c, allocation_t,
             inertia, rho, additive, torque, arm, ic[HAS_FF] != 0 and ic[FF_ON] != 0, stage_cmd,
-            rotor_w, thrust, wrench, extra, log, log_extra, told_row == TOLD, told,
+            rotor_w, thrust, wrench, extra, log, log_extra, told_row == TOLD, told, known_rho,
         )  # fmt: skip
         if k == n and row < 0:
             return  # the last sample is only sampled, and this one is not logged

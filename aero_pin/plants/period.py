@@ -51,6 +51,9 @@ class LawBlock(NamedTuple):
         has_feedforward: the law has a feed-forward to call at every sample.
         told: the cascade's told-input record (:func:`aero_pin.kernels.cascade.told_into`),
             (1, N, 6) of zeros when it has no vehicle model.
+        known: the rotors' effectiveness the cascade's allocation knows
+            (:class:`~aero_pin.control.fault_detection.KnownEffectiveness`), tabulated per
+            chunk; None: healthy (the least-norm allocation does not read it).
     """
 
     code: int
@@ -59,6 +62,7 @@ class LawBlock(NamedTuple):
     reference: np.ndarray
     has_feedforward: bool
     told: np.ndarray
+    known: Any = None
 
     @classmethod
     def given(cls, n_batch: int) -> LawBlock:
@@ -114,7 +118,9 @@ class Chunks:
     stand-ins for the tables it does not have (healthy rotors, no additive terms, no torque,
     no servo, a noiseless sensor)."""
 
-    def __init__(self, plant, n_batch: int) -> None:
+    def __init__(self, plant, n_batch: int, known: Any = None) -> None:
+        self.known = known
+        """The law's known effectiveness (``known_rho``, :class:`LawBlock`), or None."""
         self.tables: dict[str, Any] = {"sensor": None, "wind": None, **plant.stage_tables()}
         self.size = self.tables["arm"].chunk_steps
         if any(t is not None and t.chunk_steps != self.size for t in self.tables.values()):
@@ -128,17 +134,24 @@ class Chunks:
             "sensor": np.zeros((self.size, 1, 12)),
             "wind": np.zeros((self.size, 3, 3)),
         }
+        self._stand_ins_known = np.ones((self.size, n))
         self._no_additive = np.zeros((self.size, 0, 1, 6))
 
     def at(self, k_first: int) -> kernels.LoopChunk:
         """The chunks starting at step ``k_first``; a stand-in has the full chunk length."""
-        return self._chunk(lambda table: table.chunk(k_first), self.size)
+        return self._chunk(lambda table: table.chunk(k_first), self.size, k_first)
 
     def one(self, k: int) -> kernels.LoopChunk:
         """The one-step chunk of step ``k`` (the rows :meth:`StageTable.stages` gives)."""
-        return self._chunk(lambda table: table.stages(k)[None], 1)
+        return self._chunk(lambda table: table.stages(k)[None], 1, k)
 
-    def _chunk(self, read, size: int) -> kernels.LoopChunk:
+    def _known(self, k_first: int, count: int) -> np.ndarray:
+        """``known_rho`` of steps ``k_first ..`` (count, n)."""
+        if self.known is None:
+            return self._stand_ins_known[:count]
+        return self.known.block(k_first, count)
+
+    def _chunk(self, read, size: int, k_first: int) -> kernels.LoopChunk:
         tables = self.tables
         out = {"arm": read(tables["arm"])}
         for name, stand_in in self._stand_ins.items():
@@ -155,7 +168,7 @@ class Chunks:
                     f"has {self.n_batch} members; give one noise seed per member"
                 )
             out["additive"] = additive
-        return kernels.LoopChunk(**out)
+        return kernels.LoopChunk(**out, known_rho=self._known(k_first, len(out["arm"])))
 
 
 class MemberStage(NamedTuple):
@@ -316,7 +329,7 @@ class PeriodRunner:
         )  # fmt: skip
         self.pauses = Pauses(self.data, row_lists)
         self.calls = plant.pause_calls(self.pauses)
-        self.chunks = Chunks(plant, n_batch)
+        self.chunks = Chunks(plant, n_batch, law.known)
         pin_model, integrate = plant.model, pin.integrate
         W = self.data.W
         moves = [(Q[b], W[b, lie_group.MOVE], W[b, lie_group.MOVE + 1]) for b in range(n_batch)]

@@ -23,6 +23,7 @@ import numpy as np
 
 from aero_pin import interrupts
 from aero_pin.control.cascade import CascadeKernel
+from aero_pin.control.fault_detection import KnownEffectiveness
 from aero_pin.control.feedforward import FeedForward
 from aero_pin.kernels import rotorcraft_generator as kernels
 from aero_pin.plants.period import LawBlock, ObserverBlock, PeriodRunner
@@ -35,7 +36,8 @@ from aero_pin.timing import Timing
 class RotorcraftParts:
     """What the kernels need from the law and the observer (as
     :class:`aero_pin.sim.compiled.CompiledParts`), plus the cascade's constants, the
-    filter's initial state (3, N, 2) and the law's feed-forward (called between pauses)."""
+    filter's initial state (3, N, 2), the law's feed-forward (called between pauses) and
+    the effectiveness its allocation knows (None: the least-norm allocation)."""
 
     law_code: int
     law_params: np.ndarray
@@ -46,6 +48,7 @@ class RotorcraftParts:
     obs_constants: np.ndarray
     obs_state: np.ndarray
     feedforward: FeedForward
+    known: KnownEffectiveness | None = None
 
 
 def rotorcraft_parts(plant, law, observer, law_state, obs_state, timing: Timing):
@@ -67,7 +70,7 @@ def rotorcraft_parts(plant, law, observer, law_state, obs_state, timing: Timing)
     obs_code, obs_constants, obs_packed = obs
     return RotorcraftParts(
         form.law_code, form.params, form.constants, form.reference, form.told, obs_code,
-        obs_constants, obs_packed, law.feedforward,
+        obs_constants, obs_packed, law.feedforward, form.known,
     )  # fmt: skip
 
 
@@ -89,7 +92,7 @@ def run_rotorcraft(
     n, every = timing.n_steps, timing.log_every
     law = LawBlock(
         parts.law_code, parts.law_params, parts.cascade_constants, parts.reference,
-        not parts.feedforward.adds_nothing, parts.told,
+        not parts.feedforward.adds_nothing, parts.told, parts.known,
     )  # fmt: skip
     observer = ObserverBlock(parts.obs_code, parts.obs_constants, parts.obs_state)
     runner = PeriodRunner(plant, n_batch, law, observer, log.buffer)

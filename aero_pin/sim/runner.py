@@ -17,7 +17,9 @@ import pinocchio as pin
 
 from aero_pin import __version__
 from aero_pin.control import Controller
+from aero_pin.control.allocation import check_allocation
 from aero_pin.control.cascade import CascadeLaw
+from aero_pin.control.fault_detection import DEFAULT_FAULT_DETECTION_DELAY_S, KnownEffectiveness
 from aero_pin.control.feedforward import FeedForward, FeedForwardContext, make_feedforward
 from aero_pin.control.law import ChannelLaw, ControlLaw
 from aero_pin.control.vehicle_model import VehicleModel
@@ -70,13 +72,34 @@ def versions() -> dict:
 
 
 def make_law(
-    plant: Plant, controller: Controller, timing: Timing, feedforward: FeedForward | None = None
+    plant: Plant,
+    controller: Controller,
+    timing: Timing,
+    feedforward: FeedForward | None = None,
+    allocation: str = "pinv",
+    fault_detection_delay_s: float = DEFAULT_FAULT_DETECTION_DELAY_S,
 ) -> ControlLaw:
     """The law that drives ``plant`` at the run's ``timing``: the paper plant takes the six
     virtual inputs directly; a rotorcraft plant needs the cascade (position -> thrust and
-    attitude references -> torques -> allocation), built for ``timing``."""
+    attitude references -> torques -> allocation), built for ``timing``, its allocation
+    ``pinv`` (the paper's) or ``fault-aware``, knowing the plant's rotor effectiveness
+    ``fault_detection_delay_s`` [s] late (:mod:`aero_pin.control.fault_detection`).
+
+    Raises:
+        ConfigError: an unknown allocation, a bad delay, or ``fault-aware`` on the paper
+            plant (it has no rotors).
+    """
+    check_allocation(allocation)
     if plant.robot is None:
+        if allocation != "pinv":
+            raise ConfigError(
+                f"allocation = {allocation!r} needs a plant with rotors; the {plant.name} "
+                "plant takes the six virtual inputs"
+            )
         return ChannelLaw(controller, feedforward)
+    known = None
+    if allocation == "fault-aware":
+        known = KnownEffectiveness.of(plant, fault_detection_delay_s)
     return CascadeLaw(
         controller,
         plant.robot.allocation,
@@ -86,6 +109,7 @@ def make_law(
         gravity_m_s2=plant.nominal.gravity_m_s2,
         feedforward=feedforward,
         vehicle=VehicleModel.of(plant),
+        known_effectiveness=known,
     )
 
 
@@ -130,7 +154,10 @@ def run(spec: RunSpec, robot: AerialRobot | None = None) -> Run:
     scenario, seeds = spec.scenario, list(spec.seeds)
     ctrl, obs = spec.make_controller(), spec.make_observer()
     the_plant = make_plant(spec.plant, scenario, seeds, robot=robot)
-    law = make_law(the_plant, ctrl, spec.timing, feedforward_of(spec, the_plant))
+    law = make_law(
+        the_plant, ctrl, spec.timing, feedforward_of(spec, the_plant), spec.allocation,
+        spec.fault_detection_delay_s,
+    )  # fmt: skip
     x0, v0 = scenario.initial_state(len(seeds))
     metadata = {
         "scenario": scenario.name,

@@ -12,6 +12,9 @@ TOML layout (``spec.toml`` beside a result, or ``RunSpec.to_toml()``)::
     plant = "multibody"
     seeds = [0]
     log_every = 1
+    feedforward = "none"
+    allocation = "pinv"           # or "fault-aware" (aero_pin.control.allocation)
+    fault_detection_delay_s = 0.1 # how late the fault-aware allocation learns rho
 
     [timing]              # derived from the scenario, stored for readers; checked on load
     duration_s = 20.0
@@ -52,6 +55,8 @@ import numpy as np
 import tomli_w
 
 from aero_pin.control import Controller
+from aero_pin.control.allocation import check_allocation
+from aero_pin.control.fault_detection import DEFAULT_FAULT_DETECTION_DELAY_S, detection_delay_steps
 from aero_pin.control.feedforward import FEEDFORWARDS
 from aero_pin.control.sizing import check_vehicle_margin, sized_controller
 from aero_pin.control.vehicle_model import VehicleModel
@@ -81,6 +86,8 @@ SPEC_KEYS = (
     "seeds",
     "log_every",
     "feedforward",
+    "allocation",
+    "fault_detection_delay_s",
     "timing",
     "controller",
     "observer",
@@ -113,6 +120,13 @@ class RunSpec:
         log_every: keep every n-th sample.
         feedforward: ``none``, ``lumped`` (the paper's d_tau) or ``exact`` (the arm reaction
             Pinocchio predicts for the planned motion), see :mod:`aero_pin.control.feedforward`.
+        allocation: the cascade's allocation, ``pinv`` (the paper's least-norm, blind to
+            faults) or ``fault-aware`` (:mod:`aero_pin.control.allocation`; rotorcraft plants).
+        fault_detection_delay_s: how late the ``fault-aware`` allocation learns the rotors'
+            effectiveness [s], a whole number of control periods >= 0
+            (:mod:`aero_pin.control.fault_detection`). It is the flight controller's, so it
+            lives here beside ``allocation``, not in the scenario (what happens to the
+            vehicle); ``pinv`` does not read it.
     """
 
     scenario: Scenario
@@ -123,6 +137,8 @@ class RunSpec:
     seeds: tuple[int, ...]
     log_every: int = 1
     feedforward: str = "none"
+    allocation: str = "pinv"
+    fault_detection_delay_s: float = DEFAULT_FAULT_DETECTION_DELAY_S
 
     def __post_init__(self) -> None:
         if not isinstance(self.scenario, Scenario):
@@ -151,6 +167,14 @@ class RunSpec:
                 "feedforward = 'exact' needs a plant with an arm (rigid-lumped, rigid-exact, "
                 "multibody); the paper plant's arm is its lumped term"
             )
+        check_allocation(self.allocation)
+        if self.allocation != "pinv" and self.plant == "paper":
+            raise ConfigError(
+                f"allocation = {self.allocation!r} needs a plant with rotors (rigid-lumped, "
+                "rigid-exact, multibody, vehicle); the paper plant takes the six virtual inputs"
+            )
+        detection_delay_steps(self.fault_detection_delay_s, self.timing)
+        object.__setattr__(self, "fault_detection_delay_s", float(self.fault_detection_delay_s))
 
     @property
     def timing(self) -> Timing:
@@ -170,14 +194,17 @@ class RunSpec:
     def label(self) -> str:
         """``"<controller> + <observer>"`` (``+ <kind> feed-forward`` when there is one), the
         one label format of a run everywhere."""
-        return run_label(self.controller.name, self.observer.name, self.feedforward)
+        return run_label(
+            self.controller.name, self.observer.name, self.feedforward, self.allocation
+        )
 
     @property
     def key(self) -> RunKey:
         """The run's key in a study (scenario, controller, observer)."""
         return RunKey(
-            self.scenario.name, self.controller.name, self.observer.name, self.feedforward
-        )
+            self.scenario.name, self.controller.name, self.observer.name, self.feedforward,
+            self.allocation,
+        )  # fmt: skip
 
     @property
     def title(self) -> str:
@@ -223,6 +250,8 @@ class RunSpec:
             "seeds": list(self.seeds),
             "log_every": self.log_every,
             "feedforward": self.feedforward,
+            "allocation": self.allocation,
+            "fault_detection_delay_s": self.fault_detection_delay_s,
             "timing": {
                 "duration_s": timing.duration_s,
                 "control_rate_hz": float(self.scenario.control_rate_hz),
@@ -298,6 +327,10 @@ class RunSpec:
             seeds=tuple(doc["seeds"]) if isinstance(doc["seeds"], list) else doc["seeds"],
             log_every=doc.get("log_every", 1),
             feedforward=doc.get("feedforward", "none"),
+            allocation=doc.get("allocation", "pinv"),
+            fault_detection_delay_s=doc.get(
+                "fault_detection_delay_s", DEFAULT_FAULT_DETECTION_DELAY_S
+            ),
         )
         stored = doc.get("timing")
         if isinstance(stored, Mapping):
@@ -319,11 +352,16 @@ class RunSpec:
         return cls.from_dict(doc, source, allow_import)
 
 
-def run_label(controller: str, observer: str, feedforward: str = "none") -> str:
+def run_label(
+    controller: str, observer: str, feedforward: str = "none", allocation: str = "pinv"
+) -> str:
     """The label of a (controller, observer) pair: ``"nftsmc + fto"``, with ``" + exact
-    feed-forward"`` when the run has one."""
+    feed-forward"`` when the run has one and ``" + fault-aware allocation"`` when it does not
+    allocate as the paper."""
     label = f"{controller} + {observer}"
-    return label if feedforward == "none" else f"{label} + {feedforward} feed-forward"
+    if feedforward != "none":
+        label = f"{label} + {feedforward} feed-forward"
+    return label if allocation == "pinv" else f"{label} + {allocation} allocation"
 
 
 class RunKey(NamedTuple):
@@ -334,11 +372,13 @@ class RunKey(NamedTuple):
     controller: str
     observer: str
     feedforward: str = "none"
+    allocation: str = "pinv"
 
     @property
     def label(self) -> str:
-        """``"<controller> + <observer>"`` (and the feed-forward, if any)."""
-        return run_label(self.controller, self.observer, self.feedforward)
+        """``"<controller> + <observer>"`` (and the feed-forward and allocation, if not the
+        paper's)."""
+        return run_label(self.controller, self.observer, self.feedforward, self.allocation)
 
     def __str__(self) -> str:
         return f"{self.scenario}/{self.label}"
@@ -353,6 +393,8 @@ def run_spec(
     seeds: Sequence[int] | None = None,
     log_every: int = 1,
     feedforward: str = "none",
+    allocation: str = "pinv",
+    fault_detection_delay_s: float = DEFAULT_FAULT_DETECTION_DELAY_S,
 ) -> RunSpec:
     """A validated :class:`RunSpec`.
 
@@ -370,6 +412,8 @@ def run_spec(
         seeds: noise seeds, one per batch member (default: the scenario's).
         log_every: keep every n-th sample.
         feedforward: ``none``, ``lumped`` or ``exact``.
+        allocation, fault_detection_delay_s: the cascade's allocation and how late its
+            ``fault-aware`` form learns the rotors' effectiveness [s] (:class:`RunSpec`).
     """
     if robot is None:
         from aero_pin.robot import load_robot
@@ -391,4 +435,6 @@ def run_spec(
         seeds=(scenario.seed,) if seeds is None else tuple(seeds),
         log_every=log_every,
         feedforward=feedforward,
+        allocation=allocation,
+        fault_detection_delay_s=fault_detection_delay_s,
     )

@@ -40,7 +40,9 @@ the scenario document, :func:`~aero_pin.scenarios.document.scenario_document`), 
 / ``fault.loss_fraction`` / ``fault.onset_s`` (a step loss of effectiveness on the given
 rotors, acting on rotors), ``controller.options.<key>...`` / ``observer.options.<key>...``
 (gains and options), ``pair`` (one ``"controller + observer"``), ``plant`` (kind ``runs``),
-``seed`` (the noise seed) and ``log_every``.
+``allocation`` (the cascade's: ``pinv`` or ``fault-aware``) and ``fault_detection_delay_s``
+(the run spec's, :class:`~aero_pin.sim.spec.RunSpec`), ``seed`` (the noise seed) and
+``log_every``.
 """
 
 from __future__ import annotations
@@ -61,6 +63,8 @@ from typing import Any, NoReturn
 
 import numpy as np
 
+from aero_pin.control.allocation import check_allocation
+from aero_pin.control.fault_detection import DEFAULT_FAULT_DETECTION_DELAY_S
 from aero_pin.control.sizing import sized_controller
 from aero_pin.exceptions import ConfigError
 from aero_pin.io import load_toml, read_text
@@ -80,8 +84,11 @@ KINDS = ("runs", "validity-map", "fault-envelope")
 NAME_HELP = (
     "robot.<field>, robot.arm.<field>, robot.arm.mass_kg, robot.arm.mass_fraction, "
     "scenario.<key>..., fault.rotors, fault.loss_fraction, fault.onset_s, "
-    "controller.options.<key>..., observer.options.<key>..., pair, plant, seed, log_every"
+    "controller.options.<key>..., observer.options.<key>..., pair, plant, allocation, "
+    "fault_detection_delay_s, seed, log_every"
 )
+RUN_NAMES = ("pair", "plant", "allocation", "fault_detection_delay_s", "seed", "log_every")
+"""The names of a run's own choices (not of its scenario, robot or parts' options)."""
 FAULT_NAMES = ("fault.rotors", "fault.loss_fraction", "fault.onset_s")
 MASS_DIGITS = 12
 """Arm masses derived from ``robot.arm.mass_fraction`` are rounded to 1e-12 kg (so that the
@@ -521,6 +528,8 @@ def build_point(sweep: SweepSpec, point: Point, plants: Sequence[str]) -> PointR
     if "plant" in values:
         plants = (str(values["plant"]),)
     log_every = int(values.get("log_every", sweep.log_every))
+    allocation = values.get("allocation", "pinv")
+    delay = values.get("fault_detection_delay_s", DEFAULT_FAULT_DETECTION_DELAY_S)
     specs = {}
     loaded = robot_from_source(robot) if any(p != "paper" for p in plants) else None
     for controller, observer in pairs:
@@ -542,6 +551,8 @@ def build_point(sweep: SweepSpec, point: Point, plants: Sequence[str]) -> PointR
                 robot=robot,
                 seeds=(scenario.seed,),
                 log_every=log_every,
+                allocation=allocation,
+                fault_detection_delay_s=delay,
             )
             spec.make_controller()  # refuses bad gains here, on the client
             spec.make_observer()
@@ -600,7 +611,7 @@ def check_names(values: Mapping[str, Any], where: str) -> None:
             name.startswith(known)
             or name in ROBOT_NAMES
             or name in FAULT_NAMES
-            or name in ("pair", "plant", "seed", "log_every")
+            or name in RUN_NAMES
         ):
             raise ConfigError(f"{where}: unknown name {name!r}; valid names: {NAME_HELP}")
 
@@ -814,6 +825,15 @@ def _require_known_names(sweep: SweepSpec) -> None:
     for axis in sweep.axes:
         if axis.name == "pair":
             pairs |= {parse_pair(v, where) for v in axis.values}
+    allocations = [sweep.fixed["allocation"]] if "allocation" in sweep.fixed else []
+    for axis in sweep.axes:
+        if axis.name == "allocation":
+            allocations += list(axis.values)
+    for allocation in allocations:
+        try:
+            check_allocation(allocation)
+        except ConfigError as exc:
+            _fail(sweep.source, str(exc))
     for name in names:
         parts = name.split(".")
         if parts[0] == "scenario" and len(parts) > 1:
