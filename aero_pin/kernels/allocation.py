@@ -11,7 +11,10 @@ commands ``c`` are found in stages, with ``B = A4 diag(rho)``:
 
 This is lexicographic, not weighted: a lower level never gives up any of a higher one. When
 ``v`` is reachable, stage 1 achieves it exactly and stage 2 returns the reachable commands
-nearest ``p``. Each stage is a primal active-set method on the box (feasible from its start:
+nearest ``p``; so when ``B`` has full row rank and the solution of ``B c = v`` nearest ``p``,
+``p + B^T (B B^T)^-1 (v - B p)`` (a 4 x 4 Cholesky solve), lies in the box, that is the
+answer, and the stages are skipped (:func:`_exact_nearest`: the common case of a demand the
+rotors can meet, at a fraction of the stages' cost). Each stage is a primal active-set method on the box (feasible from its start:
 the previous stage's answer), whose subproblems (the free rotors, the held rows) are solved
 with pseudo-inverses from a one-sided Jacobi SVD, so rank-deficient rows (a dead rotor's zero
 column) need no special case. Nothing here allocates: :func:`allocate_into` works in the
@@ -44,6 +47,10 @@ VEC = 20  # vectors: d, r, delta, g, lam, s1, s2
 D_, R_, DELTA, G_, LAM, S1, S2 = range(VEC, VEC + 7)
 P0 = VEC + 7
 STATUS_OK, STATUS_ITERATIONS = 0, 1
+
+EXACT_PIVOT_RTOL = 1e-8
+"""The shortcut's Cholesky pivots of ``B B^T`` must exceed this fraction of its largest
+diagonal entry (``B``'s condition number below 1e4), else the stages solve it."""
 
 
 @njit(cache=True)
@@ -251,6 +258,58 @@ def _stage(w, iw, n, m_rows, m_e, least_distance, lo, hi, c, scale):
 
 
 @njit(cache=True)
+def _exact_nearest(w, n, demand, preferred, t_min, t_max, c):
+    """The solution of ``B c = demand`` (``B`` in work rows B0..) nearest ``preferred``, when
+    ``B`` has full row rank (:data:`EXACT_PIVOT_RTOL`) and it lies in ``[t_min, t_max]``: into
+    ``c``, True. Else False, ``c`` untouched. Works in rows U1 (``B B^T`` and its Cholesky
+    factor, 4 x 4), R_ and S1."""
+    g, y, candidate = w[U1 : U1 + N_ROWS], w[R_], w[S1]
+    largest = 0.0
+    for i in range(N_ROWS):
+        total = demand[i]
+        for j in range(n):
+            total -= w[B0 + i, j] * preferred[j]
+        y[i] = total
+        for k in range(i + 1):
+            total = 0.0
+            for j in range(n):
+                total += w[B0 + i, j] * w[B0 + k, j]
+            g[i, k] = total
+        largest = max(largest, g[i, i])
+    for i in range(N_ROWS):  # B B^T = L L^T, L in the lower triangle
+        for k in range(i + 1):
+            total = g[i, k]
+            for m in range(k):
+                total -= g[i, m] * g[k, m]
+            if i == k:
+                if not total > EXACT_PIVOT_RTOL * largest:
+                    return False
+                g[i, i] = np.sqrt(total)
+            else:
+                g[i, k] = total / g[k, k]
+    for i in range(N_ROWS):  # L z = y, then L^T z = z, in y
+        total = y[i]
+        for m in range(i):
+            total -= g[i, m] * y[m]
+        y[i] = total / g[i, i]
+    for i in range(N_ROWS - 1, -1, -1):
+        total = y[i]
+        for m in range(i + 1, N_ROWS):
+            total -= g[m, i] * y[m]
+        y[i] = total / g[i, i]
+    for j in range(n):
+        total = preferred[j]
+        for i in range(N_ROWS):
+            total += w[B0 + i, j] * y[i]
+        if not t_min[j] <= total <= t_max[j]:
+            return False
+        candidate[j] = total
+    for j in range(n):
+        c[j] = candidate[j]
+    return True
+
+
+@njit(cache=True)
 def allocate_into(rows, rho, t_min, t_max, demand, weights, priority, preferred, c, w, iw):
     """Fault-aware commands into ``c`` (n,) [N] (module docstring).
 
@@ -277,6 +336,8 @@ def allocate_into(rows, rho, t_min, t_max, demand, weights, priority, preferred,
     for i in range(N_ROWS):
         for j in range(n):
             w[B0 + i, j] = rows[i, j] * rho[j]
+    if _exact_nearest(w, n, demand, preferred, t_min, t_max, c):
+        return status
     m_e = 0
     level = -1
     while True:
