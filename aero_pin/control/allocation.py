@@ -6,7 +6,7 @@ commands ``c`` (n,) [N] lie in ``[t_min, t_max]`` and, with ``B = A4 diag(rho)``
 
 - when ``v`` is reachable, ``B c = v`` exactly and ``c`` is the reachable command nearest the
   preferred one (default 0: the least-norm commands, which with every rotor healthy and no
-  limit reached are the pseudo-inverse's, as the cascade's allocation today);
+  limit reached are the pseudo-inverse's, as the cascade's ``pinv`` allocation);
 - when it is not, thrust, roll and pitch come first and yaw last, lexicographically: level 0
   (U_z, tau_x, tau_y, weighted 1 per N and 1 per (N m / L), L the longest rotor arm, so a
   torque counts as the force at that arm) is met as closely as the box allows, then yaw as

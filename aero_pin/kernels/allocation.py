@@ -14,11 +14,12 @@ This is lexicographic, not weighted: a lower level never gives up any of a highe
 nearest ``p``; so when ``B`` has full row rank and the solution of ``B c = v`` nearest ``p``,
 ``p + B^T (B B^T)^-1 (v - B p)`` (a 4 x 4 Cholesky solve), lies in the box, that is the
 answer, and the stages are skipped (:func:`_exact_nearest`: the common case of a demand the
-rotors can meet, at a fraction of the stages' cost). Each stage is a primal active-set method on the box (feasible from its start:
-the previous stage's answer), whose subproblems (the free rotors, the held rows) are solved
-with pseudo-inverses from a one-sided Jacobi SVD, so rank-deficient rows (a dead rotor's zero
-column) need no special case. Nothing here allocates: :func:`allocate_into` works in the
-arrays it is given (:func:`work_rows` rows of ``n``, and (2, n) integers).
+rotors can meet, at a fraction of the stages' cost). Each stage is a primal active-set
+method on the box (feasible from its start: the previous stage's answer), whose subproblems
+(the free rotors, the held rows) are solved with pseudo-inverses from a one-sided Jacobi SVD,
+so rank-deficient rows (a dead rotor's zero column) need no special case. Nothing here
+allocates: :func:`allocate_into` works in the arrays it is given (:func:`work_rows` rows of
+``n``, and (2, n) integers).
 """
 
 from __future__ import annotations
