@@ -6,7 +6,7 @@ commands ``c`` (n,) [N] lie in ``[t_min, t_max]`` and, with ``B = A4 diag(rho)``
 
 - when ``v`` is reachable, ``B c = v`` exactly and ``c`` is the reachable command nearest the
   preferred one (default 0: the least-norm commands, which with every rotor healthy and no
-  limit reached are the pseudo-inverse's, as the cascade's allocation today);
+  limit reached are the pseudo-inverse's, as the cascade's ``pinv`` allocation);
 - when it is not, thrust, roll and pitch come first and yaw last, lexicographically: level 0
   (U_z, tau_x, tau_y, weighted 1 per N and 1 per (N m / L), L the longest rotor arm, so a
   torque counts as the force at that arm) is met as closely as the box allows, then yaw as
@@ -27,6 +27,24 @@ from aero_pin.arrays import real_array, real_vector
 from aero_pin.exceptions import ConfigError, DimensionError
 from aero_pin.kernels import allocation as kernels
 from aero_pin.robot.allocation import PAPER_ROWS
+
+ALLOCATIONS = ("pinv", "fault-aware")
+"""The cascade's allocations (a run's ``allocation``): ``pinv``, the paper's least-norm
+pseudo-inverse clipped to the rotor limits, blind to faults; ``fault-aware``, this module's,
+with the rotors' effectiveness as the flight controller knows it
+(:mod:`aero_pin.control.fault_detection`)."""
+
+
+def check_allocation(name: object) -> str:
+    """``name`` if it is one of :data:`ALLOCATIONS`.
+
+    Raises:
+        ConfigError: it is not (the message lists them).
+    """
+    if not (isinstance(name, str) and name in ALLOCATIONS):
+        raise ConfigError(f"allocation = {name!r}; allowed: {', '.join(ALLOCATIONS)}")
+    return name
+
 
 DEFAULT_LEVELS = (0, 0, 0, 1)
 """Priority level of U_z, tau_x, tau_y, tau_z: thrust, roll and pitch first, yaw last."""
