@@ -20,7 +20,8 @@ Kinds:
   errors is within ``relative_tolerance`` (or ``position_tolerance_m`` / ``attitude_tolerance_rad``)
   of the truth (:func:`aero_pin.metrics.lumped_validity`); and the open-loop error of the
   lumped structure (:func:`aero_pin.metrics.open_loop_errors`).
-* ``fault-envelope``: per pair, ``multibody`` under the point's rotor fault; survived or not
+* ``fault-envelope``: per pair, the one plant of ``[base] plants`` (default ``multibody``)
+  under the point's rotor fault (or the vehicle's effects a point sets); survived or not
   (:func:`aero_pin.metrics.fault_survival`), peak errors after the onset, recovery time, yaw
   behaviour.
 
@@ -68,6 +69,9 @@ VALIDITY_DEFAULTS = {**dataclasses.asdict(LumpedTolerance()), "open_loop_margin_
 """The validity map's ``[study]`` options: the lumped tolerance and the open-loop margin [s]."""
 ENVELOPE_DEFAULTS = dataclasses.asdict(SurvivalEnvelope())
 """The fault envelope's ``[study]`` options: the survival envelope."""
+JUDGED_FROM = "judged_from_s"
+"""The fault envelope's optional ``[study]`` option: the time [s] the survival is judged from
+at a point with no fault (a map of the vehicle's effects); a point's fault onset comes first."""
 
 
 class VersionMismatch(ConfigError):
@@ -112,6 +116,13 @@ def study_options(sweep: SweepSpec) -> dict:
     defaults = {"validity-map": VALIDITY_DEFAULTS, "fault-envelope": ENVELOPE_DEFAULTS}
     options = {**defaults.get(sweep.kind, {}), **dict(sweep.study)}
     known = {*defaults.get(sweep.kind, {}), "settle_s"}
+    if sweep.kind == "fault-envelope":
+        known.add(JUDGED_FROM)
+        start = options.get(JUDGED_FROM, 0.0)
+        if isinstance(start, bool) or not isinstance(start, int | float) or start < 0:
+            raise ConfigError(
+                f"{sweep.source}: [study] {JUDGED_FROM} = {start!r}: need a time >= 0 [s]"
+            )
     unknown = sorted(set(options) - known)
     if unknown:
         raise ConfigError(
@@ -135,14 +146,12 @@ def plan_point(sweep: SweepSpec, point: Point) -> PointTask:
         ConfigError: the point's values make no valid run spec.
     """
     options = study_options(sweep)
-    plants = sweep.plants if sweep.kind == "runs" else (TRUTH,)
+    plants = sweep.plants if sweep.kind in ("runs", "fault-envelope") else (TRUTH,)
     built = build_point(sweep, point, plants)
     entries: list[tuple[str, str, RunSpec]] = []
     for (plant, pair), spec in built.specs.items():
-        if sweep.kind == "runs":
+        if sweep.kind in ("runs", "fault-envelope"):
             entries.append((pair, plant, spec))
-        elif sweep.kind == "fault-envelope":
-            entries.append((pair, TRUTH, spec))
         else:
             ignored = spec.replace(
                 plant="rigid-lumped",
@@ -222,7 +231,10 @@ def _onset(task: PointTask, scenario) -> float | None:
     if task.onset_s is not None:
         return task.onset_s
     later = [t for times in scenario.fault_schedule.change_times() for t in times if t > 0]
-    return min(later) if later else None
+    if later:
+        return min(later)
+    start = task.study.get(JUDGED_FROM)
+    return None if start is None else float(start)
 
 
 def _measure(task: PointTask) -> dict[str, Any]:
@@ -249,7 +261,9 @@ def _measure(task: PointTask) -> dict[str, Any]:
         for (pair, _), (result, spec) in results.items():
             onset = _onset(task, spec.scenario)
             if onset is None:
-                raise ConfigError("a fault-envelope point needs fault.onset_s")
+                raise ConfigError(
+                    f"a fault-envelope point needs fault.onset_s (or [study] {JUDGED_FROM})"
+                )
             envelope = SurvivalEnvelope.from_options(task.study)
             survived = fault_survival(result, onset, envelope, _thrust_limits(spec))
             for name, value in survived.as_dict().items():

@@ -11,7 +11,7 @@ A sweep spec is a TOML document::
     [base]
     scenario = "paper-exp1"       # a shipped scenario or a TOML path (relative to this file)
     robot = "default"             # default | borinot | a URDF path (its sidecar beside it)
-    plants = ["multibody"]        # kind "runs" only; the studies choose their own
+    plants = ["multibody"]        # kind "runs"; fault-envelope flies one (default multibody)
     pairs = ["nftsmc + fto", "smc + none"]   # every point runs each pair
     log_every = 10                # keep every n-th sample of each run
     noise_seeds = "scenario"      # or "derived": one seed per point from the sweep seed
@@ -26,6 +26,7 @@ A sweep spec is a TOML document::
     name = "robot.arm.tip_mass_kg"
     values = [0.08, 0.16, 0.32]   # a grid axis, or for random sampling a choice
     # low = 0.05, high = 0.5      # random sampling only: uniform on [low, high]
+    # also = ["..."]              # names that take the axis's value too (one axis, tied)
 
     [sampling]
     kind = "grid"                 # the full product of the axes' values (first axis slowest)
@@ -62,6 +63,7 @@ from typing import Any, NoReturn
 import numpy as np
 
 from aero_pin.control.sizing import sized_controller
+from aero_pin.control.vehicle_model import VehicleModel
 from aero_pin.exceptions import ConfigError
 from aero_pin.io import load_toml, read_text
 from aero_pin.limits import MAX_SWEEP_POINTS, require_at_most
@@ -148,6 +150,9 @@ class Axis:
     low: float | None = None
     high: float | None = None
     each_rotor: bool = False
+    also: tuple[str, ...] = ()
+    """Dotted names set to the axis's value too: one axis over tied values (a rotor time
+    constant up and down alike); the table shows the axis's own name."""
 
 
 @dataclass(frozen=True)
@@ -253,8 +258,15 @@ class SweepSpec:
         return axis.values
 
     def point_values(self, point: Point) -> dict[str, Any]:
-        """The fixed values overlaid with the point's axis values."""
-        return {**self.fixed, **point.values}
+        """The fixed values overlaid with the point's axis values (and the names each axis
+        ties to its value, :attr:`Axis.also`)."""
+        tied = {
+            name: point.values[axis.name]
+            for axis in self.axes
+            if axis.name in point.values
+            for name in axis.also
+        }
+        return {**self.fixed, **point.values, **tied}
 
     def derived_seed(self, point: Point) -> int:
         """The point's noise seed when ``noise_seeds = "derived"``: from the sweep seed and
@@ -531,7 +543,12 @@ def build_point(sweep: SweepSpec, point: Point, plants: Sequence[str]) -> PointR
             built = (
                 controller
                 if plant == "paper" or loaded is None
-                else sized_controller(controller, loaded)
+                else sized_controller(
+                    controller,
+                    loaded,
+                    VehicleModel.of(scenario) if plant == "vehicle" else None,
+                    scenario.timing.dt_s,
+                )
             )
             c_spec = _with_options(controller_spec(built), values, "controller.options.", where)
             spec = RunSpec(
@@ -673,10 +690,18 @@ def _axis(source: str, i: int, table: Any, sampling: str) -> Axis:
     where = f"[[axes]] entry {i + 1}"
     if not isinstance(table, Mapping):
         _fail(source, f"{where} must be a table")
-    _check_keys(source, table, ("name", "values", "low", "high"), where)
+    _check_keys(source, table, ("name", "values", "low", "high", "also"), where)
     name = table.get("name")
     if not isinstance(name, str) or not name:
         _fail(source, f"{where} needs a string 'name'")
+    also = table.get("also", [])
+    if not (isinstance(also, list) and all(isinstance(a, str) and a for a in also)):
+        _fail(source, f"{where} ({name}): also must be a list of dotted names")
+    if name in also or len(set(also)) != len(also):
+        _fail(source, f"{where} ({name}): also = {also!r} repeats a name")
+    tied = tuple(also)
+    if tied and name in FAULT_NAMES + ("pair", "plant", "seed", "log_every"):
+        _fail(source, f"{where} ({name}): also ties scenario, robot and option values only")
     values = table.get("values")
     low, high = table.get("low"), table.get("high")
     if name == "fault.rotors" and values == EACH_ROTOR:
@@ -692,7 +717,7 @@ def _axis(source: str, i: int, table: Any, sampling: str) -> Axis:
                 f"{where} ({name}): values must be a non-empty list (or {EACH_ROTOR!r} on "
                 "fault.rotors)",
             )
-        return Axis(name, tuple(values))
+        return Axis(name, tuple(values), also=tied)
     if sampling == "grid":
         _fail(source, f"{where} ({name}): a grid axis needs a list of values")
     if (
@@ -703,7 +728,7 @@ def _axis(source: str, i: int, table: Any, sampling: str) -> Axis:
         or not (math.isfinite(low) and math.isfinite(high) and low < high)
     ):
         _fail(source, f"{where} ({name}): random sampling needs numbers low < high")
-    return Axis(name, (), float(low), float(high))
+    return Axis(name, (), float(low), float(high), also=tied)
 
 
 def parse_sweep(
@@ -743,6 +768,12 @@ def parse_sweep(
     plants = base.get("plants", ["multibody"])
     if not (isinstance(plants, list) and plants and all(isinstance(p, str) for p in plants)):
         _fail(source, "[base] plants must be a non-empty list of plant names")
+    if kind == "fault-envelope" and (len(plants) != 1 or plants[0] == "paper"):
+        _fail(
+            source,
+            f"[base] plants = {plants!r}: a fault envelope flies one rotorcraft plant "
+            '(default ["multibody"]; "vehicle" for the vehicle\'s effects)',
+        )
     pairs = base.get("pairs", ["nftsmc + fto"])
     if not isinstance(pairs, list) or not pairs:
         _fail(source, '[base] pairs must be a non-empty list of "controller + observer"')
@@ -774,9 +805,12 @@ def parse_sweep(
         _fail(source, "axes must be [[axes]] tables")
     axes = tuple(_axis(source, i, a, sampling) for i, a in enumerate(axes_doc))
     names = [a.name for a in axes]
-    if len(set(names)) != len(names):
-        _fail(source, f"an axis is given twice: {names}")
-    check_names({**fixed, **{a.name: None for a in axes}}, source)
+    tied_names = [n for a in axes for n in a.also]
+    if len(set(names + tied_names)) != len(names) + len(tied_names):
+        _fail(source, f"an axis (or a name an axis ties with also) is given twice: {names}")
+    if set(tied_names) & set(fixed):
+        _fail(source, f"{sorted(set(tied_names) & set(fixed))} both in [set] and an axis's also")
+    check_names({**fixed, **{n: None for n in names + tied_names}}, source)
     spec = SweepSpec(
         name=str(name),
         kind=kind,
@@ -806,7 +840,7 @@ def _require_known_names(sweep: SweepSpec) -> None:
     """Refuse, before any point is planned, a dotted name that names no value: a scenario
     key its format does not have, an option no pair's controller or observer has (each
     would make every point fail)."""
-    names = [*sweep.fixed, *(a.name for a in sweep.axes)]
+    names = [*sweep.fixed, *(n for a in sweep.axes for n in (a.name, *a.also))]
     where = f"{sweep.source}: pair"
     pairs = set(sweep.pairs)
     if "pair" in sweep.fixed:

@@ -63,11 +63,13 @@ class PointStore:
         name: str,
         sweep_digest: str,
         n_points: int,
-        spec_text: str,
+        spec_text: str | None,
         files: Mapping[str, str] | None = None,
+        spec_file: str = "sweep.toml",
     ) -> None:
         """Make the folder this sweep's, or refuse a folder that holds another sweep; write
-        its ``sweep.toml`` (``spec_text``) and the ``files`` (name -> text) the spec names
+        its ``sweep.toml`` (``spec_text``, in ``spec_file``; None: none) and the ``files``
+        (name -> text) the spec names
         (the robot's, :meth:`aero_pin.sweep.spec.SweepSpec.robot_files`).
 
         Raises:
@@ -105,7 +107,8 @@ class PointStore:
         atomic_write_text(marker, json.dumps(document, indent=2) + "\n")
         for file_name, text in (files or {}).items():
             atomic_write_text(self.folder / file_name, text)
-        atomic_write_text(self.folder / "sweep.toml", spec_text)
+        if spec_text is not None:
+            atomic_write_text(self.folder / spec_file, spec_text)
 
     def path(self, key: str) -> Path:
         """Where point ``key`` is stored."""
