@@ -3,7 +3,10 @@
 ``aero-pin sweep SPEC.toml|validity-map|fault-envelope --out DIR [--workers N | --scheduler
 tcp://HOST:PORT]`` runs (or resumes) the sweep (:mod:`aero_pin.sweep`) and writes, beside
 ``DIR/points/`` and the table (``sweep.csv``, ``sweep.json``), the study's figures and
-``DIR/report.md`` (:mod:`aero_pin.analysis.sweep_report`).
+``DIR/report.md`` (:mod:`aero_pin.analysis.sweep_report`). ``aero-pin sweep margins`` (and
+``margins-coarse``) runs the margins study instead (:mod:`aero_pin.analysis.margins`: a
+bisection per controller and factor, not a grid), with ``--controller``, ``--factor`` and the
+robot options.
 
 The sweep analysis modules:
 
@@ -22,10 +25,12 @@ import argparse
 import sys
 from pathlib import Path
 
+from aero_pin.analysis import margins
 from aero_pin.analysis.sweep_report import write_study_outputs
 from aero_pin.cli import Command
 from aero_pin.exceptions import ConfigError
 from aero_pin.limits import MAX_SWEEP_POINTS
+from aero_pin.robot.options import add_robot_arguments, robot_from_args, robot_given
 from aero_pin.sweep import load_sweep, run_sweep
 from aero_pin.sweep.runner import EXIT_MISSING
 
@@ -34,7 +39,7 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "spec",
         help="a sweep spec .toml, or a shipped study: validity-map, "
-        "fault-envelope (and their -coarse versions)",
+        "fault-envelope (and their -coarse versions), margins, margins-coarse",
     )
     parser.add_argument("--out", required=True, type=Path, help="the sweep folder (resumable)")
     where = parser.add_mutually_exclusive_group()
@@ -59,12 +64,35 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help=f"refuse a sweep of more points (default {MAX_SWEEP_POINTS})",
     )
+    study = parser.add_argument_group("margins and margins-coarse only")
+    study.add_argument(
+        "--controller",
+        action="append",
+        metavar="LABEL",
+        help='a controller variant to fly (repeatable; default all): "nftsmc + fto", '
+        '"smc + none", "nftsmc + fto + fault-aware"',
+    )
+    study.add_argument(
+        "--factor",
+        action="append",
+        metavar="NAME",
+        help="a factor to bisect (repeatable; default all): motor_time_constant_s, "
+        "sensing_delay_s, gust_m_s, payload_mass_kg, rotor_loss",
+    )
+    add_robot_arguments(parser)
 
 
 def _run(args: argparse.Namespace) -> int:
-    sweep = load_sweep(args.spec, max_points=args.max_points)
     if args.workers is not None and args.workers < 0:
         raise ConfigError(f"--workers {args.workers}: need 0 or more")
+    if margins.is_margins(args.spec):
+        return margins.run_command(args, robot_from_args(args) if robot_given(args) else None)
+    if args.controller or args.factor or robot_given(args):
+        raise ConfigError(
+            f"--controller, --factor and the robot options are for the margins studies; "
+            f"{args.spec!r} names its own robot and pairs"
+        )
+    sweep = load_sweep(args.spec, max_points=args.max_points)
     outcome = run_sweep(
         sweep,
         args.out,

@@ -2,8 +2,9 @@
 
 :func:`envelope_summary` reads the numbers (per pair and onset: the largest loss survived per
 rotor set, the total losses; checked against the allocation's single-rotor-loss result,
-:func:`aero_pin.testing.check_single_rotor_loss`); :func:`envelope_text` says them in words.
-Figures: :mod:`aero_pin.analysis.sweep_figures`.
+:func:`aero_pin.testing.check_single_rotor_loss`; and beside them the vehicle's own limit,
+:func:`physical_limit`); :func:`envelope_text` says them in words, ending with where the
+controller stops short of the vehicle. Figures: :mod:`aero_pin.analysis.sweep_figures`.
 """
 
 from __future__ import annotations
@@ -22,7 +23,30 @@ from aero_pin.analysis.sweep_columns import (
     percent,
 )
 from aero_pin.robot import AerialRobot
+from aero_pin.robot.hover_limit import hover_limit
 from aero_pin.sweep.points import pair_label
+
+
+def physical_limit(robot: AerialRobot) -> dict:
+    """The airframe's own rotor-loss limit at a level hover
+    (:func:`aero_pin.robot.hover_limit.hover_limit`): per rotor (1-based, as the envelope's
+    rotor sets) the largest loss with an interior hover and the least-norm bound [0..1], and
+    the worst rotor's."""
+    limit = hover_limit(robot, pairs=False)
+    worst = limit.worst_single()
+    return {
+        "per_rotor": {
+            str(s.rotors[0] + 1): {
+                "interior_hover": s.largest_loss,
+                "least_norm": s.least_norm_loss,
+                "survives_total_loss": s.survives_total_loss,
+            }
+            for s in limit.single
+        },
+        "worst_rotor": str(worst.rotors[0] + 1),
+        "interior_hover": worst.largest_loss,
+        "least_norm": worst.least_norm_loss,
+    }
 
 
 def envelope_summary(
@@ -99,6 +123,7 @@ def envelope_summary(
                     )
         out["known_result"]["agree"] = len(agree)
         out["known_result"]["disagree"] = disagree
+        out["physical"] = physical_limit(robot)
     return out
 
 
@@ -174,4 +199,55 @@ def envelope_text(summary: dict) -> str:
             f"Known result: {expected}; {verdict} ({known['agree']} of {total} "
             "controller/onset/rotor cases)."
         )
-    return "\n\n".join(sentences)  # a paragraph each: per controller, the known result
+    physical = summary.get("physical")
+    if physical is not None:
+        sentences.append(physical_text(summary, physical))
+    return "\n\n".join(sentences)  # a paragraph each: per controller, the known result, the vehicle
+
+
+def _worst_survived(entry: dict) -> float | None:
+    single = [v for k, v in entry["largest_loss_survived"].items() if "+" not in k]
+    return None if not single or any(v is None for v in single) else min(single)
+
+
+def loss_limit_text(largest: float, survives_total: bool) -> str:
+    """The losses with an interior hover in words: ``"any loss up to 81.9 %"``, ``"any loss
+    short of total (a total loss leaves none)"`` or ``"any loss, total included"``."""
+    if largest >= 1.0:
+        return (
+            "any loss, a total one included"
+            if survives_total
+            else "any loss short of total (a total loss leaves none)"
+        )
+    return f"any loss up to {percent(largest)}"
+
+
+def physical_text(summary: dict, physical: dict) -> str:
+    """Where each controller stops short of the vehicle: its worst single-rotor loss survived
+    against the airframe's own limit (:func:`physical_limit`)."""
+    interior, least_norm = physical["interior_hover"], physical["least_norm"]
+    worst = physical["per_rotor"][physical["worst_rotor"]]
+    vehicle = (
+        "The vehicle itself (rotor geometry and thrust limits, a level hover) has no interior "
+        "hover even with every rotor healthy"
+        if interior is None
+        else "The vehicle itself (rotor geometry and thrust limits, a level hover) keeps an "
+        "interior hover with full attitude control for "
+        f"{loss_limit_text(interior, worst['survives_total_loss'])} of its worst rotor (rotor "
+        f"{physical['worst_rotor']}); a least-norm allocation that knows the loss stays within "
+        f"the thrust limits up to {percent(least_norm)}"
+    )
+    gaps = []
+    for pair, by_onset in summary["pairs"].items():
+        for onset, entry in by_onset.items():
+            worst = _worst_survived(entry)
+            if interior is None:
+                continue
+            if worst is None:
+                gaps.append(f"{pair_name(pair)} (onset {onset} s) survives none of the losses")
+                continue
+            gaps.append(
+                f"{pair_name(pair)} (onset {onset} s) survives {percent(worst)} at worst of the "
+                f"losses swept, {100 * (interior - worst):.3g} points short of the vehicle"
+            )
+    return vehicle + (": " + "; ".join(gaps) + "." if gaps else ".")

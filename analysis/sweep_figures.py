@@ -201,6 +201,17 @@ def plot_envelope(
                 color=f"C{i}",
                 label=f"{pair_name(pair)}, onset {onset} s",
             )
+    physical = summary.get("physical")
+    if physical is not None:
+        shown = [s for s in singles if s in physical["per_rotor"]]
+        for key, style, what in (
+            ("interior_hover", "--", "the vehicle: interior hover"),
+            ("least_norm", ":", "the vehicle: least-norm allocation"),
+        ):
+            radius = [100 * (physical["per_rotor"][s][key] or 0.0) for s in shown]
+            if shown:
+                theta = [azimuth[s] for s in shown] + [azimuth[shown[0]]]
+                ax.plot(theta, radius + radius[:1], style, color="k", lw=1.2, label=what)
     ax.set_thetagrids(
         [math.degrees(azimuth[s]) % 360 for s in singles],
         [f"rotor {s}" for s in singles],

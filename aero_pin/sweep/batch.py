@@ -162,6 +162,7 @@ def _on_dask(groups, records, state, settle, keep, client, versions, counts) -> 
         for rank, (key, task) in enumerate(todo.items())
     }
     by_key = {key: future for future, key in futures.items()}
+    dropped: set[str] = set()
     try:
         for future in as_completed(list(futures)):
             key = futures[future]
@@ -178,9 +179,11 @@ def _on_dask(groups, records, state, settle, keep, client, versions, counts) -> 
             settle()
             still = _wanted(groups, state, records)
             for other, pending in by_key.items():
-                if other not in still and other not in records and not pending.done():
-                    pending.cancel()
-                    counts.cancelled += 1
+                if other not in still and other not in records and other not in dropped:
+                    dropped.add(other)
+                    if not pending.done():
+                        pending.cancel()
+                        counts.cancelled += 1
             if all(s is not None for s in state):
                 break
     finally:
