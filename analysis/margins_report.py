@@ -76,9 +76,10 @@ def physical_cell(physical: dict) -> str:
     least-norm bound."""
     if physical["interior_hover"] is None:
         return "no interior hover even healthy"
-    interior = loss_limit_text(physical["interior_hover"], physical["survives_total_loss"])
+    total = "total loss included" if physical["survives_total_loss"] else "not at total loss"
+    interior = value_text("rotor_loss", physical["interior_hover"])
     least_norm = value_text("rotor_loss", physical["least_norm"])
-    return f"interior hover: {interior}; least-norm: {least_norm}"
+    return f"interior hover up to {interior} ({total}); least-norm up to {least_norm}"
 
 
 def margins_text(document: dict) -> str:
@@ -100,8 +101,8 @@ def margins_text(document: dict) -> str:
             interior = loss_limit_text(physical["interior_hover"], physical["survives_total_loss"])
             parts.append(
                 f"On rotor loss {label} stops {100 * (physical['interior_hover'] - survived):.3g} "
-                f"points short of the vehicle, which keeps an interior hover for {interior} of "
-                f"its worst rotor ({physical['rotor']}), and "
+                f"points short of the vehicle, which keeps an interior hover when its worst "
+                f"rotor ({physical['rotor']}) loses {interior}, and "
                 f"{100 * ((physical['least_norm'] or 0) - survived):.3g} points short of the "
                 f"least-norm bound ({value_text('rotor_loss', physical['least_norm'])})."
             )
@@ -113,8 +114,8 @@ def margins_text(document: dict) -> str:
         for name, notes in by.items():
             value, message = notes[0]
             parts.append(
-                f"{label}, {_shown(name)[0]}: from {value_text(name, value)} on (of the values "
-                f"flown) the vehicle rule warned: {message}"
+                f"{label}, {_shown(name)[0]}: the cascade's vehicle rule warned from "
+                f"{value_text(name, value)} on (of the values flown): {message.rstrip('.')}."
             )
     return " ".join(parts)
 
@@ -176,11 +177,11 @@ def plot_margins(document: dict, folder: Path, title: str) -> str:
     return save_figure(fig, folder / FIGURE).name
 
 
-def margins_section(document: dict, folder: str, figure: str = FIGURE) -> str:
-    """The main report's margins section (``folder``: where ``margins.json`` is, relative to
-    the report)."""
+def margins_section(document: dict, folder: str, figure: str = FIGURE, level: int = 2) -> str:
+    """The margins section (``folder``: where ``margins.json`` is, relative to the report;
+    ``level``: its heading's level)."""
     criteria = document["criteria"]
-    return f"""## Margins: how far each controller keeps the vehicle in its envelope
+    return f"""{"#" * level} Margins: how far each controller keeps the vehicle in its envelope
 
 `aero-pin sweep {document["name"]}` on {document["robot"]["name"]}, the `{document["plant"]}`
 plant: hover at paper-exp1's set-point with one arm swing and paper-exp1's noise, one factor

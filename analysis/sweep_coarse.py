@@ -1,4 +1,5 @@
-"""The main job's coarse sweeps: :data:`COARSE_SWEEPS` computed, and their report section."""
+"""The main job's coarse sweeps: :data:`COARSE_SWEEPS` and the coarse margins study computed,
+and their report section."""
 
 from __future__ import annotations
 
@@ -6,11 +7,15 @@ import dataclasses
 from collections.abc import Callable, Mapping
 from contextlib import ExitStack
 from pathlib import Path
+from typing import NamedTuple
 
+from aero_pin.analysis.margins import coarse_margins, write_margins_outputs
+from aero_pin.analysis.margins_report import margins_section
 from aero_pin.analysis.sweep_report import write_study_outputs
 from aero_pin.robot import AerialRobot
 from aero_pin.robot.source import RobotSource, resolve_robot
 from aero_pin.sweep import SweepSpec, load_sweep, run_sweep
+from aero_pin.sweep.margins import MarginsOutcome, MarginsSpec
 from aero_pin.sweep.runner import SweepOutcome, local_client
 
 COARSE_SWEEPS = ("validity-map-coarse", "fault-envelope-coarse")
@@ -41,15 +46,23 @@ def _studies(robot: AerialRobot | None) -> list[SweepSpec]:
     return [validity, envelope, compared]
 
 
+class CoarseStudies(NamedTuple):
+    """What :func:`run_coarse_sweeps` computed: ``(sweep, outcome)`` per sweep, and the
+    coarse margins study's ``(spec, outcome)``."""
+
+    sweeps: list[tuple[SweepSpec, SweepOutcome]]
+    margins: tuple[MarginsSpec, MarginsOutcome]
+
+
 def run_coarse_sweeps(
     out_dir: str | Path,
     robot: AerialRobot | None = None,
     workers: int | None = None,
     client=None,
-) -> list[tuple[SweepSpec, SweepOutcome]]:
-    """Compute :data:`COARSE_SWEEPS` and the compared robot's fault envelope into
-    ``out_dir/sweeps/<name>/`` (points and tables, no figures): ``(sweep, outcome)`` each;
-    raises RuntimeError if a point is missing.
+) -> CoarseStudies:
+    """Compute :data:`COARSE_SWEEPS`, the compared robot's fault envelope and the coarse
+    margins study into ``out_dir/sweeps/<name>/`` (points and tables, no figures); raises
+    RuntimeError if a point is missing.
 
     The validity map generates the toolkit's arm for every point, so it always maps the
     default hexarotor; the fault envelope flies ``robot`` (default: the toolkit's hexarotor)
@@ -74,7 +87,8 @@ def run_coarse_sweeps(
             if not outcome.complete:
                 raise RuntimeError(f"sweep {sweep.name}: points missing: {outcome.missing}")
             done.append((sweep, outcome))
-    return done
+        margins = coarse_margins(Path(out_dir), robot, client)
+    return CoarseStudies(done, margins)
 
 
 def coarse_sweeps_section(
@@ -83,7 +97,7 @@ def coarse_sweeps_section(
     progress: Callable[[str], None] = print,
     workers: int | None = None,
     client=None,
-    computed: list[tuple[SweepSpec, SweepOutcome]] | None = None,
+    computed: CoarseStudies | None = None,
 ) -> tuple[str, dict]:
     """The coarse sweeps' figures, report section (Markdown; figure paths relative to
     ``out_dir``) and summary, from :func:`run_coarse_sweeps` (its arguments), or from what
@@ -93,7 +107,7 @@ def coarse_sweeps_section(
         progress(f"sweeps {', '.join(COARSE_SWEEPS)} ...")
         computed = run_coarse_sweeps(out_dir, robot, workers, client)
     parts, summary = [], {}
-    for sweep, outcome in computed:
+    for sweep, outcome in computed.sweeps:
         folder = out_dir / "sweeps" / sweep.name
         headline, numbers, figures = write_study_outputs(sweep, outcome, folder)
         summary[sweep.name] = numbers | {"wall_time_s": outcome.wall_time_s}
@@ -147,6 +161,17 @@ rotors. {cmp_text}
 
 {cmp_images}
 """
+    spec, outcome = computed.margins
+    folder = out_dir / "sweeps" / spec.name
+    document = write_margins_outputs(spec, outcome, folder)
+    summary[spec.name] = {
+        "controllers": document["controllers"],
+        "physical": document["physical"]["rotor_loss"],
+        "unavailable": document["unavailable"],
+        "wall_time_s": outcome.wall_time_s,
+    }
+    progress(f"margins {spec.name}: {outcome.counts.computed} runs in {outcome.wall_time_s:.1f} s")
+    text += "\n" + margins_section(document, folder.relative_to(out_dir).as_posix(), level=3)
     return text, summary
 
 

@@ -211,15 +211,16 @@ def _worst_survived(entry: dict) -> float | None:
 
 
 def loss_limit_text(largest: float, survives_total: bool) -> str:
-    """The losses with an interior hover in words: ``"any loss up to 81.9 %"``, ``"any loss
-    short of total (a total loss leaves none)"`` or ``"any loss, total included"``."""
+    """How much one rotor may lose with an interior hover left, to follow "loses":
+    ``"up to 81.9 % of its thrust"``, ``"any fraction of its thrust short of all of it (with
+    the rotor gone it has none)"`` or ``"any fraction of its thrust, all of it included"``."""
     if largest >= 1.0:
         return (
-            "any loss, a total one included"
+            "any fraction of its thrust, all of it included"
             if survives_total
-            else "any loss short of total (a total loss leaves none)"
+            else "any fraction of its thrust short of all of it (with the rotor gone it has none)"
         )
-    return f"any loss up to {percent(largest)}"
+    return f"up to {percent(largest)} of its thrust"
 
 
 def physical_text(summary: dict, physical: dict) -> str:
@@ -227,15 +228,16 @@ def physical_text(summary: dict, physical: dict) -> str:
     against the airframe's own limit (:func:`physical_limit`)."""
     interior, least_norm = physical["interior_hover"], physical["least_norm"]
     worst = physical["per_rotor"][physical["worst_rotor"]]
+    loses = None if interior is None else loss_limit_text(interior, worst["survives_total_loss"])
     vehicle = (
         "The vehicle itself (rotor geometry and thrust limits, a level hover) has no interior "
         "hover even with every rotor healthy"
         if interior is None
         else "The vehicle itself (rotor geometry and thrust limits, a level hover) keeps an "
-        "interior hover with full attitude control for "
-        f"{loss_limit_text(interior, worst['survives_total_loss'])} of its worst rotor (rotor "
-        f"{physical['worst_rotor']}); a least-norm allocation that knows the loss stays within "
-        f"the thrust limits up to {percent(least_norm)}"
+        f"interior hover with full attitude control when its worst rotor (rotor "
+        f"{physical['worst_rotor']}) loses {loses}"
+        "; a least-norm allocation that knows the loss stays within the thrust limits up to a "
+        f"loss of {percent(least_norm)}"
     )
     gaps = []
     for pair, by_onset in summary["pairs"].items():
