@@ -120,7 +120,7 @@ def plot_maps(rows: Sequence[dict], x: str, y: str, folder: Path, title: str) ->
         ax.set_yticks(range(len(ys)), [_tick(y, v) for v in ys], fontsize=7)
         ax.set_xlabel(f"{_shown(x)[0]} [{_shown(x)[1]}]", fontsize=8)
         ax.set_ylabel(f"{_shown(y)[0]} [{_shown(y)[1]}]", fontsize=8)
-        ax.set_title(label, fontsize=8)
+        ax.set_title(pair_name(pair_from_label(label)), fontsize=8)
     fig.suptitle(f"{title}: survived (green) or lost (red), the boundary in black", fontsize=9)
     fig.tight_layout()
     return [save_figure(fig, folder / "survival_map.png").name]

@@ -35,6 +35,7 @@ import dataclasses
 import math
 import platform
 import time
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -43,7 +44,7 @@ import numpy as np
 import pinocchio as pin
 
 from aero_pin import __version__, interrupts
-from aero_pin.exceptions import ConfigError, SimulationDiverged
+from aero_pin.exceptions import AeroPinWarning, ConfigError, SimulationDiverged
 from aero_pin.metrics import (
     LumpedTolerance,
     RunErrors,
@@ -377,10 +378,21 @@ def plan_points(
     reason is ""."""
     study_options(sweep)
     out: list[tuple[Point, PointTask | None, str, str]] = []
+    noted: list[warnings.WarningMessage] = []
     for point in points:
-        try:
-            task = plan_point(sweep, point)
-            out.append((point, task, task.key, ""))
-        except ConfigError as exc:
-            out.append((point, None, invalid_point_key(sweep, point), str(exc)))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", AeroPinWarning)
+            try:
+                task = plan_point(sweep, point)
+                out.append((point, task, task.key, ""))
+            except ConfigError as exc:
+                out.append((point, None, invalid_point_key(sweep, point), str(exc)))
+        for w in caught:
+            if issubclass(w.category, AeroPinWarning):
+                noted.append(w)
+            else:
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    if noted:  # one line for the sweep, not one per point (a map of lags warns at most)
+        more = f" (and so at {len(noted) - 1} more points)" if len(noted) > 1 else ""
+        warnings.warn(f"{noted[0].message}{more}", noted[0].category, stacklevel=2)
     return out
