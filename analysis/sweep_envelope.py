@@ -27,14 +27,22 @@ from aero_pin.robot.hover_limit import hover_limit
 from aero_pin.sweep.points import pair_label
 
 
-def physical_limit(robot: AerialRobot) -> dict:
+def physical_limit(robot: AerialRobot, pairs: bool = False) -> dict:
     """The airframe's own rotor-loss limit at a level hover
     (:func:`aero_pin.robot.hover_limit.hover_limit`): per rotor (1-based, as the envelope's
-    rotor sets) the largest loss with an interior hover and the least-norm bound [0..1], and
-    the worst rotor's."""
-    limit = hover_limit(robot, pairs=False)
+    rotor sets) the largest loss with an interior hover and the least-norm bound [0..1], the
+    worst rotor's, and with ``pairs`` the worst pair's (two rotors losing the same fraction)."""
+    limit = hover_limit(robot, pairs=pairs)
     worst = limit.worst_single()
-    return {
+    out: dict = {}
+    if pairs and limit.pairs:
+        pair = min(limit.pairs, key=lambda p: -1.0 if p.largest_loss is None else p.largest_loss)
+        out["worst_pair"] = {
+            "rotors": "+".join(str(k + 1) for k in pair.rotors),
+            "interior_hover": pair.largest_loss,
+            "least_norm": pair.least_norm_loss,
+        }
+    return out | {
         "per_rotor": {
             str(s.rotors[0] + 1): {
                 "interior_hover": s.largest_loss,
@@ -123,7 +131,7 @@ def envelope_summary(
                     )
         out["known_result"]["agree"] = len(agree)
         out["known_result"]["disagree"] = disagree
-        out["physical"] = physical_limit(robot)
+        out["physical"] = physical_limit(robot, pairs=any("+" in s for s in sets))
     return out
 
 
@@ -252,4 +260,12 @@ def physical_text(summary: dict, physical: dict) -> str:
                 f"{pair_name(pair)} (onset {onset} s) survives {percent(worst)} at worst of the "
                 f"losses swept, {100 * (interior - worst):.3g} points short of the vehicle"
             )
-    return vehicle + (": " + "; ".join(gaps) + "." if gaps else ".")
+    text = vehicle + (": " + "; ".join(gaps) + "." if gaps else ".")
+    pair = physical.get("worst_pair")
+    if pair is not None and pair["interior_hover"] is not None:
+        text += (
+            " With two rotors losing the same fraction it keeps one up to "
+            f"{percent(pair['interior_hover'])} at worst (rotors {pair['rotors']}; least-norm "
+            f"{percent(pair['least_norm'])})."
+        )
+    return text

@@ -200,3 +200,23 @@ def test_the_fault_aware_variant_is_one_entry_flown_when_the_run_spec_takes_it()
     assert (variant.unavailable() is None) == takes
     if not takes:
         assert "allocation" in variant.unavailable()
+
+
+def test_with_pairs_swept_the_envelope_states_the_worst_pair_the_vehicle_allows():
+    robot = aero_pin.load_robot()
+    rows = [
+        {
+            "status": "ok",
+            "fault.rotors": rotors,
+            "fault.loss_fraction": loss,
+            "nftsmc+fto.survived": loss < 0.5,
+        }
+        for rotors in ("1", "1+2")
+        for loss in (0.0, 0.3, 0.6)
+    ]
+    summary = envelope_summary(rows, robot, 1.0)
+    pairs = hover_limit(robot).pairs
+    worst = min(pairs, key=lambda p: p.largest_loss)
+    assert summary["physical"]["worst_pair"]["interior_hover"] == worst.largest_loss
+    assert summary["physical"]["worst_pair"]["least_norm"] == worst.least_norm_loss
+    assert f"keeps one up to {100 * worst.largest_loss:.3g} % at worst" in envelope_text(summary)
