@@ -48,10 +48,10 @@ def _studies(robot: AerialRobot | None) -> list[SweepSpec]:
 
 class CoarseStudies(NamedTuple):
     """What :func:`run_coarse_sweeps` computed: ``(sweep, outcome)`` per sweep, and the
-    coarse margins study's ``(spec, outcome)``."""
+    coarse margins study's ``(spec, outcome)`` (None: left to :func:`coarse_sweeps_section`)."""
 
     sweeps: list[tuple[SweepSpec, SweepOutcome]]
-    margins: tuple[MarginsSpec, MarginsOutcome]
+    margins: tuple[MarginsSpec, MarginsOutcome] | None = None
 
 
 def run_coarse_sweeps(
@@ -60,9 +60,12 @@ def run_coarse_sweeps(
     workers: int | None = None,
     client=None,
 ) -> CoarseStudies:
-    """Compute :data:`COARSE_SWEEPS`, the compared robot's fault envelope and the coarse
-    margins study into ``out_dir/sweeps/<name>/`` (points and tables, no figures); raises
-    RuntimeError if a point is missing.
+    """Compute :data:`COARSE_SWEEPS` and the compared robot's fault envelope into
+    ``out_dir/sweeps/<name>/`` (points and tables, no figures); raises RuntimeError if a
+    point is missing. The coarse margins study is left to :func:`coarse_sweeps_section`, in
+    the thread that writes the report: its run specs warn where the cascade's vehicle rule
+    runs short, and only the main thread can keep those to say them once
+    (:mod:`aero_pin.sweep.quiet`).
 
     The validity map generates the toolkit's arm for every point, so it always maps the
     default hexarotor; the fault envelope flies ``robot`` (default: the toolkit's hexarotor)
@@ -87,8 +90,7 @@ def run_coarse_sweeps(
             if not outcome.complete:
                 raise RuntimeError(f"sweep {sweep.name}: points missing: {outcome.missing}")
             done.append((sweep, outcome))
-        margins = coarse_margins(Path(out_dir), robot, client)
-    return CoarseStudies(done, margins)
+    return CoarseStudies(done)
 
 
 def coarse_sweeps_section(
@@ -161,7 +163,14 @@ rotors. {cmp_text}
 
 {cmp_images}
 """
-    spec, outcome = computed.margins
+    if computed.margins is None:
+        progress("coarse margins study ...")
+        with ExitStack() as stack:
+            if client is None and workers != 0:
+                client = stack.enter_context(local_client(workers))
+            spec, outcome = coarse_margins(out_dir, robot, client)
+    else:
+        spec, outcome = computed.margins
     folder = out_dir / "sweeps" / spec.name
     document = write_margins_outputs(spec, outcome, folder)
     summary[spec.name] = {

@@ -220,3 +220,23 @@ def test_with_pairs_swept_the_envelope_states_the_worst_pair_the_vehicle_allows(
     assert summary["physical"]["worst_pair"]["interior_hover"] == worst.largest_loss
     assert summary["physical"]["worst_pair"]["least_norm"] == worst.least_norm_loss
     assert f"keeps one up to {100 * worst.largest_loss:.3g} % at worst" in envelope_text(summary)
+
+
+def test_the_vehicle_rule_note_is_what_run_spec_warns():
+    """The note margins.json keeps (said once, not once per run) is run_spec's own warning,
+    word for word, where the rule runs short, and none where it holds."""
+    from aero_pin.exceptions import VehicleMarginWarning
+    from aero_pin.sweep.margins import margins_scenario, rule_shortfall
+
+    robot = aero_pin.load_robot()
+    variant = VARIANTS["nftsmc + fto"]
+    for tau, short in ((0.02, False), (0.3, True)):
+        (case,) = FACTORS["motor_time_constant_s"].apply(margins_scenario(), robot, tau)
+        note = rule_shortfall(variant, robot, case.scenario)
+        if not short:
+            assert note is None
+            run_spec(case.scenario, "vehicle", "nftsmc", "fto", robot=robot)  # no warning
+            continue
+        with pytest.warns(VehicleMarginWarning) as raised:
+            run_spec(case.scenario, "vehicle", "nftsmc", "fto", robot=robot)
+        assert note == str(raised[0].message) and "300 ms" in note

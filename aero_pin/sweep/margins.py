@@ -23,14 +23,16 @@ import dataclasses
 import inspect
 import json
 import time
-import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from aero_pin.control import make_controller
+from aero_pin.control.sizing import GainSizing
+from aero_pin.control.vehicle_model import VehicleModel, margin_report, vehicle_margin
 from aero_pin.disturbances import NoFault
-from aero_pin.exceptions import AeroPinError, AeroPinWarning, ConfigError, UnknownNameError
+from aero_pin.exceptions import AeroPinError, ConfigError, UnknownNameError
 from aero_pin.metrics import SurvivalEnvelope
 from aero_pin.robot.loader import AerialRobot
 from aero_pin.robot.source import RobotSource
@@ -41,6 +43,7 @@ from aero_pin.sweep.batch import BatchCounts, decide_groups, study_client
 from aero_pin.sweep.bisection import MAX_STEPS, Bracket, bisection
 from aero_pin.sweep.factors import FACTORS, Case, Factor, factor
 from aero_pin.sweep.points import POINT_VERSION, PointTask, RunEntry, toolkit_versions
+from aero_pin.sweep.quiet import kept_warnings
 from aero_pin.sweep.spec import digest, spec_identity
 from aero_pin.sweep.store import PointStore
 
@@ -312,22 +315,30 @@ class MarginsOutcome:
 def _planned(
     spec: MarginsSpec, label: str, f: Factor, value: float, notes: list[tuple[float, str]]
 ) -> list[PointTask]:
-    """The group of one value: every case and seed. ``notes`` keeps the smallest value whose
-    run specs warned (the vehicle rule's shortfall) and the warning."""
+    """The group of one value: every case and seed. ``notes`` keeps the smallest value at
+    which the cascade's vehicle rule cannot keep its phase margin, and the rule's report (the
+    warning ``run_spec`` raises there, said once in the JSON instead of once per run)."""
     variant = VARIANTS[label]
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", AeroPinWarning)
-        tasks = [
-            case_task(spec, variant, case, seed)
-            for case in f.apply(spec.scenario, spec.robot, value)
-            for seed in spec.seeds
-        ]
-    for w in caught:
-        if not issubclass(w.category, AeroPinWarning):
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-        elif not notes or value < notes[0][0]:  # the smallest value that warned, and why
-            notes[:] = [(value, str(w.message))]
+    cases = f.apply(spec.scenario, spec.robot, value)
+    with kept_warnings():
+        tasks = [case_task(spec, variant, case, seed) for case in cases for seed in spec.seeds]
+    case = cases[0]
+    shortfall = rule_shortfall(variant, case.robot or spec.robot, case.scenario)
+    if shortfall is not None and (not notes or value < notes[0][0]):
+        notes[:] = [(value, shortfall)]
     return tasks
+
+
+def rule_shortfall(variant: Variant, robot: AerialRobot, scenario: Scenario) -> str | None:
+    """The cascade's vehicle rule's report when it cannot keep its phase margin for the
+    variant's shipped gains (sized for ``robot``) on the scenario's vehicle, else None: what
+    ``run_spec`` warns there (:func:`aero_pin.control.sizing.vehicle_sized`)."""
+    vehicle = VehicleModel.of(scenario)
+    if vehicle is None or vehicle.is_ideal:
+        return None
+    gains = GainSizing.of(robot).sized(make_controller(variant.controller).gains)
+    margin = vehicle_margin(gains, vehicle, scenario.timing.dt_s, resize=True)
+    return None if margin is None or margin.holds else margin_report(margin, vehicle)
 
 
 def run_margins(

@@ -44,7 +44,7 @@ import numpy as np
 import pinocchio as pin
 
 from aero_pin import __version__, interrupts
-from aero_pin.exceptions import AeroPinWarning, ConfigError, SimulationDiverged
+from aero_pin.exceptions import ConfigError, SimulationDiverged
 from aero_pin.metrics import (
     LumpedTolerance,
     RunErrors,
@@ -57,6 +57,7 @@ from aero_pin.metrics import (
 from aero_pin.robot.loader import AerialRobot
 from aero_pin.robot.source import robot_from_source
 from aero_pin.sim.spec import RunSpec
+from aero_pin.sweep.quiet import kept_warnings
 from aero_pin.sweep.spec import Point, SweepSpec, build_point, digest, spec_identity
 
 POINT_VERSION = 2
@@ -380,18 +381,13 @@ def plan_points(
     out: list[tuple[Point, PointTask | None, str, str]] = []
     noted: list[warnings.WarningMessage] = []
     for point in points:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", AeroPinWarning)
+        with kept_warnings() as kept:
             try:
                 task = plan_point(sweep, point)
                 out.append((point, task, task.key, ""))
             except ConfigError as exc:
                 out.append((point, None, invalid_point_key(sweep, point), str(exc)))
-        for w in caught:
-            if issubclass(w.category, AeroPinWarning):
-                noted.append(w)
-            else:
-                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        noted += kept
     if noted:  # one line for the sweep, not one per point (a map of lags warns at most)
         more = f" (and so at {len(noted) - 1} more points)" if len(noted) > 1 else ""
         warnings.warn(f"{noted[0].message}{more}", noted[0].category, stacklevel=2)
