@@ -57,3 +57,23 @@ def test_presets_lists_every_preset_with_its_values(cli):
     for name in PRESETS:
         assert f"{name}: " in done.stdout
     assert "time_constant_up_s = 0.05" in done.stdout
+
+
+def test_the_borinot_preset_flies_borinot_with_its_motor_model_and_arm_limit():
+    from aero_pin import load_borinot
+    from aero_pin.sim.runner import run_scenario
+
+    borinot = _parse('preset = "borinot"')
+    assert borinot.rotor_dynamics == RotorDynamics(
+        0.005, 0.005, speed_max_rad_s=2236.0, thrust_coeff_n_s2=3.847e-6
+    )
+    assert borinot.aero.rotor_drag_coeff_n_s2_m == 0.000175
+    assert borinot.arm_servo.torque_max_n_m == 2.5
+    short = parse_scenario(
+        tomllib.loads(scenario_toml(borinot).replace("duration_s = 20.0", "duration_s = 1.0")),
+        "short.toml",
+    )
+    result = run_scenario(short, plant="vehicle", robot=load_borinot()).result
+    assert result.complete
+    assert (result.extra["rotor_thrust_n"] <= 3.847e-6 * 2236.0**2 * (1 + 1e-9)).all()
+    assert (abs(result.extra["arm_torque_n_m"]) <= 2.5 * (1 + 1e-12)).all()

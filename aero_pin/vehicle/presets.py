@@ -22,8 +22,12 @@ Presets:
   rad/s/sqrt(s) as the bias walk; its rotor drag, ``rotor_drag_coefficient`` = 8.06428e-05
   N s^2/m (``firefly.xacro``, applied as ``-|w| c v_perp`` in ``gazebo_motor_model.cpp``).
 
-A Borinot-like preset is not shipped: no sourced motor time constant or sensor model of that
-robot was at hand; give its values in a scenario's tables.
+* ``borinot``: the Borinot hexarotor as its own simulation model has it (hidro_robots,
+  ``robots/common/xacro/multicopter.xacro``, the ``gazebo_motor_model`` parameters of its
+  rotors): time constants 5 ms up and down, ``maxRotVelocity`` 2236 rad/s, ``motorConstant``
+  3.847e-06 N s^2/rad^2 (19.2 N at the top speed), ``rotorDragCoefficient`` 0.000175; and its
+  arm's joint torque limit, 2.5 N m (the ``effort`` of both arm joints in example-robot-data's
+  ``borinot_flying_arm_2.urdf``). That model gives no sensor; the state is the true one.
 """
 
 from __future__ import annotations
@@ -66,6 +70,19 @@ PRESETS: dict[str, dict[str, Any]] = {
             },
             # rotors_simulator firefly.xacro rotor_drag_coefficient [N s^2/m]
             "aero": {"rotor_drag_coeff_n_s2_m": 8.06428e-05},
+        },
+    },
+    "borinot": {
+        "description": "Borinot hexarotor: its simulation model's motors and its arm's limit",
+        "tables": {
+            "rotor_dynamics": {
+                "time_constant_up_s": 0.005,
+                "time_constant_down_s": 0.005,
+                "speed_max_rad_s": 2236.0,
+                "thrust_coeff_n_s2": 3.847e-6,
+            },
+            "aero": {"rotor_drag_coeff_n_s2_m": 0.000175},
+            "arm_servo": {"torque_max_n_m": 2.5},
         },
     },
 }
