@@ -28,7 +28,8 @@ BUILTIN_COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "fidelity": (
         "aero_pin.analysis.fidelity:COMMAND",
-        "the controller on plants of rising fidelity: paper, rigid-lumped, rigid-exact, multibody",
+        "the controller on plants of rising fidelity: paper, rigid-lumped, rigid-exact, "
+        "multibody, vehicle",
     ),
     "motor-lag": (
         "aero_pin.analysis.motor_lag:COMMAND",
