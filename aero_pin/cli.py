@@ -501,6 +501,11 @@ def main(argv: list[str] | None = None) -> int:
         return _main(argv)
     except KeyboardInterrupt:
         print("aero-pin: interrupted", file=sys.stderr)
+        if argv is None:  # the process's own entry point, and nothing has started yet:
+            # leave now with the status, so the interpreter's shutdown cannot turn the
+            # handled interrupt back into a death by SIGINT (seen on a loaded machine)
+            sys.stderr.flush()
+            os._exit(EXIT_SIGNAL_BASE + signal.SIGINT)
         return EXIT_SIGNAL_BASE + signal.SIGINT
 
 
