@@ -41,13 +41,15 @@ import pinocchio as pin
 
 from aero_pin.control.base import Controller
 from aero_pin.control.gains import NFTSMCGains, SMCGains
-from aero_pin.control.vehicle_model import VehicleModel, margin_report, vehicle_margin
+from aero_pin.control.vehicle_model import (
+    VehicleModel,
+    attitude_scales,
+    margin_report,
+    vehicle_margin,
+)
 from aero_pin.exceptions import ConfigError, VehicleMarginWarning
-from aero_pin.params import CHANNELS, NominalVehicle, VehicleParams
+from aero_pin.params import NominalVehicle, VehicleParams
 from aero_pin.robot.loader import AerialRobot, require_robot
-
-ATTITUDE = tuple(CHANNELS.index(ch) for ch in ("phi", "theta", "psi"))
-"""Channels the rule speeds up."""
 
 RATIO_TOLERANCE = 1e-9
 """Relative differences from the paper's vehicle below this count as none (rounding in the
@@ -140,9 +142,7 @@ class GainSizing:
     @property
     def channel_scales(self) -> np.ndarray:
         """Per-channel time scale (6,): lambda on phi, theta, psi, 1 on x, y, z."""
-        scales = np.ones(len(CHANNELS))
-        scales[list(ATTITUDE)] = self.time_scale
-        return scales
+        return attitude_scales(self.time_scale)
 
     def nftsmc(self, base: NFTSMCGains | None = None) -> NFTSMCGains:
         """``base`` (default Table 2) with the attitude channels sped up; ``base`` itself
@@ -185,24 +185,22 @@ def vehicle_sized(
     (:mod:`aero_pin.control.vehicle_model`); ``gains`` itself when they keep the margin.
     Warns (:class:`~aero_pin.exceptions.VehicleMarginWarning`) when even the slowest scaling
     the rule allows does not keep it."""
-    margin = vehicle_margin(gains, vehicle, dt_s, resize=True)
-    if margin is None or vehicle.is_ideal:
+    margin = None if vehicle.is_ideal else vehicle_margin(gains, vehicle, dt_s, resize=True)
+    if margin is None:
         return gains
     if not margin.holds:
         warnings.warn(margin_report(margin, vehicle), VehicleMarginWarning, stacklevel=3)
     if margin.time_scale == 1.0:
         return gains
-    scales = np.ones(len(CHANNELS))
-    scales[list(ATTITUDE)] = margin.time_scale
-    return gains.time_scaled(scales)
+    return gains.time_scaled(attitude_scales(margin.time_scale))
 
 
 def check_vehicle_margin(gains: object, vehicle: VehicleModel, dt_s: float) -> None:
     """Warn (:class:`~aero_pin.exceptions.VehicleMarginWarning`, with the numbers) when a
     controller given with its own ``gains`` keeps less margin on ``vehicle`` than the rule
     asks for; nothing for gains the rule does not know."""
-    margin = vehicle_margin(gains, vehicle, dt_s, resize=False)
-    if margin is not None and not vehicle.is_ideal and not margin.holds:
+    margin = None if vehicle.is_ideal else vehicle_margin(gains, vehicle, dt_s, resize=False)
+    if margin is not None and not margin.holds:
         warnings.warn(margin_report(margin, vehicle), VehicleMarginWarning, stacklevel=3)
 
 

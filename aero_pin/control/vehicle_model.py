@@ -39,6 +39,15 @@ from aero_pin.params import CHANNELS
 from aero_pin.timing import Timing
 
 ATTITUDE = tuple(CHANNELS.index(ch) for ch in ("phi", "theta", "psi"))
+"""The attitude channels: the ones the rules read and time-scale."""
+
+
+def attitude_scales(scale: float) -> np.ndarray:
+    """Per-channel time scale (6,): ``scale`` on phi, theta, psi, 1 on x, y, z."""
+    scales = np.ones(len(CHANNELS))
+    scales[list(ATTITUDE)] = scale
+    return scales
+
 
 PHASE_MARGIN_RAD = math.radians(45.0)
 """The phase margin the rule keeps (chosen: the textbook 45 deg of a well-damped loop, whose

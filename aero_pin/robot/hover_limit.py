@@ -303,19 +303,28 @@ def hover_point(problem: HoverProblem, effectiveness: object = None) -> HoverPoi
     r = hi - lo
     # variables (T, delta): maximise delta; -T + delta r <= -lo and T + delta r <= hi
     a_ub = np.vstack([np.hstack([-np.eye(n), r[:, None]]), np.hstack([np.eye(n), r[:, None]])])
-    k = problem.equations.shape[0]
-    res = linprog(
-        np.r_[np.zeros(n), -1.0],
-        A_ub=a_ub,
-        b_ub=np.r_[-lo, hi],
-        A_eq=np.hstack([problem.equations, np.zeros((k, 1))]),
-        b_eq=problem.target,
-        bounds=[(0.0, 0.0) if not alive else (None, None) for alive in live] + [(None, 0.5)],
-        method="highs",
-    )
+    res = _maximise_last(
+        problem, a_ub, np.r_[-lo, hi],
+        [(0.0, 0.0) if not alive else (None, None) for alive in live] + [(None, 0.5)],
+    )  # fmt: skip
     if res.status != 0:
         return HoverPoint(-math.inf, None, rank)
     return HoverPoint(float(res.x[-1]), res.x[:n].copy(), rank)
+
+
+def _maximise_last(problem: HoverProblem, a_ub: np.ndarray, b_ub: np.ndarray, bounds: list):
+    """``linprog`` (HiGHS) over the thrusts T (n,) and one more variable, maximising that one,
+    under ``a_ub [T; x] <= b_ub``, the hover equations on T and ``bounds`` (n + 1)."""
+    n, k = problem.n_rotors, problem.equations.shape[0]
+    return linprog(
+        np.r_[np.zeros(n), -1.0],
+        A_ub=a_ub,
+        b_ub=b_ub,
+        A_eq=np.hstack([problem.equations, np.zeros((k, 1))]),
+        b_eq=problem.target,
+        bounds=bounds,
+        method="highs",
+    )
 
 
 def _rotor_set(n: int, rotors: object) -> tuple[int, ...]:
@@ -362,16 +371,7 @@ def largest_loss(problem: HoverProblem, rotors: object) -> float | None:
     a_ub = np.vstack(
         [np.hstack([-np.eye(n), -(hit * lo)[:, None]]), np.hstack([np.eye(n), (hit * hi)[:, None]])]
     )
-    k = problem.equations.shape[0]
-    res = linprog(
-        np.r_[np.zeros(n), -1.0],
-        A_ub=a_ub,
-        b_ub=np.r_[-lo, hi],
-        A_eq=np.hstack([problem.equations, np.zeros((k, 1))]),
-        b_eq=problem.target,
-        bounds=[(None, None)] * n + [(0.0, 1.0)],
-        method="highs",
-    )
+    res = _maximise_last(problem, a_ub, np.r_[-lo, hi], [(None, None)] * n + [(0.0, 1.0)])
     if res.status != 0:  # cannot happen when the healthy LP is feasible; stated, not hidden
         raise ConfigError(f"largest_loss: the loss LP failed ({res.message})")
     return float(min(max(res.x[-1], 0.0), 1.0))
