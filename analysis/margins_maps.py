@@ -3,9 +3,11 @@
 A fault-envelope sweep whose axes are two factors (say the rotors' time constant and the
 sensing delay, ``lag-delay-map``), and optionally ``fault.rotors`` (every rotor in turn,
 ``rotor-loss-lag-map``), reads as a map per controller: a cell is survived when the point
-is, over every rotor when the rotors are an axis (the worst single rotor). The boundary is
-drawn between the survived and the lost cells; the text gives, per value of the second axis,
-the largest value of the first survived with every smaller one survived too.
+is, over every rotor when the rotors are an axis (the worst single rotor). A categorical axis
+(:data:`PANEL_AXES`: the cascade's ``allocation``, the plant) splits the maps further: one
+map per controller and value, side by side (``rotor-loss-lag-map`` flies both allocations).
+The boundary is drawn between the survived and the lost cells; the text gives, per value of
+the second axis, the largest value of the first survived with every smaller one survived too.
 """
 
 from __future__ import annotations
@@ -33,12 +35,25 @@ SHORT = {
 """Axis names as the maps show them: name, unit, scale."""
 
 
-def is_map(axes: Sequence[str]) -> bool:
-    """Whether a fault-envelope sweep's axes make a two-factor map (two axes besides
-    ``fault.rotors``, not the fault envelope's own rotor set x loss x onset)."""
+PANEL_AXES = ("allocation", "plant")
+"""Categorical sweep axes that split a map into one panel per value."""
+
+
+def map_axes(axes: Sequence[str]) -> tuple[str, str, tuple[str, ...]] | None:
+    """``(x, y, panels)`` of a fault-envelope sweep's axes that make a two-factor map: two
+    numeric axes besides ``fault.rotors`` and the :data:`PANEL_AXES` (not the fault envelope's
+    own rotor set x loss x onset), and the panel axes among them; None for any other sweep."""
     rest = [a for a in axes if a != ROTORS]
+    numeric = [a for a in rest if a not in PANEL_AXES]
     envelope = {"fault.loss_fraction", "fault.onset_s"}
-    return len(rest) == 2 and not set(rest) <= envelope
+    if len(numeric) != 2 or set(numeric) <= envelope:
+        return None
+    return numeric[0], numeric[1], tuple(a for a in rest if a in PANEL_AXES)
+
+
+def is_map(axes: Sequence[str]) -> bool:
+    """Whether a fault-envelope sweep's axes make a two-factor map (:func:`map_axes`)."""
+    return map_axes(axes) is not None
 
 
 def _shown(axis: str) -> tuple[str, str, float]:
@@ -49,30 +64,39 @@ def _tick(axis: str, value: float) -> str:
     return f"{_shown(axis)[2] * value:.3g}"
 
 
-def survival_grids(rows: Sequence[dict], x: str, y: str) -> tuple[list, list, dict]:
-    """``(xs, ys, {pair: grid})``: per pair a (len(ys), len(xs)) grid, 1 where the cell
-    survived (every rotor, when the rotors are an axis), 0 where lost, nan where no point
-    completed."""
+def _panel_key(label: str, row: dict, panels: Sequence[str]) -> str:
+    """A map's key: the pair's column label, then each panel axis's value (``"nftsmc+fto"``,
+    ``"nftsmc+fto, allocation fault-aware"``)."""
+    return ", ".join([label, *(f"{axis} {row[axis]}" for axis in panels)])
+
+
+def survival_grids(
+    rows: Sequence[dict], x: str, y: str, panels: Sequence[str] = ()
+) -> tuple[list, list, dict]:
+    """``(xs, ys, {map: grid})``: per pair (and value of each panel axis, :func:`_panel_key`)
+    a (len(ys), len(xs)) grid, 1 where the cell survived (every rotor, when the rotors are an
+    axis), 0 where lost, nan where no point completed."""
     xs, ys = axis_values(rows, x), axis_values(rows, y)
     pairs = sorted({k[: -len(".survived")] for r in rows for k in r if k.endswith(".survived")})
-    grids = {}
+    grids: dict[str, np.ndarray] = {}
     for label in pairs:
-        grid = np.full((len(ys), len(xs)), np.nan)
         for r in ok_rows(rows):
             value = r.get(f"{label}.survived")
             if value is None:
                 continue
+            grid = grids.setdefault(
+                _panel_key(label, r, panels), np.full((len(ys), len(xs)), np.nan)
+            )
             i, j = ys.index(r[y]), xs.index(r[x])
             grid[i, j] = float(value) if np.isnan(grid[i, j]) else min(grid[i, j], float(value))
-        grids[label] = grid
-    return xs, ys, grids
+    return xs, ys, dict(sorted(grids.items()))
 
 
-def map_summary(rows: Sequence[dict], x: str, y: str) -> dict:
-    """Per pair and value of ``y``: the largest ``x`` survived with every smaller one (None:
-    not even the smallest)."""
-    xs, ys, grids = survival_grids(rows, x, y)
-    out: dict = {"x": x, "y": y, "points": len(rows), "pairs": {}}
+def map_summary(rows: Sequence[dict], x: str, y: str, panels: Sequence[str] = ()) -> dict:
+    """Per map (pair, and panel value: :func:`survival_grids`) and value of ``y``: the largest
+    ``x`` survived with every smaller one (None: not even the smallest)."""
+    xs, ys, grids = survival_grids(rows, x, y, panels)
+    out: dict = {"x": x, "y": y, "panels": list(panels), "points": len(rows), "pairs": {}}
     for label, grid in grids.items():
         largest = {}
         for i, yv in enumerate(ys):
@@ -84,6 +108,13 @@ def map_summary(rows: Sequence[dict], x: str, y: str) -> dict:
             largest[f"{yv:g}"] = best
         out["pairs"][label] = largest
     return out
+
+
+def map_name(key: str) -> str:
+    """A map's key (:func:`_panel_key`) as the reports name it: the pair's name, then the
+    panel values (``"NFTSMC + FTO, allocation fault-aware"``)."""
+    label, *panels = key.split(", ")
+    return ", ".join([pair_name(pair_from_label(label)), *panels])
 
 
 def map_text(summary: dict) -> str:
@@ -98,14 +129,17 @@ def map_text(summary: dict) -> str:
             + ("none" if best is None else f"up to {xscale * best:.3g} {xunit}")
             for yv, best in largest.items()
         ]
-        name = pair_name(pair_from_label(label))
+        name = map_name(label)
         sentences.append(f"{name}, the largest {xname} survived ({yname}) " + "; ".join(said) + ".")
     return " ".join(sentences)
 
 
-def plot_maps(rows: Sequence[dict], x: str, y: str, folder: Path, title: str) -> list[str]:
-    """One heat map per controller (survived green, lost red) with the boundary drawn."""
-    xs, ys, grids = survival_grids(rows, x, y)
+def plot_maps(
+    rows: Sequence[dict], x: str, y: str, folder: Path, title: str, panels: Sequence[str] = ()
+) -> list[str]:
+    """One heat map per controller (and panel value) with the boundary drawn: survived green,
+    lost red."""
+    xs, ys, grids = survival_grids(rows, x, y, panels)
     if not grids:
         return []
     fig, axes = plt.subplots(
@@ -120,7 +154,7 @@ def plot_maps(rows: Sequence[dict], x: str, y: str, folder: Path, title: str) ->
         ax.set_yticks(range(len(ys)), [_tick(y, v) for v in ys], fontsize=7)
         ax.set_xlabel(f"{_shown(x)[0]} [{_shown(x)[1]}]", fontsize=8)
         ax.set_ylabel(f"{_shown(y)[0]} [{_shown(y)[1]}]", fontsize=8)
-        ax.set_title(pair_name(pair_from_label(label)), fontsize=8)
+        ax.set_title(map_name(label), fontsize=8)
     fig.suptitle(f"{title}: survived (green) or lost (red), the boundary in black", fontsize=9)
     fig.tight_layout()
     return [save_figure(fig, folder / "survival_map.png").name]

@@ -6,9 +6,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from aero_pin import __version__
-from aero_pin.analysis.margins_maps import is_map, map_summary, map_text, plot_maps
+from aero_pin.analysis.margins_maps import map_axes, map_summary, map_text, plot_maps
 from aero_pin.analysis.report_html import write_report_html
-from aero_pin.analysis.sweep_columns import ONSET, ROTORS
+from aero_pin.analysis.sweep_columns import ONSET
 from aero_pin.analysis.sweep_envelope import envelope_summary, envelope_text
 from aero_pin.analysis.sweep_figures import plot_envelope, plot_open_loop, plot_validity_maps
 from aero_pin.analysis.sweep_runs import runs_outputs
@@ -28,11 +28,11 @@ def write_study_outputs(sweep: SweepSpec, outcome, folder: Path) -> tuple[str, d
         figures = plot_validity_maps(rows, folder, sweep.name) + [
             plot_open_loop(rows, folder, sweep.name)
         ]
-    elif sweep.kind == "fault-envelope" and is_map([a.name for a in sweep.axes]):
-        x, y = [a.name for a in sweep.axes if a.name != ROTORS]
-        summary = map_summary(rows, x, y)
+    elif sweep.kind == "fault-envelope" and (axes := map_axes([a.name for a in sweep.axes])):
+        x, y, panels = axes
+        summary = map_summary(rows, x, y, panels)
         headline = map_text(summary)
-        figures = plot_maps(rows, x, y, folder, sweep.name)
+        figures = plot_maps(rows, x, y, folder, sweep.name, panels)
     elif sweep.kind == "fault-envelope":
         robot = robot_from_source(sweep.robot)
         summary = envelope_summary(rows, robot, sweep.fixed.get(ONSET))

@@ -9,7 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from aero_pin.analysis.margins_maps import is_map, map_summary, map_text, survival_grids
+from aero_pin.analysis.margins_maps import (
+    is_map,
+    map_axes,
+    map_summary,
+    map_text,
+    survival_grids,
+)
 from aero_pin.exceptions import ConfigError, VehicleMarginWarning
 from aero_pin.sweep import batch, load_sweep, parse_sweep
 from aero_pin.sweep.bisection import bisect_threshold, bisection
@@ -176,13 +182,19 @@ def test_a_tied_name_given_twice_is_refused():
 
 
 def test_the_shipped_maps_plan_their_points():
-    for name, n in (("lag-delay-map", 110), ("rotor-loss-lag-map", 528)):
+    for name, n in (("lag-delay-map", 110), ("rotor-loss-lag-map", 1056)):
         sweep = load_sweep(name)
         assert sweep.n_points == n and sweep.plants == ("vehicle",)
         assert is_map([a.name for a in sweep.axes])
         task = plan_point(sweep, sweep.points()[0])
         assert "[scenario.rotor_dynamics]" in task.runs[0].spec_toml
     assert not is_map(["fault.rotors", "fault.loss_fraction", "fault.onset_s"])
+    assert map_axes([a.name for a in load_sweep("rotor-loss-lag-map").axes]) == (
+        "fault.loss_fraction",
+        "scenario.rotor_dynamics.time_constant_up_s",
+        ("allocation",),
+    )
+    assert not is_map(["fault.loss_fraction", "allocation"])
 
 
 # -- the maps ---------------------------------------------------------------------------------
@@ -211,3 +223,31 @@ def test_a_map_cell_is_the_worst_rotor_and_the_summary_reads_the_boundary():
     assert summary["pairs"]["nftsmc+fto"] == {"0.01": 0.5, "0.1": 0.0}
     text = map_text(summary)
     assert "at 10 ms: up to 50 %" in text and "at 100 ms: up to 0 %" in text
+
+
+def test_a_categorical_axis_splits_the_maps_into_panels():
+    """One map per controller and allocation: the fault-aware cells survive where the
+    fault-blind ones are lost, and the summary and text keep them apart."""
+    loss, lag = "fault.loss_fraction", "scenario.rotor_dynamics.time_constant_up_s"
+    rows = [
+        {
+            "status": "ok",
+            "allocation": allocation,
+            loss: x,
+            lag: tau,
+            "nftsmc+fto.survived": x <= (0.9 if allocation == "fault-aware" else 0.5),
+        }
+        for allocation in ("pinv", "fault-aware")
+        for tau in (0.01, 0.1)
+        for x in (0.0, 0.5, 0.8, 1.0)
+    ]
+    xs, ys, grids = survival_grids(rows, loss, lag, ("allocation",))
+    assert list(grids) == ["nftsmc+fto, allocation fault-aware", "nftsmc+fto, allocation pinv"]
+    np.testing.assert_array_equal(grids["nftsmc+fto, allocation pinv"], [[1, 1, 0, 0]] * 2)
+    np.testing.assert_array_equal(grids["nftsmc+fto, allocation fault-aware"], [[1, 1, 1, 0]] * 2)
+    summary = map_summary(rows, loss, lag, ("allocation",))
+    assert summary["panels"] == ["allocation"]
+    assert summary["pairs"]["nftsmc+fto, allocation pinv"] == {"0.01": 0.5, "0.1": 0.5}
+    text = map_text(summary)
+    assert "NFTSMC + FTO, allocation fault-aware, the largest single-rotor loss" in text
+    assert "at 100 ms: up to 80 %" in text and "at 100 ms: up to 50 %" in text

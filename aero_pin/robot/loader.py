@@ -29,6 +29,7 @@ from aero_pin.exceptions import (
 from aero_pin.io import read_text
 from aero_pin.params import NominalVehicle
 from aero_pin.robot.allocation import allocation_matrix
+from aero_pin.robot.arm_tip import arm_tip_link
 from aero_pin.robot.inertials import (
     require_airframe_inertia,
     require_airframe_mass,
@@ -465,6 +466,8 @@ def assemble_robot(
     arm_model.gravity = pin.Motion(gravity, np.zeros(3))
     _add_missing_rotor_frames(model, sidecar, where)
     arm_names, q_idx, v_idx, roots = _joint_indices(model, sidecar, where)
+    if sidecar.arm_tip_link is not None:  # a named tip must be a link the arm carries
+        arm_tip_link(urdf_xml, sidecar.arm_joints, sidecar.arm_tip_link, where)
     rotor_ids, positions, axes = _rotor_layout(model, sidecar, where)
     body = model.inertias[BASE_JOINT_ID]
     if check_physical:

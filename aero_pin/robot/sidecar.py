@@ -16,6 +16,10 @@ A sidecar is a small TOML file next to the URDF::
     thrust_max_n = 15.0
     radius_m = 0.127                # optional: the propeller's radius (the ground effect's)
 
+A top-level ``arm_tip_link = "LINK"`` (optional) names the link whose origin is the arm's tip,
+where a payload is carried; without it the tip is found in the URDF's link tree
+(:mod:`aero_pin.robot.arm_tip`).
+
 A rotor whose URDF has no frame for it gives ``parent_link``, ``xyz_m`` (and optionally
 ``rpy_rad``); the loader then adds the frame ``frame`` to the model at that placement.
 
@@ -45,6 +49,7 @@ _TOP_KEYS = {
     "yaw_moment_coeff_m",
     "gravity_m_s2",
     "source",
+    "arm_tip_link",
     "rotors",
 }
 _ROTOR_KEYS = {
@@ -112,7 +117,19 @@ class RotorSpec:
 
 @dataclass(frozen=True)
 class RotorSidecar:
-    """The rotor data of one robot (see the module docstring for the file format)."""
+    """The rotor data of one robot (see the module docstring for the file format).
+
+    Attributes:
+        robot: the URDF's robot name.
+        base_link: the airframe's link (the URDF's root).
+        arm_joints: the arm's joints, by name.
+        yaw_moment_coeff_m: k_m, the rotors' reaction torque per unit thrust [m].
+        gravity_m_s2: gravity [m/s^2].
+        rotors: the rotors, rotor 1 first.
+        source: where the numbers come from (free text).
+        arm_tip_link: the link whose origin is the arm's tip, or None to find it in the
+            URDF's tree (:func:`aero_pin.robot.arm_tip.arm_tip_link`).
+    """
 
     robot: str
     base_link: str
@@ -121,6 +138,7 @@ class RotorSidecar:
     gravity_m_s2: float
     rotors: tuple[RotorSpec, ...]
     source: str = ""
+    arm_tip_link: str | None = None
 
     def __post_init__(self) -> None:
         if not self.rotors:
@@ -253,6 +271,7 @@ def parse_sidecar(text: str, path: str | Path) -> RotorSidecar:
         gravity_m_s2=float(_require(doc, "gravity_m_s2", number, "the top level", path)),
         rotors=tuple(rotors),
         source=str(doc.get("source", "")),
+        arm_tip_link=_optional_str(doc, "arm_tip_link", "the top level", path),
     )
 
 
@@ -282,6 +301,8 @@ def format_sidecar(sidecar: RotorSidecar) -> str:
         f"yaw_moment_coeff_m = {_toml_value(float(sidecar.yaw_moment_coeff_m))}",
         f"gravity_m_s2 = {_toml_value(float(sidecar.gravity_m_s2))}",
     ]
+    if sidecar.arm_tip_link is not None:
+        lines += [f"arm_tip_link = {_toml_value(sidecar.arm_tip_link)}"]
     for r in sidecar.rotors:
         lines += ["", "[[rotors]]", f"frame = {_toml_value(r.frame)}", f"spin = {r.spin}"]
         lines += [f"thrust_min_n = {_toml_value(float(r.thrust_min_n))}"]

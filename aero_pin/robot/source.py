@@ -154,9 +154,10 @@ class RobotSource:
 def _mesh_dirs(source: RobotSource) -> tuple[str, ...]:
     """Folders to resolve meshes against on this machine."""
     dirs = [d for d in source.package_dirs if Path(d).is_dir()]
-    if source.origin in EXAMPLE_ROBOTS:
+    shipped = source.origin.partition(" + ")[0]  # a payload's robot: "borinot + 0.5 kg at ..."
+    if shipped in EXAMPLE_ROBOTS:
         try:
-            urdf = example_robot_urdf_path(source.origin)
+            urdf = example_robot_urdf_path(shipped)
             dirs = [str(p) for p in urdf.parents if p.name == "share"] + dirs
         except ModelFileNotFoundError:
             pass

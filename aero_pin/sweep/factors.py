@@ -14,12 +14,13 @@ judged from):
   world x, from :data:`GUST_START_S` for :data:`GUST_LENGTH_S`, on a body with the drag
   :data:`GUST_DRAG_N_S2_M2` (``[aero]``: without drag the wind pushes nothing); judged from
   the start.
-* ``payload_mass_kg`` [kg]: a point mass added at the arm's tip (the generated robot's
-  ``tip_mass_kg`` plus the value: the default robot only, whose URDF the generator writes),
-  carried while the arm swings; the cascade's nominal model is the loaded robot's (every
-  rotorcraft plant derives it from the robot it flies) and the gains are sized for it as
-  ``run_spec`` sizes them: the margin is how heavy a known payload the vehicle and the
-  controller carry through the swing; judged from the start.
+* ``payload_mass_kg`` [kg]: a point mass added at the arm's tip
+  (:func:`aero_pin.robot.payload.with_tip_payload`: any robot whose arm tip is known, from
+  its sidecar's ``arm_tip_link`` or its URDF's link tree), carried while the arm swings; the
+  cascade's nominal model is the loaded robot's (every rotorcraft plant derives it from the
+  robot it flies) and the gains are sized for it as ``run_spec`` sizes them: the margin is
+  how heavy a known payload the vehicle and the controller carry through the swing; judged
+  from the start.
 * ``rotor_loss`` [0..1]: a step loss of that fraction of one rotor's effectiveness at
   :data:`FAULT_ONSET_S` (``[fault]`` on the rotors, as the fault envelope's points), one case
   per rotor: the value is survived when the loss of every rotor is (the worst single rotor);
@@ -38,8 +39,8 @@ from dataclasses import dataclass
 
 from aero_pin.disturbances import FaultReading, FaultTarget, StepEffectiveness
 from aero_pin.exceptions import ConfigError, UnknownNameError
-from aero_pin.params import ArmParams, VehicleParams
 from aero_pin.robot.loader import AerialRobot
+from aero_pin.robot.payload import payload_unavailable, with_tip_payload
 from aero_pin.scenarios import Scenario
 from aero_pin.vehicle.air import Aero, Wind
 from aero_pin.vehicle.rotor_dynamics import RotorDynamics
@@ -106,11 +107,8 @@ class Factor:
 
     def available(self, robot: AerialRobot) -> str | None:
         """None when the factor can be applied to ``robot``, else why not (one line)."""
-        if self.name == "payload_mass_kg" and robot.source != "default":
-            return (
-                f"a tip payload is added by the toolkit's URDF generator, which made the default "
-                f"robot only; {robot.name} ({robot.source}) is not one it made"
-            )
+        if self.name == "payload_mass_kg":
+            return payload_unavailable(robot)
         return None
 
     def describe(self) -> dict:
@@ -149,11 +147,7 @@ def _gust(scenario: Scenario, robot: AerialRobot, value: float) -> list[Case]:
 def _payload(scenario: Scenario, robot: AerialRobot, value: float) -> list[Case]:
     if value <= 0:
         return [Case(scenario, None, 0.0)]
-    from aero_pin.sweep.spec import generated_robot
-
-    base = VehicleParams()
-    arm = dataclasses.replace(base.arm, tip_mass_kg=ArmParams().tip_mass_kg + value)
-    return [Case(scenario, generated_robot(dataclasses.replace(base, arm=arm)), 0.0)]
+    return [Case(scenario, with_tip_payload(robot, value), 0.0)]
 
 
 def _rotor_loss(scenario: Scenario, robot: AerialRobot, value: float) -> list[Case]:

@@ -15,6 +15,7 @@ import pinocchio as pin
 
 from aero_pin.exceptions import ModelFileNotFoundError, RobotModelError
 from aero_pin.io import read_text
+from aero_pin.robot.arm_tip import arm_tip_link
 from aero_pin.robot.loader import (
     BASE_JOINT_ID,
     AerialRobot,
@@ -195,6 +196,13 @@ def check_sidecar_matches_urdf(
                     f"and {n_cols} allocation columns for {len(sidecar.rotors)} rotors",
                 )
             )
+    tip, tip_unresolved = None, None
+    try:
+        tip = arm_tip_link(urdf_xml, sidecar.arm_joints, sidecar.arm_tip_link, "the sidecar")
+    except RobotModelError as exc:  # a named tip is a mismatch; several leaves are a note
+        if sidecar.arm_tip_link is not None:
+            problems.append((sidecar.arm_tip_link, str(exc)))
+        tip_unresolved = str(exc)
     created = [r.frame for r in sidecar.rotors if r.frame not in frame_names]
     details = {
         "urdf_robot": ET.fromstring(urdf_xml).get("name"),
@@ -203,6 +211,8 @@ def check_sidecar_matches_urdf(
         "arm_joints": list(sidecar.arm_joints),
         "rotor_frames": [r.frame for r in sidecar.rotors],
         "rotor_frames_created_from_sidecar": created,
+        "arm_tip_link": tip,
+        "arm_tip_unresolved": tip_unresolved,
     }
     if problems:
         culprits = tuple(dict.fromkeys(c for c, _ in problems))
@@ -223,6 +233,7 @@ def check_sidecar_matches_urdf(
         f"base {sidecar.base_link!r} is the free-flyer's link; arm joints "
         f"{', '.join(sidecar.arm_joints) or '(none)'} exist and are 1-DOF; "
         f"{len(sidecar.rotors)} rotor frames on the airframe as stated{made}"
+        + (f"; the arm's tip (where a payload is carried) is link {tip!r}" if tip else "")
     )
     return CheckResult(
         "sidecar_matches_urdf", checked, 0.0, 0.0, "mismatches", True, message, (), details
