@@ -63,12 +63,27 @@ def margins_table(document: dict) -> str:
             for f in factors
         ]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    cells = [
-        physical_cell(document["physical"]["rotor_loss"]) if f == "rotor_loss" else "-"
-        for f in factors
-    ]
+    physical = document["physical"]
+    shown = {
+        "rotor_loss": physical_cell(physical["rotor_loss"]),
+        "payload_mass_kg": payload_cell(physical.get("payload_mass_kg")),
+    }
+    cells = [shown.get(f, "-") for f in factors]
     lines.append("| the vehicle (hover LP) | " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def payload_cell(payload: dict | None) -> str:
+    """The vehicle's own payload limit in a cell: the heaviest tip mass with a static hover at
+    every pose of the swing, and at its first pose."""
+    if payload is None:
+        return "-"
+    if payload["static_hover_kg"] is None:
+        return "no interior hover even unloaded"
+    return (
+        f"static hover up to {value_text('payload_mass_kg', payload['static_hover_kg'])} over "
+        f"the swing ({value_text('payload_mass_kg', payload['first_pose_kg'])} at its start)"
+    )
 
 
 def physical_cell(physical: dict) -> str:
@@ -106,6 +121,14 @@ def margins_text(document: dict) -> str:
                 f"{100 * ((physical['least_norm'] or 0) - survived):.3g} points short of the "
                 f"least-norm bound ({value_text('rotor_loss', physical['least_norm'])})."
             )
+        carried = brackets.get("payload_mass_kg")
+        static = (document["physical"].get("payload_mass_kg") or {}).get("static_hover_kg")
+        if carried is not None and static is not None:
+            parts.append(
+                f"On payload {label} carries {value_text('payload_mass_kg', carried['survived'])} "
+                f"through the swing; the airframe holds a static hover with up to "
+                f"{value_text('payload_mass_kg', static)} at the tip at every pose of it."
+            )
     for label, why in document["unavailable"]["controllers"].items():
         parts.append(f"Not flown: {label} ({why}).")
     for name, why in document["unavailable"]["factors"].items():
@@ -130,6 +153,7 @@ def plot_margins(document: dict, folder: Path, title: str) -> str:
         1, len(factors), figsize=(2.7 * len(factors) + 1.0, 0.45 * len(labels) + 2.2), squeeze=False
     )
     physical = document["physical"]["rotor_loss"]
+    payload = document["physical"].get("payload_mass_kg")
     for ax, name in zip(axes[0], factors, strict=True):
         what, unit, scale = _shown(name)
         top = scale * document["factors"][name]["range"][1]
@@ -162,6 +186,10 @@ def plot_margins(document: dict, folder: Path, title: str) -> str:
             ):
                 if physical[key] is not None:
                     ax.axvline(100 * physical[key], ls=style, color="k", lw=1.2, label=text)
+            ax.legend(fontsize=6, loc="lower right")
+        static = (payload or {}).get("static_hover_kg")
+        if name == "payload_mass_kg" and static is not None and static <= top:
+            ax.axvline(static, ls="--", color="k", lw=1.2, label="vehicle: static hover")
             ax.legend(fontsize=6, loc="lower right")
         ax.set_xlim(0, top * 1.02)
         ax.invert_yaxis()  # the first controller on top

@@ -11,9 +11,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from aero_pin.analysis.margins_report import margins_table
 from aero_pin.exceptions import ConfigError, RobotModelError
 from aero_pin.params import ArmParams, VehicleParams
 from aero_pin.robot.arm_tip import arm_tip_link
+from aero_pin.robot.hover_limit import hover_point, robot_hover_problem
 from aero_pin.robot.loader import load_robot_from_text
 from aero_pin.robot.payload import (
     PAYLOAD_LINK,
@@ -22,10 +24,18 @@ from aero_pin.robot.payload import (
     tip_payload_urdf,
     with_tip_payload,
 )
+from aero_pin.robot.payload_limit import largest_payload, payload_limit, payload_wrenches
 from aero_pin.robot.sidecar import format_sidecar, parse_sidecar
 from aero_pin.robot.source import SHIPPED_ROBOTS, RobotSource, load_generated, robot_from_source
+from aero_pin.robot.static_hover import hover_wrench
 from aero_pin.sweep.factors import FACTORS
-from aero_pin.sweep.margins import margins_scenario, margins_spec
+from aero_pin.sweep.margins import (
+    MarginsOutcome,
+    margins_document,
+    margins_scenario,
+    margins_spec,
+    swing_poses,
+)
 
 TIPS = {
     "default": "arm_tip",
@@ -204,3 +214,59 @@ def test_the_margins_payload_factor_flies_any_robot_with_an_arm_tip(name):
     assert case.robot.total_mass_kg == pytest.approx(robot.total_mass_kg + 0.6, rel=1e-14)
     spec = margins_spec("margins", robot, factors=["payload_mass_kg"])
     assert spec.flown_factors()["payload_mass_kg"] is None
+
+
+# -- the physical payload limit ---------------------------------------------------------------
+
+
+def test_the_payload_wrench_is_linear_in_the_mass():
+    robot = SHIPPED_ROBOTS["borinot"]()
+    pose = (0.4, -0.7)
+    w0, w1 = payload_wrenches(robot, pose)
+    heavy = with_tip_payload(robot, 2.5)
+    np.testing.assert_allclose(hover_wrench(heavy, pose), w0 + 2.5 * w1, rtol=0, atol=1e-12)
+    assert w1[2] == pytest.approx(robot.gravity_m_s2, rel=1e-14)  # its weight, along body z
+
+
+@pytest.mark.parametrize("name", ["default", "quadrotor", "octorotor"])
+def test_upright_rotors_with_the_tip_under_the_centre_carry_the_spare_thrust(name):
+    """Arm hanging straight down, its tip under the airframe's CoM: no moment, so the limit is
+    the closed form sum(T_max) / g - m_T (the rotors all at full thrust)."""
+    robot = SHIPPED_ROBOTS[name]()
+    _, w1 = payload_wrenches(robot, None)
+    np.testing.assert_allclose(w1[3:], 0.0, atol=1e-12)  # the tip is under the CoM
+    _, hi = robot.thrust_limits_n
+    spare = hi.sum() / robot.gravity_m_s2 - robot.total_mass_kg
+    assert largest_payload(robot) == pytest.approx(spare, rel=1e-9)
+
+
+@pytest.mark.parametrize("name", ["borinot", "hextilt", "default"])
+def test_the_lp_limit_is_where_the_loaded_robot_s_interior_hover_ends(name):
+    """A second algorithm: load the payload and ask hover_point for the most interior hover;
+    its margin crosses zero at the LP's mass."""
+    robot = SHIPPED_ROBOTS[name]()
+    pose = np.linspace(0.5, -0.6, robot.n_arm)
+    limit = largest_payload(robot, pose)
+    assert limit is not None and limit > 0
+
+    def margin(mass):
+        loaded = with_tip_payload(robot, mass)
+        return hover_point(robot_hover_problem(loaded, wrench=hover_wrench(loaded, pose))).margin
+
+    assert margin(0.995 * limit) > 0 > margin(1.005 * limit)
+
+
+def test_the_margins_document_states_the_vehicle_s_payload_limit():
+    robot = SHIPPED_ROBOTS["borinot"]()
+    spec = margins_spec("margins", robot, factors=["payload_mass_kg"], controllers=["smc + none"])
+    document = margins_document(spec, MarginsOutcome())
+    poses = swing_poses(spec.scenario, robot)
+    motion = spec.scenario.arm_motion
+    np.testing.assert_allclose(poses[0], motion.q0_rad, atol=1e-15)
+    np.testing.assert_allclose(poses[-1], motion.qf_rad, atol=1e-15)
+    expected = payload_limit(robot, list(poses))
+    stated = document["physical"]["payload_mass_kg"]
+    assert stated["static_hover_kg"] == expected.worst_kg == min(expected.per_pose_kg)
+    assert stated["tip_link"] == "flying_arm_2__ee"
+    cell = f"static hover up to {expected.worst_kg:.3g} kg over the swing"
+    assert cell in margins_table(document)

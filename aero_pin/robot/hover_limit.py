@@ -257,8 +257,8 @@ def robot_hover_problem(
     robot: AerialRobot, lateral: str = "zero", wrench: object = None
 ) -> HoverProblem:
     """:func:`hover_problem` of a loaded robot; ``wrench`` defaults to the level hover
-    ``(0, 0, m_T g, 0, 0, 0)`` [N, N m] (``aero_pin.testing.rotors.hover_wrench`` gives the
-    one that also holds the arm's static moment at a pose)."""
+    ``(0, 0, m_T g, 0, 0, 0)`` [N, N m] (:func:`aero_pin.robot.static_hover.hover_wrench`
+    gives the one that also holds the arm's static moment at a pose)."""
     require_robot(robot, "hover limit")
     lo, hi = robot.thrust_limits_n
     scale = length_scale_m(robot.rotor_positions_m, robot.airframe_com_m)
@@ -303,7 +303,7 @@ def hover_point(problem: HoverProblem, effectiveness: object = None) -> HoverPoi
     r = hi - lo
     # variables (T, delta): maximise delta; -T + delta r <= -lo and T + delta r <= hi
     a_ub = np.vstack([np.hstack([-np.eye(n), r[:, None]]), np.hstack([np.eye(n), r[:, None]])])
-    res = _maximise_last(
+    res = maximise_last(
         problem, a_ub, np.r_[-lo, hi],
         [(0.0, 0.0) if not alive else (None, None) for alive in live] + [(None, 0.5)],
     )  # fmt: skip
@@ -312,15 +312,23 @@ def hover_point(problem: HoverProblem, effectiveness: object = None) -> HoverPoi
     return HoverPoint(float(res.x[-1]), res.x[:n].copy(), rank)
 
 
-def _maximise_last(problem: HoverProblem, a_ub: np.ndarray, b_ub: np.ndarray, bounds: list):
-    """``linprog`` (HiGHS) over the thrusts T (n,) and one more variable, maximising that one,
-    under ``a_ub [T; x] <= b_ub``, the hover equations on T and ``bounds`` (n + 1)."""
+def maximise_last(
+    problem: HoverProblem,
+    a_ub: np.ndarray,
+    b_ub: np.ndarray,
+    bounds: list,
+    last_column: np.ndarray | None = None,
+):
+    """``linprog`` (HiGHS) over the thrusts T (n,) and one more variable x, maximising x,
+    under ``a_ub [T; x] <= b_ub``, the hover equations ``E T + last_column x = e`` (default
+    ``last_column`` 0: the equations on T alone) and ``bounds`` (n + 1)."""
     n, k = problem.n_rotors, problem.equations.shape[0]
+    column = np.zeros((k, 1)) if last_column is None else np.reshape(last_column, (k, 1))
     return linprog(
         np.r_[np.zeros(n), -1.0],
         A_ub=a_ub,
         b_ub=b_ub,
-        A_eq=np.hstack([problem.equations, np.zeros((k, 1))]),
+        A_eq=np.hstack([problem.equations, column]),
         b_eq=problem.target,
         bounds=bounds,
         method="highs",
@@ -371,7 +379,7 @@ def largest_loss(problem: HoverProblem, rotors: object) -> float | None:
     a_ub = np.vstack(
         [np.hstack([-np.eye(n), -(hit * lo)[:, None]]), np.hstack([np.eye(n), (hit * hi)[:, None]])]
     )
-    res = _maximise_last(problem, a_ub, np.r_[-lo, hi], [(None, None)] * n + [(0.0, 1.0)])
+    res = maximise_last(problem, a_ub, np.r_[-lo, hi], [(None, None)] * n + [(0.0, 1.0)])
     if res.status != 0:  # cannot happen when the healthy LP is feasible; stated, not hidden
         raise ConfigError(f"largest_loss: the loss LP failed ({res.message})")
     return float(min(max(res.x[-1], 0.0), 1.0))

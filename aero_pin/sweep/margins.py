@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from aero_pin.control import make_controller
 from aero_pin.control.sizing import GainSizing
 from aero_pin.control.vehicle_model import VehicleModel, margin_report, vehicle_margin
@@ -437,9 +439,34 @@ def _bisect_all(spec, labels, names, store, dask, outcome: MarginsOutcome, say) 
         pending = following
 
 
+SWING_POSES = 21
+"""Arm poses along the swing at which the physical payload limit is computed (evenly in time,
+both ends included)."""
+
+
+def swing_poses(scenario: Scenario, robot: AerialRobot, n: int = SWING_POSES) -> np.ndarray:
+    """(n, n_arm) the arm's angles [rad] at ``n`` instants of the scenario's swing, from its
+    start to its end (the motion resolved for ``robot``'s arm)."""
+    motion = scenario.for_arm(robot.n_arm, robot.name).arm_motion
+    q, _, _ = motion(np.linspace(motion.start_s, motion.start_s + motion.duration_s, n))
+    return q
+
+
+def physical_payload(spec: MarginsSpec) -> dict | None:
+    """The vehicle's own payload limit over the study's swing
+    (:func:`aero_pin.robot.payload_limit.payload_limit`), or None for a robot with no arm tip."""
+    from aero_pin.robot.payload import payload_unavailable
+    from aero_pin.robot.payload_limit import payload_limit
+
+    if payload_unavailable(spec.robot) is not None:
+        return None
+    return payload_limit(spec.robot, list(swing_poses(spec.scenario, spec.robot))).to_json()
+
+
 def margins_document(spec: MarginsSpec, outcome: MarginsOutcome) -> dict:
     """``margins.json``: per controller and factor the bracket, the vehicle's physical
-    rotor-loss limit (:func:`aero_pin.robot.hover_limit.hover_limit`), the criteria, the
+    rotor-loss limit (:func:`aero_pin.robot.hover_limit.hover_limit`) and payload limit
+    (:func:`physical_payload`), the criteria, the
     ranges, the seeds, the steps and the versions."""
     from aero_pin.robot.hover_limit import hover_limit
 
@@ -453,6 +480,7 @@ def margins_document(spec: MarginsSpec, outcome: MarginsOutcome) -> dict:
             "survives_total_loss": worst.survives_total_loss,
         },
         "hover_limit": limit.to_json(),
+        "payload_mass_kg": physical_payload(spec),
     }
     return {
         "format": MARGINS_FORMAT,

@@ -24,6 +24,7 @@ from aero_pin.robot.loader import (
     control_rank,
     length_scale_m,
 )
+from aero_pin.robot.static_hover import hover_wrench
 from aero_pin.testing.result import CheckResult, asserting, fmt
 
 AXIS_NAMES = ("fx", "fy", "fz", "tx", "ty", "tz")
@@ -38,14 +39,6 @@ def _names(robot: AerialRobot) -> list[str]:
     return [r.frame for r in robot.sidecar.rotors]
 
 
-def rest_configuration(robot: AerialRobot, q_arm=None) -> np.ndarray:
-    """Level airframe at the origin, arm at ``q_arm`` (default 0, clipped into its limits)."""
-    lo = robot.model.lowerPositionLimit[robot.arm_q_idx]
-    hi = robot.model.upperPositionLimit[robot.arm_q_idx]
-    qa = np.zeros(robot.n_arm) if q_arm is None else np.asarray(q_arm, dtype=float)
-    return robot.configuration(q_arm_rad=np.clip(qa, lo, hi))
-
-
 def rotor_frame_wrenches(robot: AerialRobot) -> np.ndarray:
     """(6, n): unit thrust of each rotor with its reaction torque, from its Pinocchio frame,
     as a body wrench about the airframe CoM (what ``robot.allocation`` should equal)."""
@@ -56,14 +49,6 @@ def rotor_frame_wrenches(robot: AerialRobot) -> np.ndarray:
         local = pin.Force(np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, spin * k_m]))
         cols.append(to_com.actInv(robot.model.frames[fid].placement.act(local)).vector)
     return np.array(cols).T
-
-
-def hover_wrench(robot: AerialRobot, q_arm=None) -> np.ndarray:
-    """(6,) the body wrench about the airframe CoM that holds the robot still at hover."""
-    model = robot.model
-    zero = np.zeros(model.nv)
-    hold = pin.rnea(model, model.createData(), rest_configuration(robot, q_arm), zero, zero)[:6]
-    return pin.SE3(np.eye(3), robot.airframe_com_m).actInv(pin.Force(hold)).vector.copy()
 
 
 def _frame_axes(robot: AerialRobot) -> np.ndarray:
