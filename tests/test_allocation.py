@@ -26,17 +26,22 @@ def build(params: VehicleParams):
     return load_robot_from_text(generate_urdf(params), format_sidecar(default_sidecar(params)))
 
 
-@pytest.fixture(scope="module", params=["hexarotor", "octorotor", "quadrotor", "hextilt"])
+@pytest.fixture(
+    scope="module", params=["hexarotor", "octorotor", "quadrotor", "hextilt", "hextilt-free"]
+)
 def alloc(request):
+    """The allocation of each vehicle; the hextilt holds its lateral force by default (rank
+    6), and ``hextilt-free`` is the same vehicle with the four rows only."""
     if request.param == "hexarotor":
         robot = load_robot()
-    elif request.param == "hextilt":
+    elif request.param.startswith("hextilt"):
         from aero_pin.robot import load_hextilt
 
         robot = load_hextilt()
     else:
         robot = build(VehicleParams(rotor_count=8 if request.param == "octorotor" else 4))
-    return FaultAwareAllocation(robot.allocation, robot.thrust_limits_n)
+    lateral = "free" if request.param == "hextilt-free" else "auto"
+    return FaultAwareAllocation(robot.allocation, robot.thrust_limits_n, lateral=lateral)
 
 
 def random_rho(rng, n):
@@ -50,7 +55,11 @@ def least_norm_kkt_gap(B, c, lo, hi, tol=1e-7):
     """Largest violation of the optimality conditions of min |c|^2 s.t. B c = v, lo <= c <= hi:
     c + B^T lam = mu, mu_j >= 0 at lower bounds, <= 0 at upper, 0 on free rotors."""
     free = (c > lo + tol) & (c < hi - tol)
-    lam = np.linalg.lstsq(-B[:, free].T, c[free], rcond=None)[0] if free.any() else np.zeros(4)
+    lam = (
+        np.linalg.lstsq(-B[:, free].T, c[free], rcond=None)[0]
+        if free.any()
+        else np.zeros(B.shape[0])
+    )
     mu = c + B.T @ lam
     gap = np.abs(mu[free]).max(initial=0.0)
     at_lo, at_hi = (c <= lo + tol) & ~free, (c >= hi - tol) & ~free
@@ -73,18 +82,26 @@ def test_healthy_unsaturated_is_the_pseudo_inverse():
 
 
 def test_reachable_demands_are_met_exactly_with_the_least_norm_commands(alloc):
+    """Every solved row met (the four demands, and the lateral force when it is held), with
+    the least-norm commands that meet them."""
     n, lo, hi = alloc.n_rotors, alloc.t_min, alloc.t_max
+    met = 0
     for seed in SEEDS:
         rng = np.random.default_rng(seed)
         rho = random_rho(rng, n)
-        B = alloc.rows * rho
+        B = alloc.solved_rows * rho
         c0 = rng.uniform(lo, hi)
-        v = B @ c0
+        v = (alloc.rows * rho) @ c0
+        t = alloc.targets(v[None, :])[0]
+        box = list(zip(lo, hi, strict=True))
+        if alloc.holds_lateral and linprog(np.zeros(n), A_eq=B, b_eq=t, bounds=box).status:
+            continue  # the held lateral force cannot be met inside the box: not reachable
+        met += 1
         res = alloc(v, rho)
         c = res.thrusts_n
         assert res.converged
         assert np.all(c >= lo) and np.all(c <= hi)
-        np.testing.assert_allclose(B @ c, v, rtol=0, atol=1e-9 * (1 + np.abs(v).max()))
+        np.testing.assert_allclose(B @ c, t, rtol=0, atol=1e-9 * (1 + np.abs(t).max()))
         assert least_norm_kkt_gap(B, c, lo, hi) < 1e-7
         if seed % 12 == 0:  # a general QP solver finds the same commands
             ref = minimize(
@@ -92,13 +109,14 @@ def test_reachable_demands_are_met_exactly_with_the_least_norm_commands(alloc):
                 c0,
                 jac=lambda x: 2 * x,
                 constraints=[
-                    {"type": "eq", "fun": lambda x, B=B, v=v: B @ x - v, "jac": lambda x, B=B: B}
+                    {"type": "eq", "fun": lambda x, B=B, t=t: B @ x - t, "jac": lambda x, B=B: B}
                 ],
-                bounds=list(zip(lo, hi, strict=True)),
+                bounds=box,
                 method="SLSQP",
                 options={"ftol": 1e-14, "maxiter": 500},
             )
             np.testing.assert_allclose(c, ref.x, atol=1e-5)
+    assert met >= 20, met
 
 
 def test_unreachable_demands_keep_thrust_roll_pitch_first_then_yaw(alloc):
@@ -124,6 +142,18 @@ def test_unreachable_demands_keep_thrust_roll_pitch_first_then_yaw(alloc):
             for sign in (1.0, -1.0)
         ]
         assert B[3] @ c == pytest.approx(np.clip(v[3], span[0], span[1]), abs=1e-7)
+        if alloc.holds_lateral and seed % 6 == 0:  # level 2: the lateral force, rows held
+            lateral, target = alloc.lateral_rows * rho, alloc.targets(v[None, :])[0, 4:]
+            gap = lambda x, L=lateral, f=target: float(np.sum((L @ x - f) ** 2))  # noqa: E731
+            ref = minimize(
+                gap,
+                c,
+                constraints=[{"type": "eq", "fun": lambda x, B=B, h=B @ c: B @ x - h}],
+                bounds=list(zip(lo, hi, strict=True)),
+                method="SLSQP",
+                options={"ftol": 1e-15, "maxiter": 500},
+            )
+            assert gap(c) <= gap(ref.x) + 1e-6
 
 
 def test_dead_rotors_get_their_lower_limit_and_no_thrust():
@@ -149,7 +179,7 @@ def test_the_kernel_runs_inside_other_compiled_code():
     @njit
     def loop(rows, lo, hi, demand, rho):
         n = rows.shape[1]
-        w = np.empty((kernels.work_rows(n), n))
+        w = np.empty((kernels.work_rows(n, rows.shape[0]), n))
         iw = np.empty((2, n), dtype=np.int64)
         out = np.empty((demand.shape[0], n))
         weights = np.array([1.0, 3.0, 3.0, 3.0])
@@ -191,3 +221,34 @@ def test_bad_input_gets_one_line_errors():
         alloc([40.0, 0, 0, 0], np.ones(5))
     with pytest.raises(DimensionError, match=r"demand"):
         alloc([40.0, 0, 0])
+
+
+def test_a_vehicle_that_can_push_sideways_holds_its_lateral_force():
+    """The hextilt (tilted rotors, rank 6): healthy, its commands are the least-norm ones;
+    after a 50 % loss of any rotor in hover the lateral force stays the healthy vehicle's,
+    where the four-row allocation lets it grow to about 3 N (docs/allocation.md)."""
+    from aero_pin.control.allocation import holds_lateral
+    from aero_pin.robot import load_hextilt
+
+    robot = load_hextilt()
+    lo, hi = robot.thrust_limits_n
+    held = FaultAwareAllocation(robot.allocation, (lo, hi))
+    free = FaultAwareAllocation(robot.allocation, (lo, hi), lateral="free")
+    assert held.holds_lateral and not free.holds_lateral
+    rows4 = robot.allocation[[2, 3, 4, 5]]
+    v = np.array([robot.total_mass_kg * robot.gravity_m_s2, 0.05, -0.03, 0.01])
+    np.testing.assert_allclose(held(v).thrusts_n, np.linalg.pinv(rows4) @ v, atol=1e-10)
+    healthy_lateral = robot.allocation[[0, 1]] @ np.linalg.pinv(rows4) @ v
+    for k in range(6):
+        rho = np.ones(6)
+        rho[k] = 0.5
+        a, b = held(v, rho), free(v, rho)
+        np.testing.assert_allclose(a.achieved, v, atol=1e-9)
+        np.testing.assert_allclose(a.lateral_n, healthy_lateral, atol=1e-9)
+        assert np.linalg.norm(b.lateral_n - healthy_lateral) > 1.0  # the four rows let it go
+    coplanar = load_robot().allocation
+    assert not holds_lateral(coplanar) and holds_lateral(robot.allocation)
+    with pytest.raises(ConfigError, match=r"lateral = 'hold': .*cannot push sideways"):
+        holds_lateral(coplanar, "hold")
+    with pytest.raises(ConfigError, match=r"lateral = 'sideways'; allowed: auto, free, hold"):
+        holds_lateral(coplanar, "sideways")

@@ -15,6 +15,15 @@ commands ``c`` (n,) [N] lie in ``[t_min, t_max]`` and, with ``B = A4 diag(rho)``
   ``mixAirmodeDisabled``: roll, pitch and thrust mixed first, yaw added last and the only
   axis reduced when it saturates), solved here as a least-squares problem instead of by
   scaling.
+
+A vehicle whose rotors can also push sideways on their own (tilted rotors: the allocation has
+rank 6) makes a lateral force with every command, which the cascade, steering by tilt, does not
+ask for. Redistributing thrust after a loss changes it: on the hextilt a 50 % loss of one
+rotor moves it by up to 3 N (a sixth of the weight) against 1 N with the fault-blind
+commands. With ``lateral = "hold"`` (the default ``"auto"`` on such a vehicle) the lateral
+force ``(fx, fy)`` is two more rows, held at what the healthy vehicle's least-norm commands
+make for the same demand (``A_xy pinv(A4) v``, so a healthy vehicle gets its least-norm
+commands still), at the lowest priority: after yaw.
 """
 
 from __future__ import annotations
@@ -49,6 +58,39 @@ def check_allocation(name: object) -> str:
 DEFAULT_LEVELS = (0, 0, 0, 1)
 """Priority level of U_z, tau_x, tau_y, tau_z: thrust, roll and pitch first, yaw last."""
 
+LATERAL_MODES = ("auto", "free", "hold")
+"""What the allocation does with the lateral force (module docstring): ``free`` leaves it,
+``hold`` holds it at the healthy least-norm commands' (needs rank 6 and 6 or more rotors),
+``auto`` holds it when the allocation has rank 6."""
+
+LATERAL_ROWS = (0, 1)
+"""The allocation rows of the lateral force (fx, fy)."""
+
+RANK_RTOL = 1e-9
+"""Singular values below this fraction of the largest count as zero (the rank-6 test)."""
+
+
+def holds_lateral(allocation: np.ndarray, lateral: str = "auto") -> bool:
+    """Whether the fault-aware allocation of ``allocation`` (6, n) holds the lateral force
+    (:data:`LATERAL_MODES`).
+
+    Raises:
+        ConfigError: an unknown mode, or ``"hold"`` on a vehicle that cannot hold it.
+    """
+    if lateral not in LATERAL_MODES:
+        raise ConfigError(f"lateral = {lateral!r}; allowed: {', '.join(LATERAL_MODES)}")
+    scale = max(float(np.abs(allocation[list(PAPER_ROWS[1:])]).max()), 1e-300)
+    rows = allocation * np.array([1.0, 1.0, 1.0] + [1.0 / scale] * 3)[:, None]
+    sv = np.linalg.svd(rows, compute_uv=False)
+    full = allocation.shape[1] >= 6 and int(np.sum(sv > RANK_RTOL * sv[0])) == 6
+    if lateral == "hold" and not full:
+        raise ConfigError(
+            "lateral = 'hold': this vehicle's rotors cannot push sideways on their own "
+            "(the allocation's rank is below 6); use 'free' or 'auto'"
+        )
+    return full if lateral == "auto" else lateral == "hold"
+
+
 MAX_ROTORS = 12
 """The active-set solver is meant for small n (its cost grows as n^3 per iteration)."""
 
@@ -60,12 +102,14 @@ class AllocationResult:
     Attributes:
         thrusts_n: the commands (n,) [N], inside the limits.
         achieved: ``B c``: (U_z, tau_x, tau_y, tau_z) the commands produce (4,) [N, N m].
+        lateral_n: the lateral force (fx, fy) they produce (2,) [N].
         converged: every stage of the solver converged (else ``thrusts_n`` is still inside
             the box and keeps what the earlier stages achieved).
     """
 
     thrusts_n: np.ndarray
     achieved: np.ndarray
+    lateral_n: np.ndarray
     converged: bool
 
 
@@ -83,6 +127,9 @@ class FaultAwareAllocation:
         weights: per-row weights inside a level (4,); default ``(1, 1/L, 1/L, 1/L)``.
         preferred_n: the commands to stay nearest when the demand is reachable (n,) [N];
             default 0 (least norm).
+        lateral: :data:`LATERAL_MODES` (module docstring); ``"auto"`` holds the lateral
+            force on a vehicle that can, at the level after the last of ``levels``, weight
+            1 per N.
 
     Raises:
         DimensionError: shapes that disagree, or n outside 4..12.
@@ -97,6 +144,7 @@ class FaultAwareAllocation:
         levels: tuple[int, ...] = DEFAULT_LEVELS,
         weights: object = None,
         preferred_n: object = None,
+        lateral: str = "auto",
     ) -> None:
         a = real_array("allocation", allocation)
         if a.ndim != 2 or a.shape[0] != 6 or not 4 <= a.shape[1] <= MAX_ROTORS:
@@ -127,6 +175,17 @@ class FaultAwareAllocation:
         self.preferred = (
             np.zeros(n) if preferred_n is None else real_vector("preferred_n", preferred_n, n)
         )
+        self.lateral_rows = np.ascontiguousarray(a[list(LATERAL_ROWS)])
+        self.holds_lateral = holds_lateral(a, lateral)
+        self.lateral_map = self.lateral_rows @ np.linalg.pinv(self.rows)
+        """(2, 4): the lateral force of the healthy least-norm commands per demand."""
+        if self.holds_lateral:
+            self.solved_rows = np.ascontiguousarray(np.vstack([self.rows, self.lateral_rows]))
+            self.solved_levels = np.r_[self.levels, [self.levels.max() + 1] * 2]
+            self.solved_weights = np.r_[self.weights, 1.0, 1.0]
+        else:
+            self.solved_rows, self.solved_levels = self.rows, self.levels
+            self.solved_weights = self.weights
 
     @property
     def n_rotors(self) -> int:
@@ -143,17 +202,28 @@ class FaultAwareAllocation:
             raise ConfigError(f"effectiveness = {rho.tolist()}; each rotor's must be in [0, 1]")
         return np.ascontiguousarray(rho)
 
+    def targets(self, demand: np.ndarray) -> np.ndarray:
+        """The solved rows' targets (N, 4 or 6) for demands (N, 4) [N, N m]: the demands,
+        then, when the lateral force is held, the healthy least-norm commands' [N]."""
+        if not self.holds_lateral:
+            return np.ascontiguousarray(demand)
+        return np.ascontiguousarray(np.hstack([demand, demand @ self.lateral_map.T]))
+
+    def _solve(self, demand: np.ndarray, rho: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return kernels.allocate_batch(
+            self.solved_rows, rho, self.t_min, self.t_max, self.targets(demand),
+            self.solved_weights, self.solved_levels, self.preferred,
+        )  # fmt: skip
+
     def __call__(self, demand: object, effectiveness: object = None) -> AllocationResult:
         """Commands for one demand (U_z, tau_x, tau_y, tau_z) (4,) [N, N m] and the rotors'
         effectiveness (n,) [0..1] (default: all healthy)."""
         v = real_vector("demand", demand, 4)
         rho = self._effectiveness(effectiveness, (self.n_rotors,))
-        out, status = kernels.allocate_batch(
-            self.rows, rho[None, :], self.t_min, self.t_max, v[None, :], self.weights,
-            self.levels, self.preferred,
-        )  # fmt: skip
+        out, status = self._solve(v[None, :], rho[None, :])
         achieved = (self.rows * rho[None, :]) @ out[0]
-        return AllocationResult(out[0], achieved, bool(status[0] == kernels.STATUS_OK))
+        lateral = (self.lateral_rows * rho[None, :]) @ out[0]
+        return AllocationResult(out[0], achieved, lateral, bool(status[0] == kernels.STATUS_OK))
 
     def batch(self, demand: object, effectiveness: object = None) -> np.ndarray:
         """Commands (N, n) [N] for demands (N, 4) and effectiveness (N, n) (default healthy)."""
@@ -161,8 +231,4 @@ class FaultAwareAllocation:
         if v.ndim != 2 or v.shape[1] != 4 or not np.all(np.isfinite(v)):
             raise DimensionError(f"demand has shape {v.shape}; need (N, 4) finite values")
         rho = self._effectiveness(effectiveness, (v.shape[0], self.n_rotors))
-        out, _ = kernels.allocate_batch(
-            self.rows, rho, self.t_min, self.t_max, np.ascontiguousarray(v), self.weights,
-            self.levels, self.preferred,
-        )  # fmt: skip
-        return out
+        return self._solve(v, rho)[0]

@@ -1,8 +1,9 @@
 """Compiled fault-aware allocation: bounded least squares by priority level (docs/allocation.md).
 
-Given the (4, n) rows ``A4`` of the allocation (U_z, tau_x, tau_y, tau_z), the effectiveness
-``rho`` (n,), the command limits ``[t_min, t_max]`` (n,) [N] and a demand ``v`` (4,), the
-commands ``c`` are found in stages, with ``B = A4 diag(rho)``:
+Given the (m, n) rows ``A4`` of the allocation (U_z, tau_x, tau_y, tau_z, and on a vehicle
+that holds its lateral force fx, fy: m = 4 or 6), the effectiveness ``rho`` (n,), the command
+limits ``[t_min, t_max]`` (n,) [N] and the rows' targets ``v`` (m,), the commands ``c`` are
+found in stages, with ``B = A4 diag(rho)``:
 
 1. for each priority level in increasing order (default: U_z, tau_x, tau_y at level 0, tau_z
    at level 1), ``min || W_l (B_l c - v_l) ||^2`` over the box, with the rows of earlier
@@ -12,7 +13,7 @@ commands ``c`` are found in stages, with ``B = A4 diag(rho)``:
 This is lexicographic, not weighted: a lower level never gives up any of a higher one. When
 ``v`` is reachable, stage 1 achieves it exactly and stage 2 returns the reachable commands
 nearest ``p``; so when ``B`` has full row rank and the solution of ``B c = v`` nearest ``p``,
-``p + B^T (B B^T)^-1 (v - B p)`` (a 4 x 4 Cholesky solve), lies in the box, that is the
+``p + B^T (B B^T)^-1 (v - B p)`` (an m x m Cholesky solve), lies in the box, that is the
 answer, and the stages are skipped (:func:`_exact_nearest`: the common case of a demand the
 rotors can meet, at a fraction of the stages' cost). Each stage is a primal active-set
 method on the box (feasible from its start: the previous stage's answer), whose subproblems
@@ -28,7 +29,10 @@ import numpy as np
 from numba import njit
 
 N_ROWS = 4
-"""U_z, tau_x, tau_y, tau_z."""
+"""U_z, tau_x, tau_y, tau_z: the rows every allocation has."""
+
+MAX_ROWS = 6
+"""With the lateral force fx, fy of a vehicle that can hold it (rank 6: tilted rotors)."""
 
 JACOBI_SWEEPS = 40
 """Sweeps of the one-sided Jacobi SVD (it converges in about 6 for these sizes)."""
@@ -42,11 +46,6 @@ STEP_RTOL = 1e-13
 MULTIPLIER_RTOL = 1e-11
 """A bound is released when its multiplier has the wrong sign by more than this, relative."""
 
-# rows of the float work array (each n wide)
-B0, E0, M0, U1, V1 = 0, 4, 8, 12, 16
-VEC = 20  # vectors: d, r, delta, g, lam, s1, s2
-D_, R_, DELTA, G_, LAM, S1, S2 = range(VEC, VEC + 7)
-P0 = VEC + 7
 STATUS_OK, STATUS_ITERATIONS = 0, 1
 
 EXACT_PIVOT_RTOL = 1e-8
@@ -55,9 +54,21 @@ diagonal entry (``B``'s condition number below 1e4), else the stages solve it.""
 
 
 @njit(cache=True)
-def work_rows(n):
-    """Rows of the float work array for ``n`` rotors (each row ``n`` wide, ``n >= 4``)."""
-    return P0 + 3 * n
+def layout(m):
+    """The float work array's row offsets for ``m`` allocation rows (each row ``n`` wide):
+    ``(B0, E0, M0, U1, V1, D_, R_, DELTA, G_, LAM, S1, S2, P0)``. B0, E0, M0, U1 and V1 are
+    blocks of ``m`` rows (the scaled rows, the held rows, a level's rows, the first Jacobi's
+    vectors and rotations); D_ to S2 one row each; P0 the start of ``3 n`` rows."""
+    vec = 5 * m
+    return (0, m, 2 * m, 3 * m, 4 * m, vec, vec + 1, vec + 2, vec + 3, vec + 4, vec + 5,
+            vec + 6, vec + 7)  # fmt: skip
+
+
+@njit(cache=True)
+def work_rows(n, m):
+    """Rows of the float work array for ``n`` rotors and ``m`` allocation rows (each row ``n``
+    wide, ``n >= m``)."""
+    return layout(m)[12] + 3 * n
 
 
 @njit(cache=True)
@@ -115,10 +126,12 @@ def _jacobi(cols, ncols, length, v, s, reference):
 
 
 @njit(cache=True)
-def _stage(w, iw, n, m_rows, m_e, least_distance, lo, hi, c, scale):
+def _stage(w, iw, n, m, m_rows, m_e, least_distance, lo, hi, c, scale):
     """One stage: ``min ||M c - d||^2`` (``M`` = work rows M0.., ``d`` = row D_; with
     ``least_distance`` M = I and d = the preferred point) over the box, the ``m_e`` rows E0..
-    held at their values at the start ``c``. Returns True when it converged."""
+    held at their values at the start ``c`` (:func:`layout` of ``m`` rows). Returns True when
+    it converged."""
+    _, E0, M0, U1, V1, D_, R_, DELTA, G_, LAM, S1, S2, P0 = layout(m)
     bound = iw[0]
     free = iw[1]
     for j in range(n):
@@ -259,14 +272,15 @@ def _stage(w, iw, n, m_rows, m_e, least_distance, lo, hi, c, scale):
 
 
 @njit(cache=True)
-def _exact_nearest(w, n, demand, preferred, t_min, t_max, c):
-    """The solution of ``B c = demand`` (``B`` in work rows B0..) nearest ``preferred``, when
-    ``B`` has full row rank (:data:`EXACT_PIVOT_RTOL`) and it lies in ``[t_min, t_max]``: into
-    ``c``, True. Else False, ``c`` untouched. Works in rows U1 (``B B^T`` and its Cholesky
-    factor, 4 x 4), R_ and S1."""
-    g, y, candidate = w[U1 : U1 + N_ROWS], w[R_], w[S1]
+def _exact_nearest(w, n, m, demand, preferred, t_min, t_max, c):
+    """The solution of ``B c = demand`` (``B`` in work rows B0.., ``m`` rows) nearest
+    ``preferred``, when ``B`` has full row rank (:data:`EXACT_PIVOT_RTOL`) and it lies in
+    ``[t_min, t_max]``: into ``c``, True. Else False, ``c`` untouched. Works in rows U1
+    (``B B^T`` and its Cholesky factor, m x m), R_ and S1."""
+    B0, _, _, U1, _, _, R_, _, _, _, S1, _, _ = layout(m)
+    g, y, candidate = w[U1 : U1 + m], w[R_], w[S1]
     largest = 0.0
-    for i in range(N_ROWS):
+    for i in range(m):
         total = demand[i]
         for j in range(n):
             total -= w[B0 + i, j] * preferred[j]
@@ -277,30 +291,30 @@ def _exact_nearest(w, n, demand, preferred, t_min, t_max, c):
                 total += w[B0 + i, j] * w[B0 + k, j]
             g[i, k] = total
         largest = max(largest, g[i, i])
-    for i in range(N_ROWS):  # B B^T = L L^T, L in the lower triangle
+    for i in range(m):  # B B^T = L L^T, L in the lower triangle
         for k in range(i + 1):
             total = g[i, k]
-            for m in range(k):
-                total -= g[i, m] * g[k, m]
+            for q in range(k):
+                total -= g[i, q] * g[k, q]
             if i == k:
                 if not total > EXACT_PIVOT_RTOL * largest:
                     return False
                 g[i, i] = np.sqrt(total)
             else:
                 g[i, k] = total / g[k, k]
-    for i in range(N_ROWS):  # L z = y, then L^T z = z, in y
+    for i in range(m):  # L z = y, then L^T z = z, in y
         total = y[i]
-        for m in range(i):
-            total -= g[i, m] * y[m]
+        for q in range(i):
+            total -= g[i, q] * y[q]
         y[i] = total / g[i, i]
-    for i in range(N_ROWS - 1, -1, -1):
+    for i in range(m - 1, -1, -1):
         total = y[i]
-        for m in range(i + 1, N_ROWS):
-            total -= g[m, i] * y[m]
+        for q in range(i + 1, m):
+            total -= g[q, i] * y[q]
         y[i] = total / g[i, i]
     for j in range(n):
         total = preferred[j]
-        for i in range(N_ROWS):
+        for i in range(m):
             total += w[B0 + i, j] * y[i]
         if not t_min[j] <= total <= t_max[j]:
             return False
@@ -315,70 +329,73 @@ def allocate_into(rows, rho, t_min, t_max, demand, weights, priority, preferred,
     """Fault-aware commands into ``c`` (n,) [N] (module docstring).
 
     Args:
-        rows: the allocation's U_z, tau_x, tau_y, tau_z rows (4, n).
+        rows: the allocation's rows (m, n): U_z, tau_x, tau_y, tau_z, and optionally the
+            lateral force fx, fy (m = 4 or 6, ``n >= m``).
         rho: effectiveness (n,) [0..1].
         t_min, t_max: command limits (n,) [N].
-        demand: (U_z, tau_x, tau_y, tau_z) (4,) [N, N m].
-        weights: per-row weights inside a level (4,) [1/N, 1/(N m)].
-        priority: per-row level (4,), integers; lower levels first.
+        demand: the rows' targets (m,) [N, N m].
+        weights: per-row weights inside a level (m,) [1/N, 1/(N m)].
+        priority: per-row level (m,), integers; lower levels first.
         preferred: the commands the last stage moves nearest to (n,) [N].
-        c: output (n,); w: float work (:func:`work_rows` (n), n); iw: int work (2, n).
+        c: output (n,); w: float work (:func:`work_rows` (n, m), n); iw: int work (2, n).
 
     Returns:
         0 when every stage converged, 1 when one stopped at its iteration cap (``c`` is
         still inside the box and meets what the earlier stages achieved).
     """
+    m = rows.shape[0]
     n = rows.shape[1]
+    B0, E0, M0, _, _, D_, _, _, _, _, _, _, _ = layout(m)
     status = STATUS_OK
     scale = 1.0
     for j in range(n):
         scale = max(scale, abs(t_min[j]), abs(t_max[j]))
         c[j] = min(max(preferred[j], t_min[j]), t_max[j])
-    for i in range(N_ROWS):
+    for i in range(m):
         for j in range(n):
             w[B0 + i, j] = rows[i, j] * rho[j]
-    if _exact_nearest(w, n, demand, preferred, t_min, t_max, c):
+    if _exact_nearest(w, n, m, demand, preferred, t_min, t_max, c):
         return status
     m_e = 0
     level = -1
     while True:
         nxt = -1
-        for i in range(N_ROWS):  # the next level above ``level``
+        for i in range(m):  # the next level above ``level``
             if priority[i] > level and (nxt < 0 or priority[i] < nxt):
                 nxt = priority[i]
         if nxt < 0:
             break
         level = nxt
         m_rows = 0
-        for i in range(N_ROWS):
+        for i in range(m):
             if priority[i] == level:
                 for j in range(n):
                     w[M0 + m_rows, j] = weights[i] * w[B0 + i, j]
                 w[D_, m_rows] = weights[i] * demand[i]
                 m_rows += 1
-        if not _stage(w, iw, n, m_rows, m_e, False, t_min, t_max, c, scale):
+        if not _stage(w, iw, n, m, m_rows, m_e, False, t_min, t_max, c, scale):
             status = STATUS_ITERATIONS
-        for i in range(N_ROWS):  # hold this level's rows where it left them: later steps
+        for i in range(m):  # hold this level's rows where it left them: later steps
             if priority[i] == level:  # move only in the null space of the held rows
                 for j in range(n):
                     w[E0 + m_e, j] = w[B0 + i, j]
                 m_e += 1
     for j in range(n):
         w[D_, j] = preferred[j]
-    if not _stage(w, iw, n, 0, m_e, True, t_min, t_max, c, scale):
+    if not _stage(w, iw, n, m, 0, m_e, True, t_min, t_max, c, scale):
         status = STATUS_ITERATIONS
     return status
 
 
 @njit(cache=True)
 def allocate_batch(rows, rho, t_min, t_max, demand, weights, priority, preferred):
-    """:func:`allocate_into` for N demands (N, 4) and effectiveness (N, n): commands (N, n)
+    """:func:`allocate_into` for N demands (N, m) and effectiveness (N, n): commands (N, n)
     and the statuses (N,)."""
     n_samples = demand.shape[0]
     n = rows.shape[1]
     out = np.empty((n_samples, n))
     status = np.empty(n_samples, dtype=np.int64)
-    w = np.empty((work_rows(n), n))
+    w = np.empty((work_rows(n, rows.shape[0]), n))
     iw = np.empty((2, n), dtype=np.int64)
     for b in range(n_samples):
         status[b] = allocate_into(

@@ -408,7 +408,7 @@ def allocate_at(c, known, thrust, v, inside, out):
     allocation.allocate_into(
         c[INPUTS : INPUTS + 4, :n_rotors], known, c[T_MIN, :n_rotors], c[T_MAX, :n_rotors],
         demand, c[ALLOCATION, WEIGHTS : WEIGHTS + 4], levels, np.zeros(n_rotors), out,
-        np.empty((allocation.work_rows(n_rotors), n_rotors)),
+        np.empty((allocation.work_rows(n_rotors, 4), n_rotors)),
         np.empty((2, n_rotors), dtype=np.int64),
     )  # fmt: skip
 
