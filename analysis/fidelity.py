@@ -26,6 +26,7 @@ from aero_pin.analysis.progress import Progress
 from aero_pin.analysis.report_html import write_report_html
 from aero_pin.analysis.workers import add_workers_argument
 from aero_pin.cli import Command
+from aero_pin.control.allocation import ALLOCATIONS, check_allocation
 from aero_pin.io import atomic_write_json, atomic_write_text
 from aero_pin.metrics import metric_gaps, result_metrics, rms_error_after, rotor_saturation
 from aero_pin.params import CHANNELS
@@ -208,10 +209,18 @@ def study_key(scenario: str, controller: str, observer: str) -> str:
     return str(RunKey(scenario, controller, observer))
 
 
-def _study(robot: AerialRobot, scenarios: tuple[str, ...], duration_s: float | None):
+def _study(
+    robot: AerialRobot,
+    scenarios: tuple[str, ...],
+    duration_s: float | None,
+    allocation: str = "pinv",
+):
     """``(scenarios by name, cases, specs)``: the study's (scenario, controller, observer)
-    cases and their runs, one per plant of :data:`PLANTS`, in order; checked first."""
+    cases and their runs, one per plant of :data:`PLANTS`, in order; checked first. The
+    rotorcraft plants allocate with ``allocation``; the paper plant, which has no rotors,
+    with its own least-norm inverse."""
     require_flyable(robot, "the fidelity study")
+    check_allocation(allocation)
     loaded = {}
     for name in scenarios:
         scenario = load_scenario(name)
@@ -232,6 +241,7 @@ def _study(robot: AerialRobot, scenarios: tuple[str, ...], duration_s: float | N
             controller,
             observer,
             robot,
+            allocation=allocation if plant != "paper" else "pinv",
         )  # fmt: skip
         for name, controller, observer in cases
         for plant in PLANTS
@@ -240,11 +250,14 @@ def _study(robot: AerialRobot, scenarios: tuple[str, ...], duration_s: float | N
 
 
 def fidelity_specs(
-    robot: AerialRobot, scenarios: tuple[str, ...] = SCENARIOS, duration_s: float | None = None
+    robot: AerialRobot,
+    scenarios: tuple[str, ...] = SCENARIOS,
+    duration_s: float | None = None,
+    allocation: str = "pinv",
 ) -> list:
     """The runs :func:`write_fidelity` makes (with ``variants``, the controller variants'
     too), for starting them early (:func:`aero_pin.sim.parallel.submit_specs`)."""
-    return _study(robot, scenarios, duration_s)[2] + variant_specs(robot)[1]
+    return _study(robot, scenarios, duration_s, allocation)[2] + variant_specs(robot)[1]
 
 
 def write_fidelity(
@@ -255,6 +268,7 @@ def write_fidelity(
     robot: AerialRobot | None = None,
     variants: bool = True,
     client=None,
+    allocation: str = "pinv",
 ) -> dict:
     """Run the study; write ``fidelity.json`` and the figures; return the in-memory study.
 
@@ -263,10 +277,11 @@ def write_fidelity(
     observer / feed-forward comparison on the multibody plant
     (:mod:`aero_pin.analysis.controller_variants`, ``controller_variants.json``).
     ``client``: a ``distributed.Client`` whose workers run the simulations (all of them at
-    once; the numbers are the same as run here).
+    once; the numbers are the same as run here). ``allocation``: the rotorcraft plants'
+    (``pinv``, the paper's, or ``fault-aware``: :mod:`aero_pin.control.allocation`).
     """
     robot = robot or load_robot()
-    loaded, cases, specs = _study(robot, scenarios, duration_s)
+    loaded, cases, specs = _study(robot, scenarios, duration_s, allocation)
     study, figures = {}, []
     done = iter_runs(specs, robot, client, progress)  # a case's figures while the next run
     for name, controller, observer in cases:
@@ -291,6 +306,7 @@ def write_fidelity(
         "paper_plant": PAPER_MODEL_NOTE,
         "scenarios": {name: scenario_document(s) for name, s in loaded.items()},
         "plants": list(PLANTS),
+        "allocation": allocation,
         "vehicle_preset": {
             "name": VEHICLE_PRESET,
             "description": PRESETS[VEHICLE_PRESET]["description"],
@@ -334,13 +350,22 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
     add_robot_arguments(parser)
     add_workers_argument(parser, "the study's runs")
     parser.add_argument("--out", required=True, type=Path, help="output folder")
+    parser.add_argument(
+        "--allocation",
+        choices=ALLOCATIONS,
+        default="pinv",
+        help="the rotorcraft plants' allocation (default pinv, the paper's; fault-aware: "
+        "knows each rotor's effectiveness after a detection delay)",
+    )
 
 
 def _run(args: argparse.Namespace) -> int:
     progress = Progress()
     robot = robot_from_args(args)
     with local_client(args.workers) as client:
-        fidelity = write_fidelity(args.out, progress, robot=robot, client=client)
+        fidelity = write_fidelity(
+            args.out, progress, robot=robot, client=client, allocation=args.allocation
+        )
     write_report_html(
         atomic_write_text(args.out / "report.md", fidelity_report(fidelity["document"]))
     )

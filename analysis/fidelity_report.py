@@ -379,7 +379,13 @@ def fidelity_body(
         preset=f"`{preset['name']}`: {preset['description']}",
     )
     robot = f"**{document['robot']}** ({document['robot_origin']})"
-    return f"""Robot: {robot}. The scenarios, as the runs read them:
+    allocation = document.get("allocation", "pinv")
+    allocated = (
+        "the paper's least-norm allocation"
+        if allocation == "pinv"
+        else f"the `{allocation}` allocation on the rotorcraft plants"
+    )
+    return f"""Robot: {robot}; {allocated}. The scenarios, as the runs read them:
 
 {scenario_lines(document)}
 

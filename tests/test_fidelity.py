@@ -184,3 +184,25 @@ def test_the_fidelity_commands_report_reads_the_study(fidelity):
     assert "**Conclusion.** On the multibody plant, NFTSMC + FTO" in text
     assert all(f"]({name})" in text for name in doc["figures"])
     assert holes(text) == []
+
+
+def test_the_study_flies_the_allocation_asked_for_on_every_plant_with_rotors(robot):
+    from aero_pin.analysis.fidelity import fidelity_specs
+
+    specs = fidelity_specs(robot, ("paper-exp2",), 1.0, "fault-aware")
+    study = [s for s in specs if s.scenario.name == "paper-exp2"]
+    assert {s.plant for s in study} == set(PLANTS)
+    for spec in study:
+        assert spec.allocation == ("pinv" if spec.plant == "paper" else "fault-aware")
+
+
+@ON_ONE_WORKER
+def test_the_report_names_the_allocation(fidelity):
+    from aero_pin.analysis.fidelity import fidelity_report
+
+    out, _ = fidelity
+    doc = json.loads((out / "fidelity.json").read_text())
+    assert doc["allocation"] == "pinv"
+    assert "; the paper's least-norm allocation." in fidelity_report(doc)
+    doc["allocation"] = "fault-aware"
+    assert "; the `fault-aware` allocation on the rotorcraft plants." in fidelity_report(doc)
