@@ -1,7 +1,7 @@
 """The constants of one rotorcraft run, as the compiled loop reads them: :class:`RotorcraftModel`.
 
 Each rotorcraft plant builds its own (:meth:`aero_pin.plants.rotorcraft.RotorcraftPlant.loop_model`)
-from the physics it implements; :func:`aero_pin.kernels.rotorcraft_generator.pack_model` packs
+from the physics it implements; :func:`aero_pin.kernels.loop_layout.pack_model` packs
 it for the kernels (docs/design.md 4.11).
 """
 
@@ -29,7 +29,7 @@ class RotorcraftModel:
 
     Each plant builds its own (:meth:`RotorcraftPlant.loop_model`) from the physics it
     implements; the compiled loop packs it for its kernels
-    (:func:`aero_pin.kernels.rotorcraft_generator.pack_model`) and reads nothing else of the
+    (:func:`aero_pin.kernels.loop_layout.pack_model`) and reads nothing else of the
     plant but its public Pinocchio calls. Arrays are read-only.
 
     Attributes:

@@ -29,6 +29,7 @@ import pinocchio as pin
 
 from aero_pin.exceptions import ConfigError, DimensionError
 from aero_pin.kernels import lie_group
+from aero_pin.kernels import loop_layout as layout
 from aero_pin.kernels import rotorcraft_generator as kernels
 from aero_pin.kernels.observers import NONE as NO_OBSERVER
 from aero_pin.kernels.pose import POSE_SIZE
@@ -137,11 +138,11 @@ class Chunks:
         self._stand_ins_known = np.ones((self.size, n))
         self._no_additive = np.zeros((self.size, 0, 1, 6))
 
-    def at(self, k_first: int) -> kernels.LoopChunk:
+    def at(self, k_first: int) -> layout.LoopChunk:
         """The chunks starting at step ``k_first``; a stand-in has the full chunk length."""
         return self._chunk(lambda table: table.chunk(k_first), self.size, k_first)
 
-    def one(self, k: int) -> kernels.LoopChunk:
+    def one(self, k: int) -> layout.LoopChunk:
         """The one-step chunk of step ``k`` (the rows :meth:`StageTable.stages` gives)."""
         return self._chunk(lambda table: table.stages(k)[None], 1, k)
 
@@ -151,7 +152,7 @@ class Chunks:
             return self._stand_ins_known[:count]
         return self.known.block(k_first, count)
 
-    def _chunk(self, read, size: int, k_first: int) -> kernels.LoopChunk:
+    def _chunk(self, read, size: int, k_first: int) -> layout.LoopChunk:
         tables = self.tables
         out = {"arm": read(tables["arm"])}
         for name, stand_in in self._stand_ins.items():
@@ -174,7 +175,7 @@ class Chunks:
                     f"has {self.n_batch} members; give one noise seed per member"
                 )
             out["additive"] = additive
-        return kernels.LoopChunk(**out, known_rho=self._known(k_first, len(out["arm"])))
+        return layout.LoopChunk(**out, known_rho=self._known(k_first, len(out["arm"])))
 
 
 class MemberStage(NamedTuple):
@@ -201,13 +202,13 @@ class Pauses:
     """The data record's arrays as the plant's pause calls see them, member by member.
 
     Attributes:
-        data: the :class:`~aero_pin.kernels.rotorcraft_generator.LoopData`.
+        data: the :class:`~aero_pin.kernels.loop_layout.LoopData`.
         rows: each Pinocchio result's per-member rows (:func:`result_rows`; None: read in
             place), by the name :meth:`RotorcraftPlant.result_buffers` gives.
         configs: each member's stage configurations.
     """
 
-    def __init__(self, data: kernels.LoopData, rows: dict[str, list]) -> None:
+    def __init__(self, data: layout.LoopData, rows: dict[str, list]) -> None:
         self.data = data
         self.rows = rows
         n = data.Q.shape[0]
@@ -300,11 +301,11 @@ class PeriodRunner:
         self.model = model
         nv = plant.model.nv
         self.columns = signals.columns(model.n_arm, model.n_rotors)
-        ints, floats = kernels.pack_model(
+        ints, floats = layout.pack_model(
             model, self.columns, observer.code, law.code, law.has_feedforward
         )
         self.ints = ints
-        self.constants = kernels.LoopConstants(
+        self.constants = layout.LoopConstants(
             ints, floats, observer.constants, law.cascade_constants, model.allocation_t,
             model.inertia_kg_m2, model.input_allocation,
         )  # fmt: skip
@@ -317,14 +318,14 @@ class PeriodRunner:
         full = plant.robot.model
         n_full = full.nv if exact else 0
         Q = np.zeros((n_batch, plant.model.nq))
-        self.data = kernels.LoopData(
-            Q, np.zeros((n_batch, nv)), np.zeros((kernels.SIGNALS, n_batch, 6)),
+        self.data = layout.LoopData(
+            Q, np.zeros((n_batch, nv)), np.zeros((layout.SIGNALS, n_batch, 6)),
             np.zeros((n_batch, model.n_rotors)), np.array(law.reference, dtype=float),
             np.empty((n_batch, POSE_SIZE)), observer.state, law.params,
             np.array(law.told, dtype=float), np.empty((n_batch, 3, model.n_rotors)),
             np.zeros((n_batch, model.n_rotors)), np.empty((n_batch, 3, model.n_rotors)),
             np.empty((n_batch, 3, nv)),
-            np.zeros((n_batch, 3, 6)), np.zeros((n_batch, kernels.WORK_ROWS, nv)),
+            np.zeros((n_batch, 3, 6)), np.zeros((n_batch, layout.WORK_ROWS, nv)),
             results["ddq"], results["Minv"], Q.copy(), np.zeros((n_batch, n_full)),
             np.zeros((n_batch, n_full)),
             np.tile(pin.neutral(full), (n_batch, 1)) if exact else np.zeros((n_batch, 0)),
@@ -376,7 +377,7 @@ class PeriodRunner:
         every: int,
         first_row: int,
         check_every: int,
-        chunk: kernels.LoopChunk,
+        chunk: layout.LoopChunk,
         loop_event: Callable[[int, int], bool],
     ) -> bool:
         """Run samples ``self.k .. k_stop - 1`` (the rows of ``chunk``); returns whether

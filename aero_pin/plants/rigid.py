@@ -31,8 +31,9 @@ import pinocchio as pin
 from aero_pin.coupling.arm_motion import CycloidMotion
 from aero_pin.coupling.reaction import ArmReaction
 from aero_pin.disturbances import Disturbance, FaultModel, LumpedArmTerm
+from aero_pin.kernels.loop_layout import TOTAL
 from aero_pin.kernels.rotorcraft import FOLD_RIGID, RIGID_EXACT
-from aero_pin.kernels.rotorcraft_generator import RNEA, TOTAL
+from aero_pin.kernels.rotorcraft_generator import RNEA
 from aero_pin.params import CHANNELS, ChannelVehicle, VehicleParams
 from aero_pin.plants.period import CONFIG_ORIGIN, Buffers, Pauses
 from aero_pin.plants.rotorcraft import RotorcraftPlant, read_only

@@ -25,6 +25,7 @@ from aero_pin import interrupts
 from aero_pin.control.cascade import CascadeKernel
 from aero_pin.control.fault_detection import KnownEffectiveness
 from aero_pin.control.feedforward import FeedForward
+from aero_pin.kernels import loop_layout as layout
 from aero_pin.kernels import rotorcraft_generator as kernels
 from aero_pin.plants.period import LawBlock, ObserverBlock, PeriodRunner
 from aero_pin.plants.rotorcraft import RotorcraftPlant
@@ -99,11 +100,11 @@ def run_rotorcraft(
     for name, where in runner.columns.items():
         log.extra[name] = runner.data.log_extra[:, :, where]
     sig, ints = runner.data.sig, runner.ints
-    sig[kernels.TARGET] = target
+    sig[layout.TARGET] = target
     feedforward = parts.feedforward
     status = ""
-    X1, X2, W_FF, FF_ON = kernels.X1, kernels.X2, kernels.W_FF, kernels.FF_ON
-    seen = int(ints[kernels.MEAS])  # the rows the law sees (measured with sensing)
+    X1, X2, W_FF, FF_ON = layout.X1, layout.X2, layout.W_FF, layout.FF_ON
+    seen = int(ints[layout.MEAS])  # the rows the law sees (measured with sensing)
 
     def loop_event(event: int, k: int) -> bool:
         nonlocal status
