@@ -155,7 +155,7 @@ class Subclassed(NFTSMC):
 @pytest.mark.parametrize("lag", [None, RotorDynamics(0.02, 0.03)])
 def test_the_python_loop_gives_the_compiled_loops_bits(robot, lag):
     # with the rotor lag the cascade models its vehicle: the observer is told the lagged
-    # thrusts the allocation counts on (kernels.cascade.told_into)
+    # thrusts the allocation counts on (kernels.told_input.told_into)
     scenario = dataclasses.replace(hover(0.7, duration_s=0.7, onset_s=0.25), rotor_dynamics=lag)
     plant_name = "multibody" if lag is None else "vehicle"
     results = []

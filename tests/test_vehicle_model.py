@@ -26,6 +26,7 @@ from aero_pin.control.vehicle_model import (
 )
 from aero_pin.exceptions import ConfigError, SimulationDiverged, VehicleMarginWarning
 from aero_pin.kernels import cascade as kernels
+from aero_pin.kernels import told_input
 from aero_pin.observers import FiniteTimeObserver
 from aero_pin.plants.factory import make_plant
 from aero_pin.scenarios import load_scenario
@@ -43,7 +44,7 @@ def _constants(tau_s: float, delay: int) -> np.ndarray:
     n = 6
     rows = np.zeros((4, n))
     rows[0] = 1.0
-    row = kernels.vehicle_row(tau_s, delay, DT)
+    row = told_input.vehicle_row(tau_s, delay, DT)
     return kernels.pack_constants(
         np.full((n, 4), 0.1), rows, np.zeros(n), np.full(n, 15.0), 90.0, DT, 0.5, None, row
     )
@@ -56,13 +57,13 @@ def test_the_observer_is_told_the_lagged_command_exactly_d_periods_late(delay):
     # the model of sample k - d (of sample 0 before that)
     tau, a, b = 0.05, 2.0, 3.0
     c = _constants(tau, delay)
-    told = np.zeros((kernels.told_slots(c), 1, 6))
+    told = np.zeros((told_input.told_slots(c), 1, 6))
     level = np.zeros((1, 6))  # level attitude: U_z is along world z
     out = np.empty((1, 6))
     seen = []
     for k in range(40):
         thrusts = np.full((1, 6), a if k == 0 else b)
-        kernels.told_into(c, k, False, level, level, thrusts, told, out)
+        told_input.told_into(c, k, False, level, level, thrusts, told, out)
         seen.append(out[0, 2])
     model = [6 * a] + [6 * (b + (a - b) * math.exp(-k * DT / tau)) for k in range(1, 40)]
     expected = [model[max(k - delay, 0)] for k in range(40)]
@@ -73,11 +74,11 @@ def test_the_observer_is_told_the_lagged_command_exactly_d_periods_late(delay):
 def test_at_tau_the_told_input_has_covered_63_percent_of_a_step():
     tau = 0.02
     c = _constants(tau, 0)
-    told = np.zeros((kernels.told_slots(c), 1, 6))
+    told = np.zeros((told_input.told_slots(c), 1, 6))
     level, out = np.zeros((1, 6)), np.empty((1, 6))
-    kernels.told_into(c, 0, False, level, level, np.zeros((1, 6)), told, out)
+    told_input.told_into(c, 0, False, level, level, np.zeros((1, 6)), told, out)
     for k in range(1, round(tau / DT) + 1):
-        kernels.told_into(c, k, False, level, level, np.ones((1, 6)), told, out)
+        told_input.told_into(c, k, False, level, level, np.ones((1, 6)), told, out)
     # the step is applied from sample 1: at sample 1 + tau/dt - 1 the lag has run tau
     assert out[0, 2] / 6.0 == pytest.approx(1.0 - math.exp(-1.0), rel=1e-12)
 
@@ -86,7 +87,7 @@ def test_a_record_of_the_wrong_shape_is_refused():
     c = _constants(0.05, 3)
     level = np.zeros((1, 6))
     with pytest.raises(Exception, match="told-input record"):
-        kernels.told_into(c, 0, False, level, level, np.ones((1, 6)), np.zeros((2, 1, 6)), level)
+        told_input.told_into(c, 0, False, level, level, np.ones((1, 6)), np.zeros((2, 1, 6)), level)
 
 
 def test_the_phase_lag_and_the_time_scale_meet_their_formulas():

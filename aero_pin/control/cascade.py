@@ -77,6 +77,7 @@ from aero_pin.control.law import ControlLaw, has_kernel_law, inner_timings
 from aero_pin.control.vehicle_model import VehicleModel
 from aero_pin.exceptions import ConfigError, DimensionError
 from aero_pin.kernels import cascade as kernels
+from aero_pin.kernels import told_input
 from aero_pin.timing import Timing, require_timing
 
 PAPER_ROWS = [2, 3, 4, 5]
@@ -195,7 +196,7 @@ class CascadeState:
     ref_accel: np.ndarray
     k: int = 0
     told: np.ndarray | None = None
-    """With a vehicle model: the told-input record (:func:`aero_pin.kernels.cascade.told_into`)
+    """With a vehicle model: the told-input record (:func:`aero_pin.kernels.told_input.told_into`)
     and, in ``told_u``, what the last sample told the observer (N, 6)."""
     told_u: np.ndarray | None = None
 
@@ -204,7 +205,7 @@ class CascadeKernel(NamedTuple):
     """A cascade's compiled form: the channel law's kernel code and packed state (N, rows,
     6), the cascade's constant block (:mod:`aero_pin.kernels.cascade`) and the reference
     filter's start (3, N, 2): value, rate, acceleration [rad, rad/s, rad/s^2], the
-    told-input record's start (:func:`aero_pin.kernels.cascade.told_into`; one row of zeros
+    told-input record's start (:func:`aero_pin.kernels.told_input.told_into`; one row of zeros
     without a vehicle model), and the rotors' effectiveness the fault-aware allocation knows
     (None for the least-norm allocation; the loop tabulates it per chunk)."""
 
@@ -294,7 +295,7 @@ class CascadeLaw(ControlLaw):
         self.vehicle = None if vehicle is None or vehicle.is_ideal else vehicle
         row = None
         if self.vehicle is not None:
-            row = kernels.vehicle_row(
+            row = told_input.vehicle_row(
                 self.vehicle.actuator_time_constant_s, self.vehicle.delay_periods(self.timing), dt_s
             )
         n = self.allocation.shape[1]
@@ -343,7 +344,7 @@ class CascadeLaw(ControlLaw):
         e, e_dot, _ = self._errors(seed, x1, x2, target)
         told = None
         if self.vehicle is not None:
-            told = np.zeros((kernels.told_slots(self._constants), x1.shape[0], 6))
+            told = np.zeros((told_input.told_slots(self._constants), x1.shape[0], 6))
         return CascadeState(self.controller.init_state(e, e_dot), ref, zero, zero, told=told)
 
     def observer_input(self, state: CascadeState, u_virtual: np.ndarray) -> np.ndarray:
@@ -448,7 +449,7 @@ class CascadeLaw(ControlLaw):
         told, told_u = None, None
         if state.told is not None:
             told, told_u = state.told.copy(), np.empty_like(u_virtual)
-            kernels.told_into(
+            told_input.told_into(
                 self._constants, state.k, w is not None, x1 if w is None else w, x1, thrusts,
                 told, told_u, known,
             )  # fmt: skip

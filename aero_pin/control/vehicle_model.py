@@ -11,7 +11,7 @@ parameters). The cascade uses the same two numbers, docs/design.md 4.14:
    told the thrusts the rotors are modelled to make over each period (a first-order lag from
    the command, time constants up and down, averaged over the period) ``d`` periods back, ``d``
    the sensing delay: the input the measurement reflects
-   (:func:`aero_pin.kernels.cascade.told_into`).
+   (:func:`aero_pin.kernels.told_input.told_into`).
 2. **The bandwidth rule.** The attitude channels' local rate at the attitude tolerance,
    ``w_att`` (:func:`attitude_rate_rad_s`, the reading the cascade's filter rule makes of the
    position channels), must leave a phase margin to what the vehicle adds at that frequency:

@@ -40,16 +40,9 @@ limits (each in the first n columns), row :data:`SCALARS` the filter's designed 
 control period, the tilt limit, a flag for the tilt-acceleration limit and its roll and pitch
 values, row :data:`COUNT` the rotor count n (checked against the thrust arrays), and row
 :data:`VEHICLE` the vehicle model the cascade tells its observer through
-(:func:`told_into`; all zero when it has none), rows :data:`ALLOCATION` and :data:`LEVELS`
-the fault-aware allocation's switch, row weights and priority levels (all zero: the
-least-norm allocation).
-
-What the observer is told (:mod:`aero_pin.control.vehicle_model` states the model): with no
-vehicle model, the virtual inputs of the commanded thrusts (step 3 above); with one, those of
-the thrusts the rotors are modelled to make over the period (a first-order lag from the
-command, with its up and down time constants, averaged over the period), ``d`` periods back
-(the sensing delay), so that the input the observer integrates is the one the measurement it
-is given reflects.
+(:mod:`aero_pin.kernels.told_input`; all zero when it has none), rows :data:`ALLOCATION`
+and :data:`LEVELS` the fault-aware allocation's switch, row weights and priority levels (all
+zero: the least-norm allocation).
 """
 
 from __future__ import annotations
@@ -83,28 +76,11 @@ LIMIT = 4
 """Columns of the scalar row: filter_rad_s, dt_s, max_tilt_rad, 1.0 if the tilt-acceleration
 limit applies (else 0.0), then its roll and pitch values [rad/s^2]."""
 
-MODEL_ON = 0
-DECAY = 1
-DELAY = 2
-"""Columns of the vehicle row: 1.0 when the cascade has a vehicle model (else 0.0), the
-modelled input's decay over one period ``exp(-dt / tau)`` (0: no lag), and the sensing delay
-in periods ``d``."""
-
-
 FAULT_AWARE = 0
 WEIGHTS = 1
 """Columns of the allocation row: 1.0 for the fault-aware allocation (else 0.0), then the
 weights of U_z, tau_x, tau_y, tau_z inside a level; the levels row holds their priority
 levels (:mod:`aero_pin.kernels.allocation`)."""
-
-
-def vehicle_row(time_constant_s: float, delay_periods: int, dt_s: float) -> np.ndarray:
-    """The vehicle row's values (:data:`MODEL_ON` ..) for an actuator time constant [s]
-    (0: the input as commanded) and a delay of ``delay_periods`` control periods."""
-    row = np.zeros(3)
-    row[MODEL_ON], row[DELAY] = 1.0, float(delay_periods)
-    row[DECAY] = math.exp(-dt_s / time_constant_s) if time_constant_s > 0 else 0.0
-    return row
 
 
 def pack_constants(
@@ -127,7 +103,8 @@ def pack_constants(
         t_min, t_max: (n,) rotor limits [N] (or one number each).
         filter_rad_s, dt_s, max_tilt_rad: the filter's frequency, the period, the tilt limit.
         accel_limit: (2,) roll and pitch reference-acceleration limits, or None.
-        vehicle: the vehicle row (:func:`vehicle_row`), or None for no vehicle model.
+        vehicle: the vehicle row (:func:`aero_pin.kernels.told_input.vehicle_row`), or None for
+            no vehicle model.
         fault_aware: the fault-aware allocation's row weights (4,) and priority levels (4,),
             or None for the least-norm allocation.
     """
@@ -411,57 +388,6 @@ def allocate_at(c, known, thrust, v, inside, out):
         np.empty((allocation.work_rows(n_rotors), n_rotors)),
         np.empty((2, n_rotors), dtype=np.int64),
     )  # fmt: skip
-
-
-def told_slots(c: np.ndarray) -> int:
-    """Rows of a cascade's told-input record (:func:`told_into`): one for the modelled input,
-    then ``d + 1`` for the delay line."""
-    return 2 + int(c[VEHICLE, DELAY])
-
-
-@njit(cache=True)
-def told_into(c, k, has_w, w, x1, thrusts, told, out, known=None):
-    """What the observer is told after sample ``k`` (module docstring), into ``out`` (N, 6).
-
-    The virtual inputs of the commanded ``thrusts`` (N, n) [N] (plus the feed-forward ``w``
-    (N, 6) when ``has_w``) pass a first-order lag per channel, exact over the period with the
-    command held (``y <- u + (y - u) exp(-dt / tau)``, its value at the period's end, started
-    at the command at ``k == 0``), then a delay line of ``d`` periods.
-
-    With the fault-aware allocation, the thrusts are those it counts on (the commands times
-    the known effectiveness ``known`` (n,), :func:`virtual_input_at`).
-
-    Args:
-        c: the constant block, its :data:`VEHICLE` row set.
-        told: the record (:func:`told_slots`, N, 6), advanced in place: row 0 the modelled
-            input, rows 1 .. d + 1 the delay line, sample ``j`` in row ``1 + j mod (d + 1)``
-            (all of it filled with sample 0's at ``k == 0``).
-    """
-    n = x1.shape[0]
-    check_rows(thrusts, n, rotor_count(c))
-    check_rows(out, n, 6)
-    delay = int(c[VEHICLE, DELAY])
-    slots = delay + 1
-    if told.shape[0] != 1 + slots or told.shape[1] != n or told.shape[2] != 6:
-        raise DimensionError("the told-input record must be (d + 2, N, 6)")
-    decay = c[VEHICLE, DECAY]
-    command = np.empty(6)
-    for b in range(n):
-        virtual_input_at(c, b, has_w, w, x1, thrusts, command, known)
-        model = told[0, b]
-        for i in range(6):
-            old = command[i] if k == 0 else model[i]
-            model[i] = command[i] + (old - command[i]) * decay
-        row = told[1 + k % slots, b]
-        for i in range(6):
-            row[i] = model[i]
-        if k == 0:
-            for j in range(slots):
-                for i in range(6):
-                    told[1 + j, b, i] = model[i]
-        oldest = told[1 + (k + 1) % slots, b]  # sample k - d (the row just written if d = 0)
-        for i in range(6):
-            out[b, i] = oldest[i]
 
 
 @njit(cache=True)

@@ -42,7 +42,7 @@ from aero_pin.kernels.air import (
     wind_in_body,
 )
 from aero_pin.kernels.borrowed import borrowed
-from aero_pin.kernels.cascade import MODEL_ON, VEHICLE, cascade_into, told_into
+from aero_pin.kernels.cascade import VEHICLE, cascade_into
 from aero_pin.kernels.lie_group import ACC, V_NEXT, VEL, stage
 from aero_pin.kernels.loop_layout import (
     AERO,
@@ -134,6 +134,7 @@ from aero_pin.kernels.rotorcraft import (
     true_gamma_batch,
     twist_at_base,
 )
+from aero_pin.kernels.told_input import MODEL_ON, told_into
 
 GIVEN_COMMAND = -1
 """The law code of a period whose commanded thrusts are given in ``command`` (no cascade
@@ -226,7 +227,7 @@ def sample_command(
         allocation_t, inertia: the plant's thrust-to-force map (n, nv) and rigid inertia.
         thrust, wrench, extra: out, as :func:`aero_pin.kernels.rotorcraft.prepare_batch`.
         models_vehicle, told: whether the cascade models its vehicle, and its told-input
-            record (:func:`aero_pin.kernels.cascade.told_into`, into ``sig[TOLD]``).
+            record (:func:`aero_pin.kernels.told_input.told_into`, into ``sig[TOLD]``).
         known_rho: the rotors' effectiveness the cascade's allocation knows (C, n), row i.
     """
     x1, x2, n_rotors = sig[ic[MEAS]], sig[ic[MEAS] + 1], ic[N_ROTORS]

@@ -50,7 +50,7 @@ class LawBlock(NamedTuple):
         reference: the attitude-reference filter's initial value, rate and acceleration
             (3, N, 2) [rad, rad/s, rad/s^2].
         has_feedforward: the law has a feed-forward to call at every sample.
-        told: the cascade's told-input record (:func:`aero_pin.kernels.cascade.told_into`),
+        told: the cascade's told-input record (:func:`aero_pin.kernels.told_input.told_into`),
             (1, N, 6) of zeros when it has no vehicle model.
         known: the rotors' effectiveness the cascade's allocation knows
             (:class:`~aero_pin.control.fault_detection.KnownEffectiveness`), tabulated per
