@@ -41,7 +41,7 @@ def _warm_up() -> None:
     import aero_pin.plants.factory  # noqa: F401
     import aero_pin.sim.runner  # noqa: F401
     import aero_pin.sweep.points  # noqa: F401
-    from aero_pin.sweep.spec import generated_robot  # noqa: F401
+    from aero_pin.sweep.point_specs import generated_robot  # noqa: F401
 
 
 def _toml(doc: dict) -> str:

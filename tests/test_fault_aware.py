@@ -23,7 +23,8 @@ from aero_pin.scenarios.document import scenario_document
 from aero_pin.sim import RunSpec, SimResult, run, run_spec
 from aero_pin.sim.loop import LOGGED, LoopTiming, run_closed_loop
 from aero_pin.sim.runner import make_law
-from aero_pin.sweep.spec import Point, build_point, parse_sweep
+from aero_pin.sweep.point_specs import build_point
+from aero_pin.sweep.spec import Point, parse_sweep
 from aero_pin.timing import Timing
 from aero_pin.vehicle.rotor_dynamics import RotorDynamics
 

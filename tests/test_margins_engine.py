@@ -13,8 +13,8 @@ from aero_pin.analysis.margins_maps import is_map, map_summary, map_text, surviv
 from aero_pin.exceptions import ConfigError, VehicleMarginWarning
 from aero_pin.sweep import batch, load_sweep, parse_sweep
 from aero_pin.sweep.bisection import bisect_threshold, bisection
+from aero_pin.sweep.point_specs import build_point
 from aero_pin.sweep.points import PointTask, plan_point
-from aero_pin.sweep.spec import build_point
 from aero_pin.sweep.store import PointStore
 
 # -- bisection on a grid --------------------------------------------------------------------

@@ -285,7 +285,7 @@ def _weak_arm_robot():
     import dataclasses
 
     from aero_pin.params import ArmParams, VehicleParams
-    from aero_pin.sweep.spec import generated_robot
+    from aero_pin.sweep.point_specs import generated_robot
 
     arm = dataclasses.replace(ArmParams(), elbow_mass_kg=0.005, tip_mass_kg=0.005)
     return generated_robot(dataclasses.replace(VehicleParams(), arm=arm))

@@ -3,8 +3,8 @@
 ``load_sweep(name_or_path)`` reads a sweep spec (:mod:`aero_pin.sweep.spec`), ``run_sweep(spec,
 DIR)`` runs it (:mod:`aero_pin.sweep.runner`): every point stored as it completes under
 ``DIR/points/<key>.json`` (:mod:`aero_pin.sweep.store`), resumable, and the tidy table
-``DIR/sweep.csv`` / ``DIR/sweep.json`` (:mod:`aero_pin.sweep.table`). What a point runs and
-measures is :mod:`aero_pin.sweep.points`.
+``DIR/sweep.csv`` / ``DIR/sweep.json`` (:mod:`aero_pin.sweep.table`). What a point runs is
+built by :mod:`aero_pin.sweep.point_specs`; what it measures is :mod:`aero_pin.sweep.points`.
 """
 
 from aero_pin.sweep.points import PointTask, compute_point, plan_point, toolkit_versions

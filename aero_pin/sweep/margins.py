@@ -42,9 +42,10 @@ from aero_pin.sim.spec import RunSpec, run_spec
 from aero_pin.sweep.batch import BatchCounts, decide_groups, study_client
 from aero_pin.sweep.bisection import MAX_STEPS, Bracket, bisection
 from aero_pin.sweep.factors import FACTORS, Case, Factor, factor
+from aero_pin.sweep.point_specs import spec_identity
 from aero_pin.sweep.points import POINT_VERSION, PointTask, RunEntry, toolkit_versions
 from aero_pin.sweep.quiet import kept_warnings
-from aero_pin.sweep.spec import digest, spec_identity
+from aero_pin.sweep.spec import digest
 from aero_pin.sweep.store import PointStore
 
 MARGINS_FORMAT = "aero_pin.margins/1"

@@ -57,8 +57,9 @@ from aero_pin.metrics import (
 from aero_pin.robot.loader import AerialRobot
 from aero_pin.robot.source import robot_from_source
 from aero_pin.sim.spec import RunSpec
+from aero_pin.sweep.point_specs import build_point, spec_identity
 from aero_pin.sweep.quiet import kept_warnings
-from aero_pin.sweep.spec import Point, SweepSpec, build_point, digest, spec_identity
+from aero_pin.sweep.spec import Point, SweepSpec, digest
 
 POINT_VERSION = 2
 """Bumped when what a point measures changes (it is hashed into every key)."""
