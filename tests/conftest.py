@@ -206,3 +206,12 @@ def reproduced_borinot(tmp_path_factory):
     )
     assert done.returncode == 0, done.stderr
     return out
+
+
+@pytest.fixture(scope="module")
+def saved_result(tmp_path_factory):
+    """A real 0.2 s result with its run spec, and the same written by 'another version'
+    (``tests.hardening_cases.save_results``), for the hardening tests."""
+    from tests.hardening_cases import save_results
+
+    return save_results(tmp_path_factory.mktemp("results"))
