@@ -23,7 +23,8 @@ from aero_pin.scenarios.document import scenario_document
 from aero_pin.sim import RunSpec, SimResult, run, run_spec
 from aero_pin.sim.loop import LOGGED, LoopTiming, run_closed_loop
 from aero_pin.sim.runner import make_law
-from aero_pin.sweep.spec import Point, build_point, parse_sweep
+from aero_pin.sweep.point_specs import build_point
+from aero_pin.sweep.spec import Point, parse_sweep
 from aero_pin.timing import Timing
 from aero_pin.vehicle.rotor_dynamics import RotorDynamics
 
@@ -155,7 +156,7 @@ class Subclassed(NFTSMC):
 @pytest.mark.parametrize("lag", [None, RotorDynamics(0.02, 0.03)])
 def test_the_python_loop_gives_the_compiled_loops_bits(robot, lag):
     # with the rotor lag the cascade models its vehicle: the observer is told the lagged
-    # thrusts the allocation counts on (kernels.cascade.told_into)
+    # thrusts the allocation counts on (kernels.told_input.told_into)
     scenario = dataclasses.replace(hover(0.7, duration_s=0.7, onset_s=0.25), rotor_dynamics=lag)
     plant_name = "multibody" if lag is None else "vehicle"
     results = []
