@@ -691,13 +691,3 @@ def load_sweep(
         source, folder = str(path), path.resolve().parent
     text = read_text(path, "sweep spec")
     return parse_sweep(load_toml(text, source), source, folder, text, max_points)
-
-
-def __getattr__(name: str) -> Any:
-    """``generated_robot``, from :mod:`aero_pin.sweep.point_specs` where it lives, for the
-    code that still imports it from here (a plain import would be circular)."""
-    if name == "generated_robot":
-        from aero_pin.sweep.point_specs import generated_robot
-
-        return generated_robot
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
