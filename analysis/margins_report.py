@@ -65,7 +65,7 @@ def margins_table(document: dict) -> str:
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     physical = document["physical"]
     shown = {
-        "rotor_loss": physical_cell(physical["rotor_loss"]),
+        "rotor_loss": physical_cell(physical["rotor_loss"], physical.get("rotor_loss_tilted")),
         "payload_mass_kg": payload_cell(physical.get("payload_mass_kg")),
     }
     cells = [shown.get(f, "-") for f in factors]
@@ -86,15 +86,23 @@ def payload_cell(payload: dict | None) -> str:
     )
 
 
-def physical_cell(physical: dict) -> str:
+def physical_cell(physical: dict, tilted: dict | None = None) -> str:
     """The vehicle's own rotor-loss limit in a cell: the interior-hover losses and the
-    least-norm bound."""
+    least-norm bound, level; and tilted to cancel the side force, when the vehicle's rotors
+    push sideways (``tilted``)."""
     if physical["interior_hover"] is None:
         return "no interior hover even healthy"
     total = "total loss included" if physical["survives_total_loss"] else "not at total loss"
     interior = value_text("rotor_loss", physical["interior_hover"])
     least_norm = value_text("rotor_loss", physical["least_norm"])
-    return f"interior hover up to {interior} ({total}); least-norm up to {least_norm}"
+    cell = f"interior hover up to {interior} ({total}); least-norm up to {least_norm}"
+    if tilted is None or tilted["interior_hover"] is None:
+        return cell
+    total = "total loss included" if tilted["survives_total_loss"] else "not at total loss"
+    return (
+        f"level: {cell}; tilted to cancel its side force: interior hover up to "
+        f"{value_text('rotor_loss', tilted['interior_hover'])} ({total})"
+    )
 
 
 def margins_text(document: dict) -> str:
@@ -103,7 +111,9 @@ def margins_text(document: dict) -> str:
     parts = []
     controllers = document["controllers"]
     factors = document["factors"]
-    physical = document["physical"]["rotor_loss"]
+    tilted = document["physical"].get("rotor_loss_tilted")
+    physical = tilted or document["physical"]["rotor_loss"]
+    how = ", tilted to cancel the side force its rotors make," if tilted else ""
     for label, brackets in controllers.items():
         said = [
             f"{_shown(f)[0]} {bracket_text(f, b, factors[f]['range'][1])}"
@@ -116,7 +126,7 @@ def margins_text(document: dict) -> str:
             interior = loss_limit_text(physical["interior_hover"], physical["survives_total_loss"])
             parts.append(
                 f"On rotor loss {label} stops {100 * (physical['interior_hover'] - survived):.3g} "
-                f"points short of the vehicle, which keeps an interior hover when its worst "
+                f"points short of the vehicle, which{how} keeps an interior hover when its worst "
                 f"rotor ({physical['rotor']}) loses {interior}, and "
                 f"{100 * ((physical['least_norm'] or 0) - survived):.3g} points short of the "
                 f"least-norm bound ({value_text('rotor_loss', physical['least_norm'])})."
@@ -180,12 +190,14 @@ def plot_margins(document: dict, folder: Path, title: str) -> str:
                     capsize=3,
                 )
         if name == "rotor_loss":
-            for key, style, text in (
-                ("interior_hover", "--", "vehicle: interior hover"),
-                ("least_norm", ":", "vehicle: least-norm"),
+            tilted = document["physical"].get("rotor_loss_tilted") or {}
+            for value, style, text in (
+                (physical["interior_hover"], "--", "vehicle: interior hover"),
+                (physical["least_norm"], ":", "vehicle: least-norm"),
+                (tilted.get("interior_hover"), "-.", "vehicle, tilted: interior hover"),
             ):
-                if physical[key] is not None:
-                    ax.axvline(100 * physical[key], ls=style, color="k", lw=1.2, label=text)
+                if value is not None:
+                    ax.axvline(100 * value, ls=style, color="k", lw=1.2, label=text)
             ax.legend(fontsize=6, loc="lower right")
         static = (payload or {}).get("static_hover_kg")
         if name == "payload_mass_kg" and static is not None and static <= top:

@@ -298,3 +298,25 @@ def test_the_allocation_is_a_sweep_axis():
     bad["axes"][0]["values"] = ["pinv", "magic"]
     with pytest.raises(ConfigError, match="alloc.toml: allocation = 'magic'; allowed: pinv"):
         parse_sweep(bad, "alloc.toml")
+
+
+def test_a_tilted_rotor_vehicle_keeps_its_healthy_side_force_after_a_loss():
+    """The hextilt's rotors push sideways (rank 6): once the loss is known, the thrusts the
+    allocation counts on make the lateral force the healthy least-norm commands make for the
+    same demand (docs/allocation.md), where the four-row allocation moves it by over 1 N."""
+    from aero_pin.robot import load_hextilt
+
+    hextilt = load_hextilt()
+    scenario = hover(0.5, arm_moving=False, duration_s=2.5)
+    spec = run_spec(scenario, "multibody", "nftsmc", "fto", hextilt, allocation="fault-aware")
+    result = run(spec).result
+    rho = np.array([0.5, 1, 1, 1, 1, 1])
+    counted = commands(result)[result.t_s >= 1.5] * rho  # known from 1.1 s on
+    rows4, lateral = hextilt.allocation[[2, 3, 4, 5]], hextilt.allocation[[0, 1]]
+    healthy = lateral @ np.linalg.pinv(rows4)
+    demand = counted @ rows4.T
+    np.testing.assert_allclose(counted @ lateral.T, demand @ healthy.T, rtol=0, atol=1e-9)
+    lo, hi = hextilt.thrust_limits_n
+    four_rows = FaultAwareAllocation(hextilt.allocation, (lo, hi), lateral="free")
+    moved = four_rows(demand[-1], rho).lateral_n - healthy @ demand[-1]
+    assert np.linalg.norm(moved) > 1.0

@@ -300,7 +300,7 @@ class CascadeLaw(ControlLaw):
             )
         n = self.allocation.shape[1]
         self.known_effectiveness = known_effectiveness
-        fault_aware = None
+        fault_aware, lateral = None, None
         if known_effectiveness is not None:
             if known_effectiveness.n_rotors != n:
                 raise DimensionError(
@@ -312,6 +312,13 @@ class CascadeLaw(ControlLaw):
                 (np.broadcast_to(self._t_min, (n,)), np.broadcast_to(self._t_max, (n,))),
             )
             fault_aware = (allocator.weights, allocator.levels.astype(float))
+            if allocator.holds_lateral:
+                lateral = (
+                    allocator.lateral_rows,
+                    allocator.lateral_map,
+                    float(allocator.solved_weights[-1]),
+                    int(allocator.solved_levels[-1]),
+                )
         self._healthy = np.ones(n)
         """What the kernels are given as the known effectiveness with the least-norm
         allocation (they do not read it)."""
@@ -326,6 +333,7 @@ class CascadeLaw(ControlLaw):
             self._accel_limit,
             row,
             fault_aware,
+            lateral,
         )
 
     def part_timings(self) -> dict[str, Timing | None]:

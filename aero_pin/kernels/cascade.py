@@ -42,7 +42,12 @@ values, row :data:`COUNT` the rotor count n (checked against the thrust arrays),
 :data:`VEHICLE` the vehicle model the cascade tells its observer through
 (:mod:`aero_pin.kernels.told_input`; all zero when it has none), rows :data:`ALLOCATION`
 and :data:`LEVELS` the fault-aware allocation's switch, row weights and priority levels (all
-zero: the least-norm allocation).
+zero: the least-norm allocation), and, when that allocation holds the lateral force (a
+vehicle whose rotors push sideways: :func:`aero_pin.control.allocation.holds_lateral`), its
+weight and level in the same rows (column :data:`LATERAL_WEIGHT`, level column 4), the
+allocation's fx and fy rows in rows :data:`LATERAL` .. ``LATERAL + 1`` and the lateral force
+the healthy least-norm commands make per demand, (2, 4), in rows :data:`LATERAL_MAP` ..
+``LATERAL_MAP + 1``.
 """
 
 from __future__ import annotations
@@ -65,7 +70,9 @@ COUNT = 11
 VEHICLE = 12
 ALLOCATION = 13
 LEVELS = 14
-CONSTANT_ROWS = 15
+LATERAL = 15
+LATERAL_MAP = 17
+CONSTANT_ROWS = 19
 """Rows of the constant block (module docstring)."""
 
 OMEGA = 0
@@ -78,9 +85,11 @@ limit applies (else 0.0), then its roll and pitch values [rad/s^2]."""
 
 FAULT_AWARE = 0
 WEIGHTS = 1
-"""Columns of the allocation row: 1.0 for the fault-aware allocation (else 0.0), then the
-weights of U_z, tau_x, tau_y, tau_z inside a level; the levels row holds their priority
-levels (:mod:`aero_pin.kernels.allocation`)."""
+LATERAL_WEIGHT = 5
+"""Columns of the allocation row: 1.0 for the fault-aware allocation (else 0.0), the weights
+of U_z, tau_x, tau_y, tau_z inside a level, then the lateral force's weight (0: not held); the
+levels row holds their priority levels, then the lateral force's
+(:mod:`aero_pin.kernels.allocation`)."""
 
 
 def pack_constants(
@@ -94,6 +103,7 @@ def pack_constants(
     accel_limit: np.ndarray | None,
     vehicle: np.ndarray | None = None,
     fault_aware: tuple[np.ndarray, np.ndarray] | None = None,
+    lateral: tuple[np.ndarray, np.ndarray, float, int] | None = None,
 ) -> np.ndarray:
     """The constant block (module docstring) of a cascade, read-only.
 
@@ -107,6 +117,9 @@ def pack_constants(
             no vehicle model.
         fault_aware: the fault-aware allocation's row weights (4,) and priority levels (4,),
             or None for the least-norm allocation.
+        lateral: with ``fault_aware``, the lateral force it holds: the allocation's fx, fy
+            rows (2, n), the healthy least-norm commands' lateral force per demand (2, 4),
+            its weight [1/N] and level; None when it is not held.
     """
     pinv = np.asarray(pinv, dtype=float)
     n = pinv.shape[0]
@@ -115,7 +128,7 @@ def pack_constants(
             f"pack_constants: pinv {pinv.shape} and input rows {np.shape(input_rows)}; need "
             "(n, 4) and (4, n) for n rotors"
         )
-    block = np.zeros((CONSTANT_ROWS, max(n, 6)))
+    block = np.zeros((CONSTANT_ROWS, max(n, LATERAL_WEIGHT + 1)))
     block[PINV : PINV + 4, :n] = pinv.T
     block[INPUTS : INPUTS + 4, :n] = input_rows
     block[T_MIN, :n] = np.broadcast_to(t_min, (n,))
@@ -133,6 +146,11 @@ def pack_constants(
         block[ALLOCATION, FAULT_AWARE] = 1.0
         block[ALLOCATION, WEIGHTS : WEIGHTS + 4] = fault_aware[0]
         block[LEVELS, :4] = fault_aware[1]
+        if lateral is not None:
+            block[LATERAL : LATERAL + 2, :n] = lateral[0]
+            block[LATERAL_MAP : LATERAL_MAP + 2, :4] = lateral[1]
+            block[ALLOCATION, LATERAL_WEIGHT] = lateral[2]
+            block[LEVELS, 4] = lateral[3]
     block.setflags(write=False)
     return block
 
@@ -375,17 +393,31 @@ def allocate_at(c, known, thrust, v, inside, out):
         finite = finite and math.isfinite(v[3 + j])
     if healthy or not finite:
         return
-    demand = np.empty(4)
-    levels = np.empty(4, dtype=np.int64)
+    m = 6 if c[ALLOCATION, LATERAL_WEIGHT] > 0.0 else 4
+    rows = np.empty((m, n_rotors))
+    demand = np.empty(m)
+    weights = np.empty(m)
+    levels = np.empty(m, dtype=np.int64)
     demand[0] = thrust
     for j in range(3):
         demand[1 + j] = v[3 + j]
-    for j in range(4):
-        levels[j] = int(c[LEVELS, j])
+    for i in range(4):
+        weights[i] = c[ALLOCATION, WEIGHTS + i]
+        levels[i] = int(c[LEVELS, i])
+        for j in range(n_rotors):
+            rows[i, j] = c[INPUTS + i, j]
+    for r in range(m - 4):  # the held lateral force: the healthy least-norm commands'
+        total = 0.0
+        for i in range(4):
+            total += c[LATERAL_MAP + r, i] * demand[i]
+        demand[4 + r] = total
+        weights[4 + r] = c[ALLOCATION, LATERAL_WEIGHT]
+        levels[4 + r] = int(c[LEVELS, 4])
+        for j in range(n_rotors):
+            rows[4 + r, j] = c[LATERAL + r, j]
     allocation.allocate_into(
-        c[INPUTS : INPUTS + 4, :n_rotors], known, c[T_MIN, :n_rotors], c[T_MAX, :n_rotors],
-        demand, c[ALLOCATION, WEIGHTS : WEIGHTS + 4], levels, np.zeros(n_rotors), out,
-        np.empty((allocation.work_rows(n_rotors, 4), n_rotors)),
+        rows, known, c[T_MIN, :n_rotors], c[T_MAX, :n_rotors], demand, weights, levels,
+        np.zeros(n_rotors), out, np.empty((allocation.work_rows(n_rotors, m), n_rotors)),
         np.empty((2, n_rotors), dtype=np.int64),
     )  # fmt: skip
 

@@ -51,7 +51,7 @@ from aero_pin.sweep.spec import digest
 from aero_pin.sweep.store import PointStore
 
 MARGINS_FORMAT = "aero_pin.margins/1"
-TASK_VERSION = 1
+TASK_VERSION = 2
 """Bumped when what a margins run is or measures changes (hashed into every key)."""
 PLANT = "vehicle"
 """The plant every run flies."""
@@ -440,6 +440,18 @@ def _bisect_all(spec, labels, names, store, dask, outcome: MarginsOutcome, say) 
         pending = following
 
 
+def _worst_rotor(limit: Any) -> dict:
+    """The worst single rotor of a :class:`~aero_pin.robot.hover_limit.HoverLimit`: its name,
+    the interior-hover and least-norm losses and whether the total loss keeps a hover."""
+    worst = limit.worst_single()
+    return {
+        "rotor": limit.rotor_names[worst.rotors[0]],
+        "interior_hover": worst.largest_loss,
+        "least_norm": worst.least_norm_loss,
+        "survives_total_loss": worst.survives_total_loss,
+    }
+
+
 SWING_POSES = 21
 """Arm poses along the swing at which the physical payload limit is computed (evenly in time,
 both ends included)."""
@@ -466,20 +478,22 @@ def physical_payload(spec: MarginsSpec) -> dict | None:
 
 def margins_document(spec: MarginsSpec, outcome: MarginsOutcome) -> dict:
     """``margins.json``: per controller and factor the bracket, the vehicle's physical
-    rotor-loss limit (:func:`aero_pin.robot.hover_limit.hover_limit`) and payload limit
-    (:func:`physical_payload`), the criteria, the
+    rotor-loss limit (:func:`aero_pin.robot.hover_limit.hover_limit`: at a level hover, and
+    on a vehicle whose rotors push sideways also tilted to cancel that force, ``lateral =
+    "free"``) and payload limit (:func:`physical_payload`), the criteria, the
     ranges, the seeds, the steps and the versions."""
+    from aero_pin.control.allocation import holds_lateral
     from aero_pin.robot.hover_limit import hover_limit
 
     limit = hover_limit(spec.robot)
-    worst = limit.worst_single()
+    tilted = (
+        _worst_rotor(hover_limit(spec.robot, lateral="free", pairs=False))
+        if holds_lateral(spec.robot.allocation)
+        else None
+    )
     physical = {
-        "rotor_loss": {
-            "rotor": limit.rotor_names[worst.rotors[0]],
-            "interior_hover": worst.largest_loss,
-            "least_norm": worst.least_norm_loss,
-            "survives_total_loss": worst.survives_total_loss,
-        },
+        "rotor_loss": _worst_rotor(limit),
+        "rotor_loss_tilted": tilted,
         "hover_limit": limit.to_json(),
         "payload_mass_kg": physical_payload(spec),
     }

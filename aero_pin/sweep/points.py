@@ -61,7 +61,7 @@ from aero_pin.sweep.point_specs import build_point, spec_identity
 from aero_pin.sweep.quiet import kept_warnings
 from aero_pin.sweep.spec import Point, SweepSpec, digest
 
-POINT_VERSION = 2
+POINT_VERSION = 3
 """Bumped when what a point measures changes (it is hashed into every key)."""
 
 TRUTH = "multibody"
