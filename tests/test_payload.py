@@ -67,6 +67,12 @@ def loaded(request):
     return request.param, robot, with_tip_payload(robot, 0.8)
 
 
+def _models(robot, carrying):
+    """``(model, data, loaded model, its data, the tip's frame id)``."""
+    m0, m1 = robot.model, carrying.model
+    return m0, m0.createData(), m1, m1.createData(), m0.getFrameId(robot_tip_link(robot))
+
+
 def test_the_tip_is_the_arm_s_end_effector_link(loaded):
     name, robot, _ = loaded
     assert robot_tip_link(robot) == TIPS[name]
@@ -76,9 +82,7 @@ def test_the_mass_matrix_gains_m_jt_j_of_the_tip_point(loaded):
     """Kinetic energy of a point mass m at p: m |dp/dt|^2 / 2 with dp/dt = J v, so the mass
     matrix gains m J^T J, J the tip origin's translational Jacobian in world axes."""
     _, robot, carrying = loaded
-    m0, m1 = robot.model, carrying.model
-    d0, d1 = m0.createData(), m1.createData()
-    tip = m0.getFrameId(robot_tip_link(robot))
+    m0, d0, m1, d1, tip = _models(robot, carrying)
     for q in _configurations(m0, 4, seed=3):
         before = pin.crba(m0, d0, q).copy()
         after = pin.crba(m1, d1, q).copy()
@@ -94,9 +98,7 @@ def test_the_centre_of_mass_moves_by_the_lever_rule(loaded):
     _, robot, carrying = loaded
     assert carrying.total_mass_kg == pytest.approx(robot.total_mass_kg + 0.8, rel=1e-14)
     assert carrying.arm_mass_kg == pytest.approx(robot.arm_mass_kg + 0.8, rel=1e-14)
-    m0, m1 = robot.model, carrying.model
-    d0, d1 = m0.createData(), m1.createData()
-    tip = m0.getFrameId(robot_tip_link(robot))
+    m0, d0, m1, d1, tip = _models(robot, carrying)
     for q in _configurations(m0, 3, seed=5):
         com0 = pin.centerOfMass(m0, d0, q).copy()
         com1 = pin.centerOfMass(m1, d1, q).copy()
