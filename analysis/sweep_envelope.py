@@ -27,22 +27,10 @@ from aero_pin.robot.hover_limit import hover_limit
 from aero_pin.sweep.points import pair_label
 
 
-def physical_limit(robot: AerialRobot, pairs: bool = False) -> dict:
-    """The airframe's own rotor-loss limit at a level hover
-    (:func:`aero_pin.robot.hover_limit.hover_limit`): per rotor (1-based, as the envelope's
-    rotor sets) the largest loss with an interior hover and the least-norm bound [0..1], the
-    worst rotor's, and with ``pairs`` the worst pair's (two rotors losing the same fraction)."""
-    limit = hover_limit(robot, pairs=pairs)
+def _rotor_entries(limit) -> dict:
+    """Per rotor (1-based) the interior-hover and least-norm losses, and the worst rotor's."""
     worst = limit.worst_single()
-    out: dict = {}
-    if pairs and limit.pairs:
-        pair = min(limit.pairs, key=lambda p: -1.0 if p.largest_loss is None else p.largest_loss)
-        out["worst_pair"] = {
-            "rotors": "+".join(str(k + 1) for k in pair.rotors),
-            "interior_hover": pair.largest_loss,
-            "least_norm": pair.least_norm_loss,
-        }
-    return out | {
+    return {
         "per_rotor": {
             str(s.rotors[0] + 1): {
                 "interior_hover": s.largest_loss,
@@ -55,6 +43,33 @@ def physical_limit(robot: AerialRobot, pairs: bool = False) -> dict:
         "interior_hover": worst.largest_loss,
         "least_norm": worst.least_norm_loss,
     }
+
+
+def physical_limit(robot: AerialRobot, pairs: bool = False) -> dict:
+    """The airframe's own rotor-loss limit at a level hover
+    (:func:`aero_pin.robot.hover_limit.hover_limit`): per rotor (1-based, as the envelope's
+    rotor sets) the largest loss with an interior hover and the least-norm bound [0..1], the
+    worst rotor's, and with ``pairs`` the worst pair's (two rotors losing the same fraction).
+    On a vehicle whose rotors push sideways (rank 6: tilted rotors) ``tilted`` holds the same
+    per rotor for a hover tilted to cancel that force (``lateral = "free"``), which a cascade
+    that steers by tilting can use; None on any other vehicle, where the two are the same."""
+    from aero_pin.control.allocation import holds_lateral
+
+    limit = hover_limit(robot, pairs=pairs)
+    out: dict = {}
+    if pairs and limit.pairs:
+        pair = min(limit.pairs, key=lambda p: -1.0 if p.largest_loss is None else p.largest_loss)
+        out["worst_pair"] = {
+            "rotors": "+".join(str(k + 1) for k in pair.rotors),
+            "interior_hover": pair.largest_loss,
+            "least_norm": pair.least_norm_loss,
+        }
+    tilted = (
+        _rotor_entries(hover_limit(robot, lateral="free", pairs=False))
+        if holds_lateral(robot.allocation)
+        else None
+    )
+    return out | _rotor_entries(limit) | {"tilted": tilted}
 
 
 def envelope_summary(
@@ -247,6 +262,15 @@ def physical_text(summary: dict, physical: dict) -> str:
         "; a least-norm allocation that knows the loss stays within the thrust limits up to a "
         f"loss of {percent(least_norm)}"
     )
+    tilted = physical.get("tilted")
+    if interior is not None and tilted is not None and tilted["interior_hover"] is not None:
+        worst_tilted = tilted["per_rotor"][tilted["worst_rotor"]]
+        interior = tilted["interior_hover"]  # the hover a cascade that tilts can use
+        vehicle += (
+            "; tilted to cancel the side force its rotors make, it keeps one when its worst "
+            f"rotor (rotor {tilted['worst_rotor']}) loses "
+            + loss_limit_text(interior, worst_tilted["survives_total_loss"])
+        )
     gaps = []
     for pair, by_onset in summary["pairs"].items():
         for onset, entry in by_onset.items():

@@ -204,11 +204,15 @@ def plot_envelope(
     physical = summary.get("physical")
     if physical is not None:
         shown = [s for s in singles if s in physical["per_rotor"]]
-        for key, style, what in (
-            ("interior_hover", "--", "the vehicle: interior hover"),
-            ("least_norm", ":", "the vehicle: least-norm allocation"),
+        tilted = (physical.get("tilted") or {}).get("per_rotor")
+        for limits, key, style, what in (
+            (physical["per_rotor"], "interior_hover", "--", "the vehicle: interior hover"),
+            (physical["per_rotor"], "least_norm", ":", "the vehicle: least-norm allocation"),
+            (tilted, "interior_hover", "-.", "the vehicle, tilted: interior hover"),
         ):
-            radius = [100 * (physical["per_rotor"][s][key] or 0.0) for s in shown]
+            if limits is None:
+                continue
+            radius = [100 * (limits[s][key] or 0.0) for s in shown]
             if shown:
                 theta = [azimuth[s] for s in shown] + [azimuth[shown[0]]]
                 ax.plot(theta, radius + radius[:1], style, color="k", lw=1.2, label=what)

@@ -240,3 +240,34 @@ def test_the_vehicle_rule_note_is_what_run_spec_warns():
         with pytest.warns(VehicleMarginWarning) as raised:
             run_spec(case.scenario, "vehicle", "nftsmc", "fto", robot=robot)
         assert note == str(raised[0].message) and "300 ms" in note
+
+
+def test_a_tilted_rotor_vehicle_s_limit_is_also_stated_tilted():
+    """The hextilt's rotors push sideways: its limit at a level hover (lateral force zero) and
+    tilted to cancel that force (hover_limit's lateral = "free") differ, and both are stated;
+    the gap is taken to the tilted one, which a cascade that steers by tilting can use. A
+    coplanar vehicle has one limit (tilted: None)."""
+    from aero_pin.analysis.margins_report import margins_table
+    from aero_pin.robot import load_hextilt
+
+    hextilt = load_hextilt()
+    level = hover_limit(hextilt, pairs=False).worst_single()
+    free = hover_limit(hextilt, lateral="free", pairs=False).worst_single()
+    physical = physical_limit(hextilt)
+    assert physical["interior_hover"] == level.largest_loss < 0.7  # 0.660 (level)
+    assert physical["tilted"]["interior_hover"] == free.largest_loss == pytest.approx(1.0)
+    assert physical_limit(aero_pin.load_robot())["tilted"] is None
+    rows = [
+        {"status": "ok", "fault.rotors": str(k), "fault.loss_fraction": loss,
+         "nftsmc+fto.survived": loss <= 0.7}
+        for k in range(1, 7)
+        for loss in (0.0, 0.7, 0.8)
+    ]  # fmt: skip
+    text = envelope_text(envelope_summary(rows, hextilt, 1.0))
+    assert "tilted to cancel the side force its rotors make, it keeps one" in text
+    gap = 100 * (free.largest_loss - 0.7)
+    assert f"survives 70 % at worst of the losses swept, {gap:.3g} points short" in text
+    spec = margins_spec("margins", hextilt, **(CHEAP | {"factors": ["rotor_loss"]}))
+    document = margins_document(spec, MarginsOutcome())
+    assert document["physical"]["rotor_loss_tilted"]["interior_hover"] == free.largest_loss
+    assert "tilted to cancel its side force: interior hover up to 100 %" in margins_table(document)
