@@ -24,7 +24,8 @@ from aero_pin.sim import RunSpec, SimResult, run, run_spec
 from aero_pin.sim.loop import LOGGED, LoopTiming, run_closed_loop
 from aero_pin.sim.runner import make_law
 from aero_pin.sweep.point_specs import build_point
-from aero_pin.sweep.spec import Point, parse_sweep
+from aero_pin.sweep.reader import parse_sweep
+from aero_pin.sweep.spec import Point
 from aero_pin.timing import Timing
 from aero_pin.vehicle.rotor_dynamics import RotorDynamics
 

@@ -11,7 +11,8 @@ from aero_pin.params import ArmParams, VehicleParams
 from aero_pin.robot.loader import load_robot_from_text
 from aero_pin.robot.source import RobotSource, resolve_robot
 from aero_pin.robot.urdf_generator import generate_sidecar, generate_urdf
-from aero_pin.sweep.spec import ROBOT_FILES, load_sweep
+from aero_pin.sweep.reader import load_sweep
+from aero_pin.sweep.spec import ROBOT_FILES
 from aero_pin.sweep.store import PointStore
 
 
