@@ -26,7 +26,7 @@ from aero_pin.analysis.progress import Progress
 from aero_pin.analysis.report_html import write_report_html
 from aero_pin.analysis.workers import add_workers_argument
 from aero_pin.cli import Command
-from aero_pin.control.allocation import ALLOCATIONS, check_allocation
+from aero_pin.control.allocation import ALLOCATIONS
 from aero_pin.io import atomic_write_json, atomic_write_text
 from aero_pin.metrics import metric_gaps, result_metrics, rms_error_after, rotor_saturation
 from aero_pin.params import CHANNELS
@@ -220,7 +220,6 @@ def _study(
     rotorcraft plants allocate with ``allocation``; the paper plant, which has no rotors,
     with its own least-norm inverse."""
     require_flyable(robot, "the fidelity study")
-    check_allocation(allocation)
     loaded = {}
     for name in scenarios:
         scenario = load_scenario(name)

@@ -51,11 +51,6 @@ def map_axes(axes: Sequence[str]) -> tuple[str, str, tuple[str, ...]] | None:
     return numeric[0], numeric[1], tuple(a for a in rest if a in PANEL_AXES)
 
 
-def is_map(axes: Sequence[str]) -> bool:
-    """Whether a fault-envelope sweep's axes make a two-factor map (:func:`map_axes`)."""
-    return map_axes(axes) is not None
-
-
 def _shown(axis: str) -> tuple[str, str, float]:
     return SHORT.get(axis, (axis, "", 1.0))
 

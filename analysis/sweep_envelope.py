@@ -23,7 +23,7 @@ from aero_pin.analysis.sweep_columns import (
     percent,
 )
 from aero_pin.robot import AerialRobot
-from aero_pin.robot.hover_limit import hover_limit
+from aero_pin.robot.hover_limit import hover_limit, tilted_hover_limit
 from aero_pin.sweep.points import pair_label
 
 
@@ -53,8 +53,6 @@ def physical_limit(robot: AerialRobot, pairs: bool = False) -> dict:
     On a vehicle whose rotors push sideways (rank 6: tilted rotors) ``tilted`` holds the same
     per rotor for a hover tilted to cancel that force (``lateral = "free"``), which a cascade
     that steers by tilting can use; None on any other vehicle, where the two are the same."""
-    from aero_pin.control.allocation import holds_lateral
-
     limit = hover_limit(robot, pairs=pairs)
     out: dict = {}
     if pairs and limit.pairs:
@@ -64,12 +62,9 @@ def physical_limit(robot: AerialRobot, pairs: bool = False) -> dict:
             "interior_hover": pair.largest_loss,
             "least_norm": pair.least_norm_loss,
         }
-    tilted = (
-        _rotor_entries(hover_limit(robot, lateral="free", pairs=False))
-        if holds_lateral(robot.allocation)
-        else None
-    )
-    return out | _rotor_entries(limit) | {"tilted": tilted}
+    tilted = tilted_hover_limit(robot)
+    entries = None if tilted is None else _rotor_entries(tilted)
+    return out | _rotor_entries(limit) | {"tilted": entries}
 
 
 def envelope_summary(

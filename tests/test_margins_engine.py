@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from aero_pin.analysis.margins_maps import (
-    is_map,
     map_axes,
     map_summary,
     map_text,
@@ -185,16 +184,16 @@ def test_the_shipped_maps_plan_their_points():
     for name, n in (("lag-delay-map", 110), ("rotor-loss-lag-map", 1056)):
         sweep = load_sweep(name)
         assert sweep.n_points == n and sweep.plants == ("vehicle",)
-        assert is_map([a.name for a in sweep.axes])
+        assert map_axes([a.name for a in sweep.axes]) is not None
         task = plan_point(sweep, sweep.points()[0])
         assert "[scenario.rotor_dynamics]" in task.runs[0].spec_toml
-    assert not is_map(["fault.rotors", "fault.loss_fraction", "fault.onset_s"])
+    assert map_axes(["fault.rotors", "fault.loss_fraction", "fault.onset_s"]) is None
     assert map_axes([a.name for a in load_sweep("rotor-loss-lag-map").axes]) == (
         "fault.loss_fraction",
         "scenario.rotor_dynamics.time_constant_up_s",
         ("allocation",),
     )
-    assert not is_map(["fault.loss_fraction", "allocation"])
+    assert map_axes(["fault.loss_fraction", "allocation"]) is None
 
 
 # -- the maps ---------------------------------------------------------------------------------

@@ -36,6 +36,7 @@ from aero_pin.arrays import real_array, real_vector
 from aero_pin.exceptions import ConfigError, DimensionError
 from aero_pin.kernels import allocation as kernels
 from aero_pin.robot.allocation import PAPER_ROWS
+from aero_pin.robot.loader import pushes_sideways
 
 ALLOCATIONS = ("pinv", "fault-aware")
 """The cascade's allocations (a run's ``allocation``): ``pinv``, the paper's least-norm
@@ -60,14 +61,12 @@ DEFAULT_LEVELS = (0, 0, 0, 1)
 
 LATERAL_MODES = ("auto", "free", "hold")
 """What the allocation does with the lateral force (module docstring): ``free`` leaves it,
-``hold`` holds it at the healthy least-norm commands' (needs rank 6 and 6 or more rotors),
-``auto`` holds it when the allocation has rank 6."""
+``hold`` holds it at the healthy least-norm commands' (needs an allocation of rank 6:
+:func:`aero_pin.robot.loader.pushes_sideways`), ``auto`` holds it when the allocation has
+rank 6."""
 
 LATERAL_ROWS = (0, 1)
 """The allocation rows of the lateral force (fx, fy)."""
-
-RANK_RTOL = 1e-9
-"""Singular values below this fraction of the largest count as zero (the rank-6 test)."""
 
 
 def holds_lateral(allocation: np.ndarray, lateral: str = "auto") -> bool:
@@ -80,9 +79,7 @@ def holds_lateral(allocation: np.ndarray, lateral: str = "auto") -> bool:
     if lateral not in LATERAL_MODES:
         raise ConfigError(f"lateral = {lateral!r}; allowed: {', '.join(LATERAL_MODES)}")
     scale = max(float(np.abs(allocation[list(PAPER_ROWS[1:])]).max()), 1e-300)
-    rows = allocation * np.array([1.0, 1.0, 1.0] + [1.0 / scale] * 3)[:, None]
-    sv = np.linalg.svd(rows, compute_uv=False)
-    full = allocation.shape[1] >= 6 and int(np.sum(sv > RANK_RTOL * sv[0])) == 6
+    full = pushes_sideways(allocation, scale)
     if lateral == "hold" and not full:
         raise ConfigError(
             "lateral = 'hold': this vehicle's rotors cannot push sideways on their own "

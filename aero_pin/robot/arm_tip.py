@@ -26,13 +26,11 @@ class LinkTree:
 
     Attributes:
         links: every link, in document order.
-        parent_joint: link -> the joint it is the child of (the root has none).
         joint_parent: joint -> its parent link.
         joint_child: joint -> its child link.
     """
 
     links: tuple[str, ...]
-    parent_joint: dict[str, str]
     joint_parent: dict[str, str]
     joint_child: dict[str, str]
 
@@ -48,7 +46,7 @@ class LinkTree:
         except ET.ParseError as exc:
             raise RobotModelError(f"{where}: the URDF is not well-formed XML ({exc})") from None
         links = tuple(str(link.get("name")) for link in root.findall("link"))
-        parent_joint, joint_parent, joint_child = {}, {}, {}
+        joint_parent, joint_child = {}, {}
         for joint in root.findall("joint"):
             name = str(joint.get("name"))
             parent, child = joint.find("parent"), joint.find("child")
@@ -56,8 +54,7 @@ class LinkTree:
                 raise RobotModelError(f"{where}: joint {name!r} lacks its <parent> or <child>")
             joint_parent[name] = str(parent.get("link"))
             joint_child[name] = str(child.get("link"))
-            parent_joint[joint_child[name]] = name
-        return cls(links, parent_joint, joint_parent, joint_child)
+        return cls(links, joint_parent, joint_child)
 
     def below(self, link: str) -> list[str]:
         """``link`` and every link under it, depth first."""

@@ -48,7 +48,13 @@ from scipy.optimize import linprog
 
 from aero_pin.arrays import real_array, real_vector
 from aero_pin.exceptions import ConfigError, DimensionError
-from aero_pin.robot.loader import CONTROL_ROWS, AerialRobot, length_scale_m, require_robot
+from aero_pin.robot.loader import (
+    CONTROL_ROWS,
+    AerialRobot,
+    length_scale_m,
+    pushes_sideways,
+    require_robot,
+)
 
 LATERAL_MODES = ("zero", "free")
 """How the hover treats the rotors' lateral force (module docstring)."""
@@ -314,14 +320,15 @@ def hover_point(problem: HoverProblem, effectiveness: object = None) -> HoverPoi
 
 def maximise_last(
     problem: HoverProblem,
-    a_ub: np.ndarray,
-    b_ub: np.ndarray,
+    a_ub: np.ndarray | None,
+    b_ub: np.ndarray | None,
     bounds: list,
     last_column: np.ndarray | None = None,
 ):
     """``linprog`` (HiGHS) over the thrusts T (n,) and one more variable x, maximising x,
-    under ``a_ub [T; x] <= b_ub``, the hover equations ``E T + last_column x = e`` (default
-    ``last_column`` 0: the equations on T alone) and ``bounds`` (n + 1)."""
+    under ``a_ub [T; x] <= b_ub`` (None: no such rows), the hover equations
+    ``E T + last_column x = e`` (default ``last_column`` 0: the equations on T alone) and
+    ``bounds`` (n + 1)."""
     n, k = problem.n_rotors, problem.equations.shape[0]
     column = np.zeros((k, 1)) if last_column is None else np.reshape(last_column, (k, 1))
     return linprog(
@@ -467,6 +474,17 @@ def hover_limit(
         single,
         both,
     )
+
+
+def tilted_hover_limit(robot: AerialRobot, pairs: bool = False) -> HoverLimit | None:
+    """:func:`hover_limit` with ``lateral = "free"`` (a hover tilted to cancel the side force,
+    which a cascade that steers by tilting can use) on a vehicle whose rotors push sideways
+    (:func:`~aero_pin.robot.loader.pushes_sideways`); None on any other, where it is the level
+    hover's limit."""
+    scale = length_scale_m(robot.rotor_positions_m, robot.airframe_com_m)
+    if not pushes_sideways(robot.allocation, scale):
+        return None
+    return hover_limit(robot, lateral="free", pairs=pairs)
 
 
 def robot_wrench(robot: AerialRobot, wrench: object = None) -> np.ndarray:

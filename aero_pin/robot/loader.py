@@ -520,17 +520,35 @@ def length_scale_m(positions_m: np.ndarray, com_m: np.ndarray) -> float:
     return float(arms.max()) if arms.size and arms.max() > 0 else 1.0
 
 
-def control_rank(allocation: np.ndarray, length_scale: float = 1.0) -> int:
-    """Rank of the allocation's thrust and torque rows (:data:`CONTROL_ROWS`; ``allocation``
-    (6, n)), its torque rows divided by ``length_scale`` [m] (:func:`length_scale_m`) so that
-    the rows compare in N; singular values within :data:`RANK_TOLERANCE` of the largest count
-    as zero."""
-    rows = np.asarray(allocation, dtype=float)[list(CONTROL_ROWS)]
-    rows = rows * np.array([1.0] + [1.0 / length_scale] * 3)[:, None]
-    singular = np.linalg.svd(rows, compute_uv=False)
+def allocation_rank(
+    allocation: np.ndarray, length_scale: float = 1.0, rows: tuple[int, ...] = CONTROL_ROWS
+) -> int:
+    """Rank of the allocation's ``rows`` (``allocation`` (6, n), rows ``[fx fy fz tx ty tz]``),
+    its torque rows divided by ``length_scale`` [m] (:func:`length_scale_m`) so that the rows
+    compare in N; singular values within :data:`RANK_TOLERANCE` of the largest count as zero."""
+    scale = np.array([1.0] * 3 + [1.0 / length_scale] * 3)[list(rows)]
+    matrix = np.asarray(allocation, dtype=float)[list(rows)] * scale[:, None]
+    singular = np.linalg.svd(matrix, compute_uv=False)
     if singular.size == 0 or singular[0] == 0:
         return 0
     return int(np.sum(singular > RANK_TOLERANCE * singular[0]))
+
+
+def control_rank(allocation: np.ndarray, length_scale: float = 1.0) -> int:
+    """Rank of the allocation's thrust and torque rows (:data:`CONTROL_ROWS`): four when the
+    rotors control thrust, roll, pitch and yaw (:func:`allocation_rank`)."""
+    return allocation_rank(allocation, length_scale, CONTROL_ROWS)
+
+
+ALL_ROWS = (0, 1, 2, 3, 4, 5)
+"""Every row of the allocation, the lateral force included."""
+
+
+def pushes_sideways(allocation: np.ndarray, length_scale: float = 1.0) -> bool:
+    """Whether the rotors make a lateral force independently of thrust and torques (the
+    allocation has rank 6: tilted rotors, as the hextilt's), so that a level hover and one
+    tilted to cancel the side force are different problems (:func:`allocation_rank`)."""
+    return allocation_rank(allocation, length_scale, ALL_ROWS) == 6
 
 
 def require_controllable(allocation: np.ndarray, length_scale: float, where: str) -> None:

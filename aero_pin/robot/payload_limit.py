@@ -8,7 +8,7 @@ about the airframe CoM): ``rnea`` is linear in the masses, so ``w1`` is the diff
 the hover wrenches with and without 1 kg at the tip (:func:`aero_pin.robot.payload.
 with_tip_payload`). The largest ``m`` with ``A T = w0 + m w1`` for thrusts inside their box is
 one linear program in ``(T, m)`` on the closed box (HiGHS), with the rows of
-:func:`aero_pin.robot.hover_limit.hover_problem` (``lateral = "zero"``: the lateral force
+:func:`aero_pin.robot.hover_limit.robot_hover_problem` (``lateral = "zero"``: the lateral force
 held at zero). As for the rotor loss (docs/allocation.md), the masses with an interior hover
 are an interval whose supremum is the closed LP's optimum when the unloaded robot has an
 interior hover, so the answer is exact to HiGHS's tolerance.
@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 
 from aero_pin.exceptions import ConfigError
-from aero_pin.robot.hover_limit import hover_point, hover_problem, maximise_last
-from aero_pin.robot.loader import AerialRobot, length_scale_m
+from aero_pin.robot.hover_limit import hover_point, maximise_last, robot_hover_problem
+from aero_pin.robot.loader import AerialRobot
 from aero_pin.robot.payload import robot_tip_link, with_tip_payload
 from aero_pin.robot.static_hover import hover_wrench
 
@@ -92,22 +92,15 @@ def largest_payload(
         RobotModelError: the robot has no arm tip.
     """
     w0, w1 = payload_wrenches(robot, q_arm, carrying)
-    lo, hi = robot.thrust_limits_n
-    scale = length_scale_m(robot.rotor_positions_m, robot.airframe_com_m)
-    problem = hover_problem(robot.allocation, lo, hi, w0, scale)
+    problem = robot_hover_problem(robot, wrench=w0)
     if not problem.reachable or not hover_point(problem).full_control:
         return None
-    per_kg = hover_problem(robot.allocation, lo, hi, w1, scale)
+    per_kg = robot_hover_problem(robot, wrench=w1)
     if not per_kg.reachable:  # a tip mass asks for a wrench no thrust makes
         return 0.0
-    n = problem.n_rotors
-    # variables (T, m): maximise m; lo <= T <= hi; E T - m e1 = e0
-    a_ub = np.vstack(
-        [np.hstack([-np.eye(n), np.zeros((n, 1))]), np.hstack([np.eye(n), np.zeros((n, 1))])]
-    )
-    res = maximise_last(
-        problem, a_ub, np.r_[-lo, hi], [(None, None)] * n + [(0.0, None)], -per_kg.target
-    )
+    box = list(zip(problem.thrust_min_n, problem.thrust_max_n, strict=True))
+    # variables (T, m): maximise m; T in its box; E T - m e1 = e0
+    res = maximise_last(problem, None, None, [*box, (0.0, None)], -per_kg.target)
     if res.status != 0:  # cannot happen when the unloaded LP is feasible; stated, not hidden
         raise ConfigError(f"largest_payload: the payload LP failed ({res.message})")
     return float(max(res.x[-1], 0.0))

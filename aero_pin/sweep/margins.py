@@ -482,18 +482,13 @@ def margins_document(spec: MarginsSpec, outcome: MarginsOutcome) -> dict:
     on a vehicle whose rotors push sideways also tilted to cancel that force, ``lateral =
     "free"``) and payload limit (:func:`physical_payload`), the criteria, the
     ranges, the seeds, the steps and the versions."""
-    from aero_pin.control.allocation import holds_lateral
-    from aero_pin.robot.hover_limit import hover_limit
+    from aero_pin.robot.hover_limit import hover_limit, tilted_hover_limit
 
     limit = hover_limit(spec.robot)
-    tilted = (
-        _worst_rotor(hover_limit(spec.robot, lateral="free", pairs=False))
-        if holds_lateral(spec.robot.allocation)
-        else None
-    )
+    tilted = tilted_hover_limit(spec.robot)
     physical = {
         "rotor_loss": _worst_rotor(limit),
-        "rotor_loss_tilted": tilted,
+        "rotor_loss_tilted": None if tilted is None else _worst_rotor(tilted),
         "hover_limit": limit.to_json(),
         "payload_mass_kg": physical_payload(spec),
     }
