@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from aero_pin.exceptions import ConfigError
-from aero_pin.robot.loader import CONTROL_ROWS, AerialRobot
+from aero_pin.robot.allocation import CONTROL_ROWS
+from aero_pin.robot.loader import AerialRobot
 from aero_pin.scenarios import Scenario
 
 

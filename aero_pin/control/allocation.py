@@ -35,8 +35,7 @@ import numpy as np
 from aero_pin.arrays import real_array, real_vector
 from aero_pin.exceptions import ConfigError, DimensionError
 from aero_pin.kernels import allocation as kernels
-from aero_pin.robot.allocation import PAPER_ROWS
-from aero_pin.robot.loader import pushes_sideways
+from aero_pin.robot.allocation import PAPER_ROWS, pushes_sideways
 
 ALLOCATIONS = ("pinv", "fault-aware")
 """The cascade's allocations (a run's ``allocation``): ``pinv``, the paper's least-norm
@@ -62,7 +61,7 @@ DEFAULT_LEVELS = (0, 0, 0, 1)
 LATERAL_MODES = ("auto", "free", "hold")
 """What the allocation does with the lateral force (module docstring): ``free`` leaves it,
 ``hold`` holds it at the healthy least-norm commands' (needs an allocation of rank 6:
-:func:`aero_pin.robot.loader.pushes_sideways`), ``auto`` holds it when the allocation has
+:func:`aero_pin.robot.allocation.pushes_sideways`), ``auto`` holds it when the allocation has
 rank 6."""
 
 LATERAL_ROWS = (0, 1)

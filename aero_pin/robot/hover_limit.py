@@ -48,13 +48,8 @@ from scipy.optimize import linprog
 
 from aero_pin.arrays import real_array, real_vector
 from aero_pin.exceptions import ConfigError, DimensionError
-from aero_pin.robot.loader import (
-    CONTROL_ROWS,
-    AerialRobot,
-    length_scale_m,
-    pushes_sideways,
-    require_robot,
-)
+from aero_pin.robot.allocation import CONTROL_ROWS, length_scale_m, pushes_sideways
+from aero_pin.robot.loader import AerialRobot, require_robot
 
 LATERAL_MODES = ("zero", "free")
 """How the hover treats the rotors' lateral force (module docstring)."""
@@ -479,7 +474,7 @@ def hover_limit(
 def tilted_hover_limit(robot: AerialRobot, pairs: bool = False) -> HoverLimit | None:
     """:func:`hover_limit` with ``lateral = "free"`` (a hover tilted to cancel the side force,
     which a cascade that steers by tilting can use) on a vehicle whose rotors push sideways
-    (:func:`~aero_pin.robot.loader.pushes_sideways`); None on any other, where it is the level
+    (:func:`~aero_pin.robot.allocation.pushes_sideways`); None on any other, where it is the level
     hover's limit."""
     scale = length_scale_m(robot.rotor_positions_m, robot.airframe_com_m)
     if not pushes_sideways(robot.allocation, scale):

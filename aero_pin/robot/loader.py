@@ -28,7 +28,12 @@ from aero_pin.exceptions import (
 )
 from aero_pin.io import read_text
 from aero_pin.params import NominalVehicle
-from aero_pin.robot.allocation import allocation_matrix
+from aero_pin.robot.allocation import (
+    allocation_matrix,
+    control_rank,
+    length_scale_m,
+    require_controllable,
+)
 from aero_pin.robot.arm_tip import arm_tip_link
 from aero_pin.robot.inertials import (
     require_airframe_inertia,
@@ -504,67 +509,6 @@ def assemble_robot(
         package_dirs=package_dirs,
         source=source,
     )
-
-
-CONTROL_ROWS = (2, 3, 4, 5)
-"""The allocation rows a multirotor must control: thrust along body z and the three torques."""
-
-RANK_TOLERANCE = 1e-9
-"""Relative singular-value threshold of the rank check (of the largest singular value)."""
-
-
-def length_scale_m(positions_m: np.ndarray, com_m: np.ndarray) -> float:
-    """The longest rotor arm from the airframe CoM [m] (1 when every rotor sits on it): what
-    the torque rows are divided by so that every row of the allocation is in N."""
-    arms = np.linalg.norm(np.asarray(positions_m) - np.asarray(com_m), axis=1)
-    return float(arms.max()) if arms.size and arms.max() > 0 else 1.0
-
-
-def allocation_rank(
-    allocation: np.ndarray, length_scale: float = 1.0, rows: tuple[int, ...] = CONTROL_ROWS
-) -> int:
-    """Rank of the allocation's ``rows`` (``allocation`` (6, n), rows ``[fx fy fz tx ty tz]``),
-    its torque rows divided by ``length_scale`` [m] (:func:`length_scale_m`) so that the rows
-    compare in N; singular values within :data:`RANK_TOLERANCE` of the largest count as zero."""
-    scale = np.array([1.0] * 3 + [1.0 / length_scale] * 3)[list(rows)]
-    matrix = np.asarray(allocation, dtype=float)[list(rows)] * scale[:, None]
-    singular = np.linalg.svd(matrix, compute_uv=False)
-    if singular.size == 0 or singular[0] == 0:
-        return 0
-    return int(np.sum(singular > RANK_TOLERANCE * singular[0]))
-
-
-def control_rank(allocation: np.ndarray, length_scale: float = 1.0) -> int:
-    """Rank of the allocation's thrust and torque rows (:data:`CONTROL_ROWS`): four when the
-    rotors control thrust, roll, pitch and yaw (:func:`allocation_rank`)."""
-    return allocation_rank(allocation, length_scale, CONTROL_ROWS)
-
-
-ALL_ROWS = (0, 1, 2, 3, 4, 5)
-"""Every row of the allocation, the lateral force included."""
-
-
-def pushes_sideways(allocation: np.ndarray, length_scale: float = 1.0) -> bool:
-    """Whether the rotors make a lateral force independently of thrust and torques (the
-    allocation has rank 6: tilted rotors, as the hextilt's), so that a level hover and one
-    tilted to cancel the side force are different problems (:func:`allocation_rank`)."""
-    return allocation_rank(allocation, length_scale, ALL_ROWS) == 6
-
-
-def require_controllable(allocation: np.ndarray, length_scale: float, where: str) -> None:
-    """Refuse a rotor layout whose thrusts cannot produce every combination of thrust, roll,
-    pitch and yaw torque (:func:`control_rank` must be 4).
-
-    Raises:
-        RobotModelError: naming the rank and the rotor count.
-    """
-    rank = control_rank(allocation, length_scale)
-    if rank < len(CONTROL_ROWS):
-        raise RobotModelError(
-            f"{where}: the {allocation.shape[1]} rotors' allocation has rank {rank} on thrust "
-            "and the three torques; need 4 (the rotors cannot control thrust, roll, pitch and "
-            "yaw independently: check the rotor count, positions, axes and spins)"
-        )
 
 
 def example_robot_urdf_path(name: str) -> Path:

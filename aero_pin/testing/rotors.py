@@ -17,13 +17,13 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import linprog
 
-from aero_pin.robot.loader import (
+from aero_pin.robot.allocation import (
     CONTROL_ROWS,
     RANK_TOLERANCE,
-    AerialRobot,
     control_rank,
     length_scale_m,
 )
+from aero_pin.robot.loader import AerialRobot
 from aero_pin.robot.static_hover import hover_wrench
 from aero_pin.testing.result import CheckResult, asserting, fmt
 
